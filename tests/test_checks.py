@@ -48,6 +48,7 @@ ALL_CHECKS = {
     "linear_momentum",
     "angular_momentum_balance",
     "com_velocity_kinematic",
+    "liftoff_impulse",
     "periodicity",
     "joint_limits",
     "body_clearance",

@@ -170,3 +170,42 @@ def test_hips_can_deliver_the_planned_forces(fixture, request):
         worst = max(worst, np.abs(tau[hips] / effort).max())
     assert worst <= 1.0 + 1e-5
     assert worst > 0.3  # the legs do real work
+
+
+# ------------------------------------------------------------------ force gating
+def test_default_gating_lets_a_lifting_foot_push_and_the_checker_says_so(walk_plan):
+    """Eq. (8) gates a foot's force by its stance flag at the interval's start:
+    over the interval in which a foot lifts off it may still push although it
+    rises. The checker measures that impulse (informational)."""
+    check = walk_plan.check()["liftoff_impulse"]
+    assert check.informational and not check.ok
+    assert check.value > 1e-3  # N s
+    assert "rises" in check.detail
+
+
+def test_both_gating_forbids_the_liftoff_push():
+    """force_gating="both": no force over an interval whose end is in swing;
+    a slow walk with double support at both hand-overs solves and the checker
+    finds no lift-off impulse."""
+    gait = footfall.get_gait("walk").with_(
+        speed=0.1,
+        stride=0.05,
+        schedule=footfall.gaits.parse_schedule(
+            "front=##........###########;back=############.......##", ("front", "back")
+        ),
+    )
+    opts = NlpOptions(force_gating="both", min_com_height=0.05)
+    p = GaitProblem(gait, options=opts)
+    S = p.stance
+    assert np.array_equal(p.loaded, S[:, :-1] & S[:, 1:])
+    plan = p.solve().to_plan()
+    assert plan.succeeded, plan.solver["status"]
+    assert plan.gait["options"]["force_gating"] == "both"
+    report = plan.check()
+    assert report.ok, report.table()
+    assert report["liftoff_impulse"].ok and report["liftoff_impulse"].value < 1e-6
+
+
+def test_unknown_force_gating_is_a_clear_error():
+    with pytest.raises(ParameterError, match="force_gating"):
+        NlpOptions(force_gating="end")

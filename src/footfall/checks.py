@@ -25,8 +25,8 @@ worse one is reported.
 
 Each check is a :class:`Check`; ``value`` is its worst residual in the check's
 own unit (``unit``) and ``knot`` the knot (or interval start) where it occurs.
-Informational checks (``com_velocity_kinematic``) are reported but never make a
-report fail. :attr:`CheckReport.max_violation` is the worst *raw* residual over
+Informational checks (``com_velocity_kinematic``, ``liftoff_impulse``) are
+reported but never make a report fail. :attr:`CheckReport.max_violation` is the worst *raw* residual over
 the non-informational checks, each in its own unit (the same convention as a
 solver's "max constraint violation"); :attr:`CheckReport.worst_ratio` is the
 worst residual divided by its tolerance (below 1 means every check passes).
@@ -753,6 +753,46 @@ def check_friction_cone(d: _Data) -> Check:
     return _make("friction_cone", worst, d.tol["force_tol"], "N", where, knot)
 
 
+def check_liftoff_impulse(d: _Data) -> Check:
+    """Informational: the impulse F[n] h[n] a foot delivers over the interval in
+    which it lifts off (stance at knot n, swing at knot n+1) [N s].
+
+    Eq. (8) gates the force by the stance flag at the interval's start, so the
+    planner may let the ground push on a foot that rises during the interval.
+    Rigid contact cannot do that (contact complementarity: no force on a foot
+    that leaves the ground), so such a plan is not exactly realizable; the
+    simulation has to make up that impulse some other way. A plan made with
+    ``NlpOptions(force_gating="both")`` has none."""
+    worst, where, knot = 0.0, "", None
+    intervals = d.n - 1
+    h = np.diff(np.asarray(d.plan.t, dtype=float))
+    count = 0
+    for foot in d.plan.feet:
+        F = np.asarray(foot.force, dtype=float)[:intervals]
+        s = np.asarray(foot.in_stance, dtype=bool)
+        lift = np.flatnonzero(s[:intervals] & ~s[1 : intervals + 1])
+        count += len(lift)
+        if not lift.size:
+            continue
+        impulse = np.linalg.norm(F[lift], axis=1) * h[lift]
+        value, j = _worst(impulse)
+        if value > worst:
+            worst, knot = value, int(lift[j])
+            z = np.asarray(foot.position, dtype=float)[:, 2]
+            where = (
+                f"{foot.name} foot pushes {value:.3g} N s ({_vec(F[knot])} N) over interval "
+                f"{knot} while it rises {1000 * (z[knot + 1] - z[knot]):.1f} mm; rigid "
+                "contact cannot push a foot that leaves the ground"
+            )
+    if not count:
+        return _skip("liftoff_impulse", "no lift-off", d.tol["impulse_tol"], "N s",
+                     informational=True)
+    if knot is None:
+        where = f"no force over any of the {count} lift-off intervals"
+    return _make("liftoff_impulse", worst, d.tol["impulse_tol"], "N s", where, knot,
+                 informational=True)
+
+
 def check_com(d: _Data) -> Check:
     """Stored COM equals Drake's CalcCenterOfMassPositionInWorld [m]."""
     value, k = _worst(_inf(np.asarray(d.plan.com) - d.com))
@@ -1028,10 +1068,14 @@ _CHECKS: dict[str, tuple[Callable[[_Data], Check], str, str, bool]] = {
         "m/s",
         True,
     ),
+    "liftoff_impulse": (check_liftoff_impulse, "impulse_tol", "N s", False),
     "periodicity": (check_periodicity, "position_tol", "mixed", True),
     "joint_limits": (check_joint_limits, "limit_tol", "m, rad, /s", True),
     "body_clearance": (check_body_clearance, "body_clearance_tol", "m", True),
 }
+
+
+INFORMATIONAL = frozenset({"com_velocity_kinematic", "liftoff_impulse"})
 
 
 def _flight_knots(d: _Data) -> list[int]:
@@ -1099,7 +1143,7 @@ def check_plan(plan, **tolerances: float) -> CheckReport:
                     _NEEDS_STATE,
                     unit,
                     skipped=True,
-                    informational=name == "com_velocity_kinematic",
+                    informational=name in INFORMATIONAL,
                 )
             )
         else:

@@ -1,4 +1,6 @@
-"""`footfall cross --terrain NAME`: choose contact sequence and footholds (MIQP)."""
+"""`footfall cross --terrain NAME [--refine] [--simulate]`: choose contact
+sequence and footholds (MIQP), then optionally make the motion exact (NLP)
+and run it in Drake's physics."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ import time
 from pathlib import Path
 
 from footfall.errors import FootfallError, ParameterError
+from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, FOOTHOLD_MODES
 
 HELP = "plan a terrain crossing with the mixed-integer planner (contacts and footholds)"
 DESCRIPTION = """\
@@ -15,13 +18,24 @@ Plan a crossing of a terrain with the mixed-integer planner (paper section IV.B)
 the planner chooses when each foot is on the ground and where, with a planar
 centroidal model, McCormick-relaxed torque and one region per foot and knot.
 
-Writes into --out DIR:
+Without --refine/--simulate, writes into --out DIR:
   plan.json       the plan (method "miqp"), with the solver report (status, gap,
                   time, nodes, problem size), the torque relaxation error per
                   interval and the reach error per knot in "extra"
   crossing.png    terrain, footholds, COM path; relaxation and reach errors
   modes.png, joints.png, body.png, forces.png, feet.png   (footfall.viz)
   animation.html  3D replay (unless --no-animation)
+
+With --refine and/or --simulate, runs the pipeline
+  miqp -> nlp (the MIQP's schedule and footholds on the exact multibody model)
+       -> check (physics recomputed with Drake from the plan)
+       -> sim (Drake simulation on the same terrain: one box per segment)
+prints a stage table and writes DIR/miqp/plan.json, DIR/nlp/plan.json,
+DIR/nlp/check.json, DIR/sim/sim.json (+ sim_tracking.png, sim.html) and
+DIR/pipeline.json (every stage's outcome). The outputs of the stages that
+succeeded are written even when a later stage fails; the command then names
+the stage and the reason and exits 1. Pipeline defaults: 20 knots, swings of
+at least 2 knots, a 60 s MIQP time limit and a 5% gap.
 
 Terrains: flat, gap, gaps, stepping_stones, step_up, step_down, or a JSON file
 {"name": ..., "regions": [{"x_min": .., "x_max": .., "height": ..}, ...]} [m].
@@ -58,9 +72,10 @@ def register(subparsers) -> None:
     p.add_argument(
         "--knots",
         type=int,
-        default=10,
+        default=None,
         metavar="N",
-        help="knots N (default: 10; the solve time grows steeply with N)",
+        help="knots N (default: 10, or 20 with --refine/--simulate; the MIQP's solve time "
+        "grows steeply with N)",
     )
     p.add_argument(
         "--duration",
@@ -98,9 +113,10 @@ def register(subparsers) -> None:
     p.add_argument(
         "--min-swing",
         type=int,
-        default=1,
+        default=None,
         metavar="K",
-        help="a foot that lifts off stays off at least K knots (default: 1)",
+        help="a foot that lifts off stays off at least K knots (default: 1, or 2 with "
+        "--refine/--simulate)",
     )
     p.add_argument(
         "--min-stance",
@@ -115,16 +131,17 @@ def register(subparsers) -> None:
     p.add_argument(
         "--time-limit",
         type=float,
-        default=120.0,
+        default=None,
         metavar="S",
-        help="solver time limit [s] (default: 120)",
+        help="MIQP solver time limit [s] (default: 120, or 60 with --refine/--simulate)",
     )
     p.add_argument(
         "--gap",
         type=float,
-        default=0.01,
+        default=None,
         metavar="G",
-        help="relative optimality gap to stop at (default: 0.01 = 1%%)",
+        help="relative optimality gap to stop at (default: 0.01 = 1%%, or 0.05 with "
+        "--refine/--simulate)",
     )
     p.add_argument(
         "--out",
@@ -136,20 +153,46 @@ def register(subparsers) -> None:
     p.add_argument("--no-animation", action="store_true", help="skip animation.html")
     p.add_argument("--no-figures", action="store_true", help="write plan.json only")
     p.add_argument("--verbose", action="store_true", help="print the solver log")
-    p.add_argument("--refine", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("--simulate", action="store_true", help=argparse.SUPPRESS)
+    g = p.add_argument_group("pipeline (MIQP -> NLP -> check -> simulation)")
+    g.add_argument(
+        "--refine",
+        action="store_true",
+        help="refine the MIQP plan with the NLP on the exact multibody model (same schedule "
+        "and footholds), then check its physics",
+    )
+    g.add_argument(
+        "--simulate",
+        action="store_true",
+        help="run the final plan in Drake's physics on the same terrain",
+    )
+    g.add_argument(
+        "--foothold-mode",
+        choices=FOOTHOLD_MODES,
+        default=DEFAULT_FOOTHOLD_MODE,
+        help="MIQP footholds as the NLP's initial guess and terrain segments only (guess), or "
+        f"also as a cost target (target) (default: {DEFAULT_FOOTHOLD_MODE}, measured faster)",
+    )
+    g.add_argument(
+        "--nlp-solver",
+        choices=("snopt", "ipopt"),
+        default="snopt",
+        help="NLP solver (default: snopt)",
+    )
+    g.add_argument(
+        "--contact",
+        choices=("point", "hydroelastic"),
+        default="point",
+        help="simulated contact model (default: point)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from footfall import miqp
 
-    for flag in ("refine", "simulate"):
-        if getattr(args, flag):
-            raise ParameterError(
-                f"--{flag} is not yet available for `footfall cross`; plan first, then use "
-                f"the plan file (e.g. `footfall simulate {args.out / 'plan.json'}`)"
-            )
+    if args.refine or args.simulate:
+        return run_pipeline(args)
+    _defaults(args, knots=10, min_swing=1, time_limit=120.0, gap=0.01)
     crossing = miqp.build_crossing(
         args.terrain,
         start=args.start,
@@ -226,3 +269,73 @@ def run(args) -> int:
             except FootfallError as err:
                 print(f"figures not drawn: {err}", file=sys.stderr)
     return 0
+
+
+def _defaults(args, **values) -> None:
+    for key, value in values.items():
+        if getattr(args, key) is None:
+            setattr(args, key, value)
+
+
+def run_pipeline(args) -> int:
+    """MIQP -> NLP -> check -> simulation; exit 0 if every stage passed, 1 if
+    one failed (the table says which and why)."""
+    from footfall.pipeline import (
+        DEFAULT_GAP,
+        DEFAULT_KNOTS,
+        DEFAULT_MIN_SWING_KNOTS,
+        DEFAULT_TIME_LIMIT,
+        cross_pipeline,
+    )
+
+    _defaults(
+        args,
+        knots=DEFAULT_KNOTS,
+        min_swing=DEFAULT_MIN_SWING_KNOTS,
+        time_limit=DEFAULT_TIME_LIMIT,
+        gap=DEFAULT_GAP,
+    )
+    if args.knots < 4:
+        raise ParameterError(f"--knots must be at least 4, got {args.knots}")
+    settings = {
+        "start": args.start,
+        "goal": args.goal,
+        "duration": args.duration,
+        "partitions": args.partitions,
+        "friction": args.friction,
+        "region_formulation": args.regions,
+        "flight": args.flight,
+        "max_switches": args.max_switches,
+        "min_stance_knots": args.min_stance,
+    }
+
+    def progress(line: str) -> None:
+        print(line, flush=True)
+
+    result = cross_pipeline(
+        args.terrain,
+        refine=args.refine,
+        simulate=args.simulate,
+        knots=args.knots,
+        min_swing_knots=args.min_swing,
+        time_limit=args.time_limit,
+        gap=args.gap,
+        foothold_mode=args.foothold_mode,
+        miqp_settings=settings,
+        miqp_solver=args.solver,
+        nlp_solver=args.nlp_solver,
+        sim_options={"contact": args.contact},
+        out=args.out,
+        figures=not args.no_figures,
+        animation=not args.no_animation,
+        progress=progress,
+        verbose=args.verbose,
+    )
+    print()
+    print(result.table())
+    for stage in result.stages:
+        for path in stage.files:
+            print(f"wrote {path}")
+    if result.out is not None:
+        print(f"wrote {result.out / 'pipeline.json'}")
+    return 0 if result.ok else 1

@@ -37,6 +37,13 @@ def register(sub) -> None:
     p.add_argument("--schedule", help="custom contact schedule: 'front=#..##;back=##..#' or a file")
     p.add_argument("--min-com-height", type=float, help="lower bound on COM height [m]")
     p.add_argument(
+        "--force-gating",
+        choices=["start", "both"],
+        default="start",
+        help="a foot may push over an interval if in stance at its start (paper eq. 8, "
+        "default) or at both ends (rigid contact: no push on a foot lifting off)",
+    )
+    p.add_argument(
         "--cost",
         choices=["shaped", "paper"],
         default="shaped",
@@ -91,7 +98,7 @@ def run(args) -> int:
     kwargs = {}
     if args.min_com_height is not None:
         kwargs["min_com_height"] = args.min_com_height
-    options = NlpOptions(cost=args.cost, **kwargs)
+    options = NlpOptions(cost=args.cost, force_gating=args.force_gating, **kwargs)
     try:
         plan = footfall.plan(
             gait,
@@ -114,6 +121,8 @@ def run(args) -> int:
         f"physics check (Drake, from the plan): {'pass' if report.ok else 'FAIL'}, "
         f"worst residual {report.max_violation:.2e}"
     )
+    for check in report.warnings():
+        print(f"  note, {check.name}: {check.detail}")
     write_outputs(
         plan,
         out,

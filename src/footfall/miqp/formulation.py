@@ -138,6 +138,9 @@ class CrossingTask:
             (both: 1 = no constraint; 2-3 gives swings the exact multibody
             model can follow when h is small).
         perspective_effort: write the effort cost as a perspective term.
+        strengthen: add the valid inequalities and tighter bounds that make
+            N = 20 solvable (see the module docstring); False builds the
+            previous, weaker formulation, kept for the benchmark's baseline.
         tangents: tangent lines of the reach polygon.
         weights: cost weights.
         robot: robot registry name.
@@ -167,6 +170,7 @@ class CrossingTask:
     min_swing_knots: int = 1
     min_stance_knots: int = 1
     perspective_effort: bool = True
+    strengthen: bool = True
     tangents: int = 7
     weights: CostWeights = field(default_factory=CostWeights)
     robot: str = "planar_littledog"
@@ -637,6 +641,10 @@ def build(task: CrossingTask) -> Crossing:
     for i, f in enumerate(feet):
         travel = (x1 + s_x[f][0]) - start_feet[f][0] if task.forward_only else 0.0
         k = int(math.ceil(travel / (2 * V * h) - 1e-6)) if travel > 0 else 0
+        if task.forward_only and task.strengthen:
+            # the same count, knowing that a foot cannot land in a gap
+            k = max(k, min_swing_knots(start_feet[f][0], (x1 + s_x[f][0], x1 + s_x[f][1]),
+                                       contact, V * h, task.min_swing_knots, N - 2))
         min_swings[f] = k
         if k > 0:
             prog.add(lsum(1.0 - contact_on[i, n] for n in range(N)), k, np.inf, "swing.count")
@@ -760,6 +768,44 @@ def build(task: CrossingTask) -> Crossing:
         bounds=bounds,
         build_time=time.perf_counter() - t0,
     )
+
+
+def min_swing_knots(
+    start: float,
+    goal: tuple[float, float],
+    contact: list[Region],
+    step: float,
+    min_swing: int = 1,
+    max_knots: int = 1000,
+) -> int:
+    """Fewest knots in swing that take a foot from `start` to land in `goal`
+    (x interval [m]), moving forward, landing only on `contact` segments, and
+    moving at most `step` = V h per interval (a swing of m knots spans m + 1
+    intervals). A valid lower bound for the crossing: it ignores timing, the
+    body and the other foot. Returns max_knots + 1 if the goal is out of reach.
+
+    Dynamic program over the number k of swing knots used: the farthest stance
+    position reachable with k knots (not beyond the goal) dominates every
+    nearer one, because from it the foot reaches everything further a nearer
+    position could."""
+    lo, hi = goal
+    if lo - 1e-9 <= start <= hi + 1e-9:
+        return 0
+    best = [-math.inf] * (max_knots + 1)
+    best[0] = start
+    for k in range(1, max_knots + 1):
+        for m in range(max(min_swing, 1), k + 1):
+            p = best[k - m]
+            if not math.isfinite(p):
+                continue
+            top = min(p + (m + 1) * step, hi)
+            for r in contact:
+                a, b = max(r.x_min, p), min(r.x_max, top)
+                if a <= b + 1e-12:
+                    best[k] = max(best[k], b)
+        if best[k] >= lo - 1e-9:
+            return k
+    return max_knots + 1
 
 
 def _index(v: Lin) -> int:

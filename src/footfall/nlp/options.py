@@ -8,6 +8,7 @@ from footfall.errors import ParameterError
 
 COSTS = ("shaped", "paper")
 KINEMATICS = ("planar", "drake")
+FORCE_GATINGS = ("start", "both")
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,15 @@ class NlpOptions:
         kinematics: "planar" (default: the fast hand-differentiated planar
             kinematics) or "drake" (Drake's AutoDiff MultibodyPlant in a Python
             closure per knot: the straightforward way, any robot, slower).
+        force_gating: when a foot may push over interval n (knots n to n+1):
+            "start" (default, the paper's eq. (8)): if it is in stance at knot
+            n; "both": if it is in stance at knots n and n+1. With "start" the
+            ground may push on a foot over the interval in which it rises,
+            which rigid contact cannot do (the checker reports that impulse as
+            ``liftoff_impulse``); "both" forbids it. Measured with "both": the
+            shipped gaits are infeasible (SNOPT info 13); a walk with double
+            support at both hand-overs solves up to 0.3 m/s (0.15 m stride,
+            min_com_height 0.06).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -43,6 +53,7 @@ class NlpOptions:
     duration_bounds: tuple[float, float] = (0.9, 1.1)
     forward_velocity_nonnegative: bool = True
     kinematics: str = "planar"
+    force_gating: str = "start"
     weights: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -51,6 +62,11 @@ class NlpOptions:
         if self.kinematics not in KINEMATICS:
             raise ParameterError(
                 f"unknown kinematics {self.kinematics!r}; choose one of {', '.join(KINEMATICS)}"
+            )
+        if self.force_gating not in FORCE_GATINGS:
+            raise ParameterError(
+                f"unknown force_gating {self.force_gating!r}; choose one of "
+                f"{', '.join(FORCE_GATINGS)}"
             )
         lo, hi = self.step_bounds
         if not 0 < lo <= 1 <= hi:

@@ -31,7 +31,9 @@ solving. The families, and where they depart from the paper:
 * ``kinematics`` -- eq. (11) with the full multibody model: com[n] = f_com(q[n]),
   H[n] = f_H(q[n], v[n]), r_i[n] = FK_i(q[n]); plus the *body clearance* rows
   (not in the paper): the lower corners of the body box stay above the ground.
-* ``contact_forces`` -- friction cone eq. (7) and normal-force bounds eq. (8).
+* ``contact_forces`` -- friction cone eq. (7) and normal-force bounds eq. (8);
+  ``NlpOptions.force_gating`` says whether a foot lifting off may still push
+  over its last interval (eq. (8), the default) or not (rigid contact).
 * ``torque_limits`` -- not in the paper, which plans forces that the hips
   cannot deliver (up to 11 N m on the run against a 5 N m motor): the hip
   torque that transmits each stance force, tau = J_foot' F (quasi-static, leg
@@ -431,15 +433,19 @@ class GaitProblem:
 
     @property
     def loaded(self) -> np.ndarray:
-        """[feet, N-1] bool: the foot may push over interval n, eq. (8): S[n].
+        """[feet, N-1] bool: the foot may push over interval n.
 
-        A known artefact of this discretization: over the interval at whose
-        end a foot lifts off, it may still push although it rises by up to a
-        few centimetres. Gating by S[n] and S[n+1] is physically stricter, but
-        with straight legs it left every shipped gait infeasible from the
+        ``force_gating="start"`` (eq. (8)): S[n]. A known artefact of this
+        discretization: over the interval at whose end a foot lifts off, it
+        may still push although it rises by up to a few centimetres.
+        ``force_gating="both"``: S[n] and S[n+1], what rigid contact allows;
+        with straight legs it leaves every shipped gait infeasible from the
         default guess (measured: SNOPT info 13 on walk, run, bound, pronk).
         """
-        return self.stance[:, :-1]
+        S = self.stance
+        if self.options.force_gating == "both":
+            return S[:, :-1] & S[:, 1:]
+        return S[:, :-1]
 
     # -------------------------------------------------------------- helpers
     def _bilinear(self, linear: list, products: list, constant: float = 0.0):

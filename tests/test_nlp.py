@@ -162,8 +162,12 @@ def test_hips_can_deliver_the_planned_forces(fixture, request):
         tau = np.zeros(plant.num_velocities())
         for foot in plan.feet:
             J = plant.CalcJacobianTranslationalVelocity(
-                ctx, JacobianWrtVariable.kV, plant.GetFrameByName(foot.frame), foot.point,
-                plant.world_frame(), plant.world_frame(),
+                ctx,
+                JacobianWrtVariable.kV,
+                plant.GetFrameByName(foot.frame),
+                foot.point,
+                plant.world_frame(),
+                plant.world_frame(),
             )
             tau += J.T @ foot.force[n]
         hips = [plan.velocity_names.index(f"{f.hip_joint}_w") for f in robot.feet]

@@ -26,10 +26,11 @@ worse one is reported.
 Each check is a :class:`Check`; ``value`` is its worst residual in the check's
 own unit (``unit``) and ``knot`` the knot (or interval start) where it occurs.
 Informational checks (``com_velocity_kinematic``, ``liftoff_impulse``) are
-reported but never make a report fail. :attr:`CheckReport.max_violation` is the worst *raw* residual over
-the non-informational checks, each in its own unit (the same convention as a
-solver's "max constraint violation"); :attr:`CheckReport.worst_ratio` is the
-worst residual divided by its tolerance (below 1 means every check passes).
+reported but never make a report fail. :attr:`CheckReport.max_violation` is the
+worst *raw* residual over the non-informational checks, each in its own unit
+(the same convention as a solver's "max constraint violation");
+:attr:`CheckReport.worst_ratio` is the worst residual divided by its tolerance
+(below 1 means every check passes).
 
     >>> report = plan.check()                   # doctest: +SKIP
     >>> report.ok, report.max_violation         # doctest: +SKIP
@@ -785,12 +786,14 @@ def check_liftoff_impulse(d: _Data) -> Check:
                 "contact cannot push a foot that leaves the ground"
             )
     if not count:
-        return _skip("liftoff_impulse", "no lift-off", d.tol["impulse_tol"], "N s",
-                     informational=True)
+        return _skip(
+            "liftoff_impulse", "no lift-off", d.tol["impulse_tol"], "N s", informational=True
+        )
     if knot is None:
         where = f"no force over any of the {count} lift-off intervals"
-    return _make("liftoff_impulse", worst, d.tol["impulse_tol"], "N s", where, knot,
-                 informational=True)
+    return _make(
+        "liftoff_impulse", worst, d.tol["impulse_tol"], "N s", where, knot, informational=True
+    )
 
 
 def check_com(d: _Data) -> Check:

@@ -627,8 +627,11 @@ class GaitProblem:
             ev = _HipTorqueConstraint(self, feet)
             z = np.concatenate([V.q[n]] + [V.f[i, n] for i in feet])
             k = len(feet)
-            out.append(self.prog.AddConstraint(ev, -np.ones(k), np.ones(k), z,
-                                               description=f"torque_limits[{n}]"))
+            out.append(
+                self.prog.AddConstraint(
+                    ev, -np.ones(k), np.ones(k), z, description=f"torque_limits[{n}]"
+                )
+            )
         return out
 
     def _plan_footholds(self) -> dict[str, np.ndarray]:

@@ -91,6 +91,22 @@ class Plan:
     solver: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
 
+    @classmethod
+    def for_robot(cls, robot, **fields) -> Plan:
+        """A plan for a :class:`footfall.robot.Robot`: its name, URDF, Drake
+        position and velocity names and the standard gravity are filled in;
+        ``fields`` are the rest of the plan's fields."""
+        from footfall.robot import GRAVITY
+
+        return cls(
+            robot=robot.name,
+            urdf=robot.urdf,
+            position_names=fields.pop("position_names", robot.position_names),
+            velocity_names=fields.pop("velocity_names", robot.velocity_names),
+            gravity=fields.pop("gravity", GRAVITY.copy()),
+            **fields,
+        )
+
     # ----------------------------------------------------------------- shape
     @property
     def knots(self) -> int:

@@ -16,7 +16,6 @@ from footfall.errors import (
     UnknownNameError,
 )
 from footfall.plan import FootTrajectory, Plan
-from footfall.robot import GRAVITY
 
 SOLVERS = ("snopt", "ipopt")
 
@@ -188,11 +187,8 @@ def to_plan(problem, x, report: dict) -> Plan:
         "duration_bounds": list(problem.options.duration_bounds),
         "weights": dict(problem.options.weights),
     }
-    return Plan(
-        robot=robot.name,
-        urdf=robot.urdf,
-        position_names=robot.position_names,
-        velocity_names=robot.velocity_names,
+    return Plan.for_robot(
+        robot,
         t=t,
         q=val["q"],
         v=val["v"],
@@ -201,7 +197,6 @@ def to_plan(problem, x, report: dict) -> Plan:
         com_velocity=xz3(val["comdot"]),
         angular_momentum=H,
         mass=problem.mass,
-        gravity=GRAVITY.copy(),
         friction=problem.gait.friction,
         clearance=problem.gait.clearance,
         periodic=problem.gait.periodic,

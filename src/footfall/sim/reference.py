@@ -328,11 +328,8 @@ def standing_plan(
         )
     com = plant.CalcCenterOfMassPositionInWorld(ctx)
     nv = plant.num_velocities()
-    return Plan(
-        robot=robot.name,
-        urdf=robot.urdf,
-        position_names=robot.position_names,
-        velocity_names=robot.velocity_names,
+    return Plan.for_robot(
+        robot,
         t=t,
         q=np.tile(q0, (knots, 1)),
         v=np.zeros((knots, nv)),
@@ -341,7 +338,6 @@ def standing_plan(
         com_velocity=np.zeros((knots, 3)),
         angular_momentum=np.zeros((knots, 3)),
         mass=mass,
-        gravity=GRAVITY.copy(),
         friction=1.0,
         clearance=0.0,
         periodic=True,

@@ -69,7 +69,7 @@ def test_gaits_lists_parameters(capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["plan", "hop"], "unknown gait 'hop'; known gaits: bound, pronk, run, walk"),
+        (["plan", "hop"], "unknown gait 'hop'; known gaits: bound, pronk, rigid-run, rigid-walk, run, walk"),
         (["plan", "walk", "--speed", "-0.2"], "speed must be a positive number"),
         (["plan", "walk", "--schedule", "front=#..#;back=#.#"], "differ in length"),
         (["plan", "walk", "--schedule", "front=#...#"], "missing: ['back']"),

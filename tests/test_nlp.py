@@ -120,7 +120,9 @@ def test_failed_solve_is_not_a_plan():
 
 # ------------------------------------------------------------------ bad input
 def test_unknown_gait_lists_known_ones():
-    with pytest.raises(UnknownNameError, match="known gaits: bound, pronk, run, walk"):
+    with pytest.raises(
+        UnknownNameError, match="known gaits: bound, pronk, rigid-run, rigid-walk, run, walk"
+    ):
         footfall.plan("hop")
 
 
@@ -187,27 +189,38 @@ def test_default_gating_lets_a_lifting_foot_push_and_the_checker_says_so(walk_pl
     assert "rises" in check.detail
 
 
-def test_both_gating_forbids_the_liftoff_push():
-    """force_gating="both": no force over an interval whose end is in swing;
-    a slow walk with double support at both hand-overs solves and the checker
-    finds no lift-off impulse."""
-    gait = footfall.get_gait("walk").with_(
-        speed=0.1,
-        stride=0.05,
-        schedule=footfall.gaits.parse_schedule(
-            "front=##........###########;back=############.......##", ("front", "back")
-        ),
-    )
-    opts = NlpOptions(force_gating="both", min_com_height=0.05)
-    p = GaitProblem(gait, options=opts)
+@pytest.mark.parametrize("gait", ["rigid-walk", "rigid-run"])
+def test_rigid_gaits_push_only_on_feet_that_stay_down(gait, tmp_path):
+    """force_gating="both" (the rigid gaits' preset): no force over an interval
+    whose end is in swing. The rigid walk and run solve at the walk's and the
+    run's speed and stride, pass the physics checks, and the checker finds no
+    lift-off impulse; the run still has a flight."""
+    p = GaitProblem(gait)
+    assert p.options.force_gating == "both" and p.options.min_com_height == 0.05
     S = p.stance
     assert np.array_equal(p.loaded, S[:, :-1] & S[:, 1:])
     plan = p.solve().to_plan()
     assert plan.succeeded, plan.solver["status"]
     assert plan.gait["options"]["force_gating"] == "both"
+    plan = saved_and_loaded(plan, tmp_path)
     report = plan.check()
     assert report.ok, report.table()
     assert report["liftoff_impulse"].ok and report["liftoff_impulse"].value < 1e-6
+    base = footfall.get_gait(gait.removeprefix("rigid-"))
+    assert plan.stride == pytest.approx(base.stride, rel=1e-6)
+    if gait == "rigid-run":
+        assert len(report.flight_knots) >= 2
+    else:
+        assert (plan.feet[0].in_stance | plan.feet[1].in_stance).all()  # a foot always down
+
+
+def test_explicit_options_override_the_gait_preset():
+    p = GaitProblem("rigid-walk", options=NlpOptions())
+    assert p.options.force_gating == "start"
+    assert (
+        NlpOptions.for_gait(footfall.get_gait("rigid-walk"), min_com_height=0.06).min_com_height
+        == 0.06
+    )
 
 
 def test_unknown_force_gating_is_a_clear_error():

@@ -15,6 +15,18 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   hand-over would not fit a 0.2 m stride. The 10 -> 11 hand-over is direct.
 * **run** -- back stance 2-8, front stance 9-16, then a flight of 17-20 and 0-1.
   Knot 0 is the flight apex, which is where the task's COMdot_z[0] = 0 belongs.
+* **rigid-walk**, **rigid-run** -- the walk and the run for
+  ``force_gating="both"``: a foot may push only over intervals with stance at
+  both ends, so nothing pushes on a foot that is leaving the ground, as rigid
+  contact demands (eq. (8) allows that push; the checker's ``liftoff_impulse``
+  measures it: 1.95 N s on the walk, 3.0 N s on the run). A straight leg
+  cannot push along its axis, so the walk and run schedules above are then
+  infeasible. These two hand the front foot over with three intervals of
+  double support around the wrap (knots 19-1), so it can unload before it
+  lifts. rigid-walk: back alone on 2-10, front alone on 11-18. rigid-run: the
+  same with a flight on knots 11-12 between back and front stance; its lift
+  comes from the legs swinging up while the body is ballistic. Both need the
+  COM down to 0.05 m (``min_com_height``).
 * **bound** -- back stance 1-6, flight 7-9, front stance 10-15, flight 16-0:
   two flights per stride.
 * **pronk** -- both feet together on 0-6 and 14-20, flight on 7-13.
@@ -47,6 +59,10 @@ class Gait:
         friction: Coulomb friction coefficient mu [-].
         clearance: swing-foot clearance epsilon above the ground [m].
         periodic: repeat the cycle (knot N-1 = knot 0 shifted by one stride).
+        description: one line for ``footfall gaits``.
+        nlp_options: defaults for :class:`footfall.nlp.NlpOptions` fields that
+            this gait needs (the rigid-contact gaits set ``force_gating`` and
+            ``min_com_height``); options given explicitly override them.
     """
 
     name: str
@@ -59,6 +75,7 @@ class Gait:
     periodic: bool = True
     description: str = ""
     extra: dict = field(default_factory=dict, compare=False)
+    nlp_options: dict = field(default_factory=dict, compare=False)
 
     def __post_init__(self):
         sched = np.asarray(self.schedule)
@@ -129,6 +146,7 @@ class Gait:
             "periodic": self.periodic,
             "feet": list(self.feet),
             "schedule": self.schedule_string(),
+            **({"nlp_options": dict(self.nlp_options)} if self.nlp_options else {}),
         }
 
 
@@ -235,6 +253,11 @@ def _gait(name, rows, description, **params) -> Gait:
     return Gait(name=name, schedule=parse_schedule(rows), description=description, **params)
 
 
+#: NLP settings of the rigid-contact gaits: a foot pushes only over intervals
+#: with stance at both ends, and the COM may come down to 0.05 m (measured: at
+#: 0.06 m the rigid walk needs 6 s and the rigid run does not solve).
+RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
+
 GAITS: dict[str, Gait] = {
     g.name: g
     for g in (
@@ -251,6 +274,22 @@ GAITS: dict[str, Gait] = {
             "run: back stance, front stance, then a flight phase",
             speed=0.5,
             stride=0.25,
+        ),
+        _gait(
+            "rigid-walk",
+            "front=##.........##########;back=###########........##",
+            "walk that rigid contact can deliver: no push on a lifting foot",
+            speed=0.4,
+            stride=0.2,
+            nlp_options=RIGID_CONTACT,
+        ),
+        _gait(
+            "rigid-run",
+            "front=##...........########;back=###########........##",
+            "run that rigid contact can deliver: flight on knots 11-12",
+            speed=0.5,
+            stride=0.25,
+            nlp_options=RIGID_CONTACT,
         ),
         _gait(
             "bound",

@@ -16,14 +16,17 @@ def register(sub) -> None:
 def run(args) -> int:
     from footfall.gaits import GAITS
 
-    print(f"{'gait':<7} {'speed':>9} {'stride':>8} {'period':>8} {'knots':>5} {'mu':>4} {'eps':>7}")
+    print(f"{'gait':<10} {'speed':>9} {'stride':>8} {'period':>8} {'knots':>5} {'mu':>4} {'eps':>7}")
     for g in GAITS.values():
         print(
-            f"{g.name:<7} {g.speed:>5.2f} m/s {g.stride:>6.3f} m {g.period:>6.3f} s "
+            f"{g.name:<10} {g.speed:>5.2f} m/s {g.stride:>6.3f} m {g.period:>6.3f} s "
             f"{g.knots:>5} {g.friction:>4.1f} {g.clearance:>5.3f} m   {g.description}"
         )
         for foot, row in zip(g.feet, g.schedule):
-            print(f"{'':>9}{foot:>6}: " + "".join("#" if s else "." for s in row))
+            print(f"{'':>12}{foot:>6}: " + "".join("#" if s else "." for s in row))
+        if g.nlp_options:
+            opts = ", ".join(f"{k}={v}" for k, v in g.nlp_options.items())
+            print(f"{'':>12}options: {opts}")
     print(
         "\nschedules: '#' = stance, '.' = swing; pass your own with "
         "`footfall plan GAIT --schedule 'front=...;back=...'`"

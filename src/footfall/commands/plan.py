@@ -39,9 +39,9 @@ def register(sub) -> None:
     p.add_argument(
         "--force-gating",
         choices=["start", "both"],
-        default="start",
         help="a foot may push over an interval if in stance at its start (paper eq. 8, "
-        "default) or at both ends (rigid contact: no push on a foot lifting off)",
+        "default) or at both ends (rigid contact: no push on a foot lifting off; the "
+        "default of the rigid-* gaits)",
     )
     p.add_argument(
         "--cost",
@@ -98,7 +98,9 @@ def run(args) -> int:
     kwargs = {}
     if args.min_com_height is not None:
         kwargs["min_com_height"] = args.min_com_height
-    options = NlpOptions(cost=args.cost, force_gating=args.force_gating, **kwargs)
+    if args.force_gating is not None:
+        kwargs["force_gating"] = args.force_gating
+    options = NlpOptions.for_gait(gait, cost=args.cost, **kwargs)
     try:
         plan = footfall.plan(
             gait,

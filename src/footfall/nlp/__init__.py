@@ -5,7 +5,7 @@ robot + gait schedule + options -> GaitProblem -> solve -> Plan
 
 from __future__ import annotations
 
-from footfall.gaits import Gait, get_gait
+from footfall.gaits import GAITS, Gait, get_gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import FAMILIES, GaitProblem
 from footfall.nlp.solve import SOLVERS, SolveResult, require_success, solve
@@ -33,12 +33,14 @@ def plan_gait(
     """Plan one cycle of a gait with the fixed-mode NLP.
 
     Args:
-        gait: a registered gait name ("walk", "run", "bound", "pronk") or a Gait.
+        gait: a registered gait name (see ``footfall gaits``) or a Gait.
         speed: mean forward speed [m/s]; stride: travel per cycle [m];
         knots: number of knots N; friction: mu [-]; clearance: epsilon [m].
         schedule: a custom contact schedule (compact string, file path or
             bool array [feet, N]) replacing the gait's.
         cost: "shaped" (default) or "paper" (eq. 5 exactly).
+        options: the formulation settings (default: the gait's
+            ``nlp_options`` with ``cost``).
         solver: "snopt" (default) or "ipopt"; solver_options: passed through.
         keep_failed: return the plan of a failed solve instead of raising.
 
@@ -64,13 +66,13 @@ def plan_gait(
             schedule = parse_schedule(schedule, g.feet)
         changes["schedule"] = np.asarray(schedule)
         changes["name"] = (
-            f"{g.name}-custom" if g.name in ("walk", "run", "bound", "pronk") else g.name
+            f"{g.name}-custom" if g.name in GAITS else g.name
         )
     elif knots is not None:
         changes["knots"] = knots
     if changes:
         g = g.with_(**changes)
-    opts = options or NlpOptions(cost=cost)
+    opts = options or NlpOptions.for_gait(g, cost=cost)
     problem = GaitProblem(g, robot=robot, options=opts)
     result = problem.solve(solver=solver, solver_options=solver_options)
     return require_success(result, keep_failed=keep_failed)

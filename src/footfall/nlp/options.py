@@ -56,6 +56,11 @@ class NlpOptions:
     force_gating: str = "start"
     weights: dict = field(default_factory=dict)
 
+    @classmethod
+    def for_gait(cls, gait, **overrides) -> NlpOptions:
+        """The options a gait asks for (``Gait.nlp_options``), then ``overrides``."""
+        return cls(**{**getattr(gait, "nlp_options", {}), **overrides})
+
     def __post_init__(self):
         if self.cost not in COSTS:
             raise ParameterError(f"unknown cost {self.cost!r}; choose one of {', '.join(COSTS)}")

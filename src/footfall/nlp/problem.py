@@ -343,7 +343,7 @@ class GaitProblem:
         t0 = time.perf_counter()
         self.gait = get_gait(gait)
         self.robot = get_robot(robot)
-        self.options = options or NlpOptions()
+        self.options = options or NlpOptions.for_gait(self.gait)
         if foothold_mode not in ("guess", "target"):
             raise ParameterError(
                 f"foothold_mode must be 'guess' or 'target', got {foothold_mode!r}"

@@ -16,7 +16,8 @@ def register(sub) -> None:
 def run(args) -> int:
     from footfall.gaits import GAITS
 
-    print(f"{'gait':<10} {'speed':>9} {'stride':>8} {'period':>8} {'knots':>5} {'mu':>4} {'eps':>7}")
+    head = f"{'speed':>9} {'stride':>8} {'period':>8} {'knots':>5} {'mu':>4} {'eps':>7}"
+    print(f"{'gait':<10} {head}")
     for g in GAITS.values():
         print(
             f"{g.name:<10} {g.speed:>5.2f} m/s {g.stride:>6.3f} m {g.period:>6.3f} s "

@@ -53,10 +53,20 @@ DEFAULT_KNOTS = 20
 DEFAULT_MIN_SWING_KNOTS = 2
 DEFAULT_TIME_LIMIT = 60.0  # [s] the MIQP rarely proves a 5% gap at N = 20 in less
 DEFAULT_GAP = 0.05
-# Both modes were measured on gap and stepping_stones; "guess" converged in
-# fewer iterations in every case and never failed where "target" succeeded.
+# Both modes measured on 10 MIQP plans of gap and stepping_stones (root node,
+# 30 s and 60 s solves; benchmarks/bench_pipeline.py): each converged on 9 of
+# 10 (the same 9). "guess": median 2.4 s, worst 3.7 s, footholds moved
+# 35-72 mm from the MIQP's; "target": median 2.0 s, worst 8.4 s, moved 17-54
+# mm. No mode simulated better (every plan fell). "guess" is the default for
+# its bounded time; the other mode is tried when the first does not converge.
 DEFAULT_FOOTHOLD_MODE = "guess"
 FOOTHOLD_MODES = ("guess", "target")
+# The MIQP has no COM-height bound; its convex hull of each leg's reach lets
+# the body sit lower than the NLP's default 0.07 m, with the feet up to ~0.33
+# m apart. Refining at 0.07 m failed on 3 of 8 MIQP plans of gap and
+# stepping_stones (SNOPT info 13 after 4-34 s); at 0.06 m 14 of 15 converged,
+# in 1-8 s. Hips stay >= ~0.077 m, and the body box clears the ground.
+PIPELINE_MIN_COM_HEIGHT = 0.06  # [m]
 # The simulation stage passes when the robot stays up, finishes the reference
 # and travels at least this share of the planned distance.
 MIN_DISTANCE_FRACTION = 0.8
@@ -197,9 +207,13 @@ def cross_pipeline(
     time_limit: float = DEFAULT_TIME_LIMIT,
     gap: float = DEFAULT_GAP,
     foothold_mode: str = DEFAULT_FOOTHOLD_MODE,
+    min_com_height: float = PIPELINE_MIN_COM_HEIGHT,
+    force_gating: str = "start",
     miqp_settings: dict[str, Any] | None = None,
     miqp_solver: str = "scip",
+    miqp_options: dict[str, Any] | None = None,
     nlp_solver: str = "snopt",
+    nlp_solver_options: dict[str, Any] | None = None,
     sim_options: dict[str, Any] | None = None,
     out: str | Path | None = None,
     figures: bool = False,
@@ -220,10 +234,21 @@ def cross_pipeline(
         gap: MIQP relative optimality gap to stop at (0.05 = 5%).
         foothold_mode: "guess" (the MIQP footholds pick the terrain segments
             and seed the NLP) or "target" (also a cost pulling the NLP's
-            footholds to them).
+            footholds to them). If the NLP does not converge, the other mode
+            is tried.
+        min_com_height: the NLP's lower bound on the COM height [m]
+            (:data:`PIPELINE_MIN_COM_HEIGHT`; the NLP's own default is 0.07).
+        force_gating: the NLP's force gating, "start" (the paper's eq. 8) or
+            "both" (a foot pushes only between two stance knots, as rigid
+            contact allows); see :class:`footfall.nlp.NlpOptions`.
         miqp_settings: more :class:`footfall.miqp.CrossingTask` fields (start,
             goal [m], duration [s], partitions, friction, flight, ...).
-        miqp_solver: "scip" or "gurobi"; nlp_solver: "snopt" or "ipopt".
+        miqp_solver: "scip" or "gurobi"; nlp_solver: "snopt" or "ipopt";
+            nlp_solver_options: passed to the NLP solver (e.g.
+            ``{"Major iterations limit": 500}``).
+        miqp_options: more options of the MIQP solve, e.g.
+            ``{"params": {"limits/nodes": 300}}`` (raw SCIP parameters; a node
+            limit makes the result independent of the machine's speed).
         sim_options: keyword arguments of :func:`footfall.sim.simulate`.
         out: output folder; None writes nothing.
         figures: also write PNG figures (crossing.png, the NLP plan's figures,
@@ -242,6 +267,17 @@ def cross_pipeline(
         raise ParameterError(
             f"foothold mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
         )
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise ParameterError(f"the MIQP time limit must be positive [s], got {time_limit}")
+    if not 0 <= gap < 1:
+        raise ParameterError(f"the MIQP gap must be in [0, 1) (0.05 = 5%), got {gap}")
+    if not (math.isfinite(min_com_height) and 0 < min_com_height < 0.1):
+        raise ParameterError(
+            f"the minimum COM height must be in (0, 0.1) m for 0.1 m legs, got {min_com_height}"
+        )
+    from footfall.nlp import NlpOptions
+
+    nlp_options = NlpOptions(min_com_height=min_com_height, force_gating=force_gating)
     ground = get_terrain(terrain)
     say = progress or (lambda _line: None)
     settings = dict(miqp_settings or {})
@@ -251,8 +287,20 @@ def cross_pipeline(
         "terrain": ground.to_dict(),
         "refine": refine,
         "simulate": simulate,
-        "miqp": {**settings, "solver": miqp_solver, "time_limit": time_limit, "gap": gap},
-        "nlp": {"solver": nlp_solver, "foothold_mode": foothold_mode},
+        "miqp": {
+            **settings,
+            "solver": miqp_solver,
+            "time_limit": time_limit,
+            "gap": gap,
+            "options": dict(miqp_options or {}),
+        },
+        "nlp": {
+            "solver": nlp_solver,
+            "solver_options": dict(nlp_solver_options or {}),
+            "foothold_mode": foothold_mode,
+            "min_com_height": min_com_height,
+            "force_gating": force_gating,
+        },
         "sim": dict(sim_options or {}),
     }
     from footfall import miqp
@@ -285,7 +333,12 @@ def cross_pipeline(
         if infeasible is not None:
             raise infeasible
         plan = miqp.solve_crossing(
-            crossing, solver=miqp_solver, time_limit=time_limit, gap=gap, verbose=verbose
+            crossing,
+            solver=miqp_solver,
+            time_limit=time_limit,
+            gap=gap,
+            verbose=verbose,
+            **dict(miqp_options or {}),
         )
     except miqp.InfeasibleCrossingError as e:
         _fail(s, t0, f"infeasible MIQP: {e}")
@@ -324,10 +377,8 @@ def cross_pipeline(
         t0 = time.perf_counter()
         try:
             reference, notes = nlp_ready(result.miqp_plan)
-            from footfall.nlp.refine import refine as nlp_refine
-
-            plan = nlp_refine(
-                reference, foothold_mode=foothold_mode, solver=nlp_solver, keep_failed=True
+            plan, attempts = _refine(
+                reference, foothold_mode, nlp_options, nlp_solver, nlp_solver_options, say
             )
         except FootfallError as e:
             _fail(s, t0, f"the MIQP's schedule cannot be refined: {e}")
@@ -341,15 +392,23 @@ def cross_pipeline(
                 "solve_time": sv.get("solve_time"),
                 "cost": sv.get("cost"),
                 "max_violation": sv.get("max_violation"),
+                "foothold_mode": attempts[-1]["foothold_mode"],
+                "min_com_height": min_com_height,
+                "attempts": attempts,
                 "schedule_changes": notes,
                 "foothold_shift_max": foothold_shift(result.miqp_plan, plan),
             }
+            tried = "; ".join(
+                f"foothold mode {a['foothold_mode']!r}: {a['status']}" for a in attempts[:-1]
+            )
             if plan.succeeded:
                 s.status = "ok"
                 s.message = (
                     f"{sv['status']}, {sv.get('iterations')} iterations, cost "
-                    f"{sv['cost']:.4g}; footholds moved up to "
-                    f"{1000 * s.numbers['foothold_shift_max']:.1f} mm from the MIQP's"
+                    f"{sv['cost']:.4g}, foothold mode {attempts[-1]['foothold_mode']!r}; footholds "
+                    f"moved up to {1000 * s.numbers['foothold_shift_max']:.0f} mm from the "
+                    "MIQP's"
+                    + (f" (first tried {tried})" if tried else "")
                     + (f"; {'; '.join(notes)}" if notes else "")
                 )
                 result.nlp_plan = plan
@@ -361,10 +420,9 @@ def cross_pipeline(
                 s.status = "failed"
                 s.message = (
                     f"the NLP did not converge from the MIQP's guess: {sv['status']}, max "
-                    f"constraint violation {sv['max_violation']:.2e} after "
-                    f"{sv['solve_time']:.1f} s (try --foothold-mode "
-                    f"{'target' if foothold_mode == 'guess' else 'guess'}, more --knots or "
-                    "--min-swing 3)"
+                    f"constraint violation {sv['max_violation']:.2e}"
+                    + (f" (also tried {tried})" if tried else "")
+                    + "; try more --knots, --min-swing 3 or a longer --duration"
                 )
                 if out_dir is not None:
                     s.files.append(str(plan.save(out_dir / "nlp" / "failed_plan.json")))
@@ -596,6 +654,52 @@ def verify_ground(terrain: dict[str, Any], tol: float = 1e-9) -> tuple[bool, str
         if ok
         else f"ground boxes differ from the terrain segments by up to {err:.3g} m"
     )
+
+
+def _refine(
+    reference: Plan,
+    foothold_mode: str,
+    options: Any,
+    solver: str,
+    solver_options: dict[str, Any] | None,
+    say: Callable[[str], None],
+) -> tuple[Plan, list[dict[str, Any]]]:
+    """NLP attempts until one converges: the asked foothold mode, then the
+    other one. Returns the converged plan (or the last failed attempt) and a
+    record of each try."""
+    from footfall.nlp.refine import refine as nlp_refine
+
+    attempts: list[dict[str, Any]] = []
+    plan = None
+    modes = [foothold_mode] + [m for m in FOOTHOLD_MODES if m != foothold_mode]
+    for k, mode in enumerate(modes):
+        if k > 0:
+            say(f"nlp: did not converge; again with foothold mode {mode!r}")
+        plan = nlp_refine(
+            reference,
+            foothold_mode=mode,
+            solver=solver,
+            solver_options=solver_options,
+            options=options,
+            keep_failed=True,
+        )
+        sv = plan.solver
+        attempts.append(
+            {
+                "foothold_mode": mode,
+                "min_com_height": options.min_com_height,
+                "force_gating": options.force_gating,
+                "status": sv.get("status"),
+                "success": bool(sv.get("success")),
+                "iterations": sv.get("iterations"),
+                "solve_time": sv.get("solve_time"),
+                "max_violation": sv.get("max_violation"),
+            }
+        )
+        if plan.succeeded:
+            break
+    assert plan is not None
+    return plan, attempts
 
 
 def _fail(stage: Stage, t0: float, message: str) -> None:

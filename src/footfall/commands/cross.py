@@ -144,6 +144,14 @@ def register(subparsers) -> None:
         "--refine/--simulate)",
     )
     p.add_argument(
+        "--node-limit",
+        type=int,
+        default=None,
+        metavar="K",
+        help="stop the MIQP after K branch-and-bound nodes (SCIP; default: no limit). "
+        "Unlike a time limit, it gives the same plan on any machine",
+    )
+    p.add_argument(
         "--out",
         type=Path,
         default=Path("out/cross"),
@@ -169,8 +177,25 @@ def register(subparsers) -> None:
         "--foothold-mode",
         choices=FOOTHOLD_MODES,
         default=DEFAULT_FOOTHOLD_MODE,
-        help="MIQP footholds as the NLP's initial guess and terrain segments only (guess), or "
-        f"also as a cost target (target) (default: {DEFAULT_FOOTHOLD_MODE}, measured faster)",
+        help="MIQP footholds pick the NLP's terrain segments and seed its guess (guess), or "
+        "are also a cost target (target); the other mode is tried if the first does not "
+        f"converge (default: {DEFAULT_FOOTHOLD_MODE}: the same success measured, a lower "
+        "worst-case time)",
+    )
+    g.add_argument(
+        "--min-com-height",
+        type=float,
+        default=None,
+        metavar="Z",
+        help="the NLP's lower bound on the COM height [m] (default: 0.06; the MIQP has no "
+        "such bound and its plans often need the body lower than the NLP's usual 0.07)",
+    )
+    g.add_argument(
+        "--force-gating",
+        choices=("start", "both"),
+        default="start",
+        help="when the NLP lets a foot push over an interval: stance at its start (the "
+        "paper's eq. 8, default) or at both ends (what rigid contact can deliver)",
     )
     g.add_argument(
         "--nlp-solver",
@@ -192,6 +217,22 @@ def run(args) -> int:
 
     if args.refine or args.simulate:
         return run_pipeline(args)
+    stray = [
+        flag
+        for flag, used in (
+            ("--foothold-mode", args.foothold_mode != DEFAULT_FOOTHOLD_MODE),
+            ("--min-com-height", args.min_com_height is not None),
+            ("--force-gating", args.force_gating != "start"),
+            ("--nlp-solver", args.nlp_solver != "snopt"),
+            ("--contact", args.contact != "point"),
+        )
+        if used
+    ]
+    if stray:
+        raise ParameterError(
+            f"{', '.join(stray)} only appl{'y' if len(stray) > 1 else 'ies'} with --refine "
+            "or --simulate; add one of those"
+        )
     _defaults(args, knots=10, min_swing=1, time_limit=120.0, gap=0.01)
     crossing = miqp.build_crossing(
         args.terrain,
@@ -222,6 +263,7 @@ def run(args) -> int:
         time_limit=args.time_limit,
         gap=args.gap,
         verbose=args.verbose,
+        **_node_limit(args),
     )
     out: Path = args.out
     path = plan.save(out / "plan.json")
@@ -271,6 +313,17 @@ def run(args) -> int:
     return 0
 
 
+def _node_limit(args) -> dict:
+    """The MIQP solve's extra options for --node-limit."""
+    if args.node_limit is None:
+        return {}
+    if args.node_limit < 1:
+        raise ParameterError(f"--node-limit must be at least 1, got {args.node_limit}")
+    if args.solver != "scip":
+        raise ParameterError("--node-limit is a SCIP parameter; use it with --solver scip")
+    return {"params": {"limits/nodes": int(args.node_limit)}}
+
+
 def _defaults(args, **values) -> None:
     for key, value in values.items():
         if getattr(args, key) is None:
@@ -285,6 +338,7 @@ def run_pipeline(args) -> int:
         DEFAULT_KNOTS,
         DEFAULT_MIN_SWING_KNOTS,
         DEFAULT_TIME_LIMIT,
+        PIPELINE_MIN_COM_HEIGHT,
         cross_pipeline,
     )
 
@@ -321,8 +375,13 @@ def run_pipeline(args) -> int:
         time_limit=args.time_limit,
         gap=args.gap,
         foothold_mode=args.foothold_mode,
+        min_com_height=(
+            PIPELINE_MIN_COM_HEIGHT if args.min_com_height is None else args.min_com_height
+        ),
+        force_gating=args.force_gating,
         miqp_settings=settings,
         miqp_solver=args.solver,
+        miqp_options=_node_limit(args) or None,
         nlp_solver=args.nlp_solver,
         sim_options={"contact": args.contact},
         out=args.out,

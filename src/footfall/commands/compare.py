@@ -1,0 +1,130 @@
+"""`footfall compare [--tasks ...] [--out DIR]`: both planners on a set of
+tasks, checked and simulated; a Markdown report with a table and a figure."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from footfall.errors import ParameterError
+
+DESCRIPTION = """\
+Solve each task with three methods and compare them with numbers measured in
+this run (never from stored results):
+
+  nlp       the fixed-mode NLP with a given schedule (a periodic gait on flat
+            ground; a rest-to-rest crossing, two steps per cycle, on a terrain)
+  miqp      the mixed-integer planner: it chooses contacts and footholds
+  miqp+nlp  the pipeline: the MIQP's schedule refined by the NLP
+
+Each plan is checked (footfall.checks) and simulated in Drake on its terrain.
+Writes DIR/report.md (findings and a table per task and method: solve time,
+success, cost, torque relaxation error, reach violation, momentum residual,
+physics check, simulated survival, distance and tracking error),
+DIR/report.png, DIR/results.json and every plan and simulation under
+DIR/TASK/METHOD/. A task that fails is a row naming the stage that failed.
+
+Tasks: walk-0.2, walk-0.4, walk-0.6, run, and every terrain (flat, gap, gaps,
+stepping_stones, step_up, step_down); groups: all (default), quick
+(walk-0.4 and gap, the MIQP stopped at its root node: a couple of minutes,
+the same plans on any machine), walk, terrains.
+The full set takes about a minute per task (the MIQP's time limit).
+"""
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "compare",
+        help="compare the NLP, the MIQP and the MIQP -> NLP pipeline on a set of tasks",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--tasks",
+        nargs="+",
+        metavar="TASK",
+        help="task or group names (default: all; see above)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="the quick set (walk-0.4, gap) with the MIQP stopped at its root node, for CI",
+    )
+    p.add_argument(
+        "--methods",
+        nargs="+",
+        choices=("nlp", "miqp", "miqp+nlp"),
+        default=None,
+        help="methods to run (default: all three)",
+    )
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        metavar="S",
+        help="MIQP time limit per task [s] (default: 60)",
+    )
+    p.add_argument(
+        "--node-limit",
+        type=int,
+        default=None,
+        metavar="K",
+        help="stop each MIQP after K branch-and-bound nodes (default: none; 1 with --quick); "
+        "unlike a time limit it gives the same plans on any machine",
+    )
+    p.add_argument(
+        "--knots", type=int, default=None, metavar="N", help="MIQP knots N (default: 20)"
+    )
+    p.add_argument(
+        "--no-simulation", action="store_true", help="skip the Drake simulation of each plan"
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("runs/compare"),
+        metavar="DIR",
+        help="output folder (default: runs/compare)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from footfall.compare import METHODS, Settings, compare, resolve_tasks
+
+    settings = Settings.quick() if args.quick else Settings()
+    if args.time_limit is not None:
+        if not args.time_limit > 0:
+            raise ParameterError(f"--time-limit must be positive [s], got {args.time_limit}")
+        settings.time_limit = args.time_limit
+    if args.node_limit is not None:
+        if args.node_limit < 1:
+            raise ParameterError(f"--node-limit must be at least 1, got {args.node_limit}")
+        settings.node_limit = args.node_limit
+    if args.knots is not None:
+        if args.knots < 4:
+            raise ParameterError(f"--knots must be at least 4, got {args.knots}")
+        settings.knots = args.knots
+    settings.simulate = not args.no_simulation
+    names = args.tasks or (["quick"] if args.quick else ["all"])
+    tasks = resolve_tasks(names)  # unknown names fail here, before any solve
+    methods = tuple(args.methods) if args.methods else METHODS
+    print(
+        f"comparing {', '.join(methods)} on {len(tasks)} task(s): "
+        f"{', '.join(t.name for t in tasks)} ({settings.describe()})",
+        flush=True,
+    )
+
+    def progress(line: str) -> None:
+        print(line, flush=True)
+
+    result = compare(
+        [t.name for t in tasks],
+        methods=methods,
+        settings=settings,
+        out=args.out,
+        progress=progress,
+    )
+    print(f"done in {result.wall_time:.0f} s")
+    for name in ("report.md", "report.png", "results.json"):
+        print(f"wrote {args.out / name}")
+    return 0

@@ -4,8 +4,10 @@ Prints, per plan, controller and contact model, the real-time factor
 (simulated time / wall time of the stepping loop, best of several runs),
 the wall time per simulated second, and what the run did. Plans: a synthetic
 standing plan and sway (both feet down, so every run covers the same
-simulated time), and the planner's walk and run (these fall early with the
-current plans, so their numbers cover only the time until the fall).
+simulated time), a 0.1 m/s walk planned for rigid contact (force_gating
+"both"; the LQR walks it), and the planner's walk and run (these fall early,
+so their numbers cover only the time until the fall). The LQR's gain tables
+are built once per plan (printed separately) and cached.
 
     python benchmarks/bench_sim.py [--runs 3] [--seconds 2] [--no-gaits]
 """
@@ -32,6 +34,11 @@ def sway_plan():
 
 
 def measure(plan, runs: int, **options) -> dict:
+    if options.get("controller") == "lqr":  # build (and cache) the gain tables first
+        t0 = time.perf_counter()
+        r = fs.simulate(plan, **dict(options, strides=1))
+        build = r.metrics["qp"].get("table_build_time", float("nan"))
+        print(f"  (LQR tables: {build:.2f} s to build, {time.perf_counter() - t0:.2f} s incl. run)")
     best = None
     for _ in range(runs):
         r = fs.simulate(plan, **options)
@@ -61,7 +68,13 @@ def main() -> None:
     strides = max(1, int(round(args.seconds)))
     plans = [("stand", standing_plan(duration=1.0)), ("sway", sway_plan())]
     if not args.no_gaits:
+        from test_sim import rigid_contact_walk
+
         import footfall
+
+        t0 = time.perf_counter()
+        plans.append(("ds-walk", rigid_contact_walk(0.1, 0.05)))
+        print(f"(planned ds-walk in {time.perf_counter() - t0:.1f} s)", flush=True)
 
         for g in ("walk", "run"):
             t0 = time.perf_counter()
@@ -72,7 +85,7 @@ def main() -> None:
         f"{'QP [ms]':>8} {'outcome':>8} {'ran':>13}"
     )
     for name, plan in plans:
-        for controller in ("qp", "pd"):
+        for controller in ("lqr", "qp", "pd"):
             for contact in ("point", "hydroelastic"):
                 m = measure(
                     plan,

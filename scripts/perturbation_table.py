@@ -1,16 +1,24 @@
 """Which perturbations each gait survives in simulation.
 
-For each gait, runs the plan for K strides (default 5) under: no
-perturbation; forward and backward pushes of increasing size (an impulse on
-the body at the middle of the second stride); friction from 0.5x to 1.5x the
-plan's; and a mass error of -10% and +10% (the controller keeps the URDF's
-masses). Prints one table row per gait and perturbation: survived or fell
-(when, why), distance and mean speed against the plan. A synthetic
+For each gait, prints first what rigid contact cannot deliver of its plan
+(the lift-off deficit, see footfall.sim.feasibility), then runs the plan for
+K strides (default 5) under: no perturbation; forward and backward pushes of
+increasing size (an impulse on the body at the middle of the second stride);
+friction from 0.5x to 1.5x the plan's; and a mass error of -10% and +10% (the
+controller keeps the URDF's masses). Prints one table row per gait and
+perturbation: survived or fell (when, why), distance and mean speed against
+the plan. A synthetic
 double-support sway (no stepping) is included as a reference row set.
 
-    python scripts/perturbation_table.py [--gaits walk run] [--strides 5]
-        [--contact point|hydroelastic] [--controller qp|pd] [--no-sway]
-        [--knots N] [--interpolation euler|spline|hermite|foh] [--liftoff-assist]
+    python scripts/perturbation_table.py [--gaits ds-walk-0.1 ds-walk-0.2 walk run]
+        [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd]
+        [--no-sway] [--knots N] [--interpolation euler|spline|hermite|foh]
+        [--liftoff-assist]
+
+Gaits: any name of the gait registry (walk, run, rigid-walk, rigid-run,
+bound, pronk), or ds-walk-0.1 / ds-walk-0.2: walks with double support at
+both hand-overs planned with force_gating="both" (0.1 m/s with a 0.05 m
+stride, 0.2 m/s with 0.1 m), the plans rigid contact can deliver.
 
 ``--liftoff-assist`` is a diagnostic (see footfall.sim.Gains): it applies from
 outside the push the plan asks of a foot over its lift-off interval.
@@ -48,10 +56,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--gaits", nargs="+", default=["walk", "run"])
+    ap.add_argument("--gaits", nargs="+", default=["ds-walk-0.1", "ds-walk-0.2", "walk", "run"])
     ap.add_argument("--strides", type=int, default=5)
     ap.add_argument("--contact", choices=["point", "hydroelastic"], default="point")
-    ap.add_argument("--controller", choices=["qp", "pd"], default="qp")
+    ap.add_argument("--controller", choices=list(fs.CONTROLLERS), default="lqr")
     ap.add_argument("--no-sway", action="store_true", help="skip the double-support reference rows")
     ap.add_argument("--knots", type=int, default=None, help="plan the gaits with this many knots")
     ap.add_argument("--interpolation", default="euler", choices=list(fs.INTERPOLATIONS))
@@ -63,17 +71,31 @@ def main() -> None:
     args = ap.parse_args()
     gains = fs.Gains(liftoff_assist=args.liftoff_assist)
 
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_sim import double_support_plan, rigid_contact_walk
+
+    from footfall.sim.feasibility import deficit_summary
+
     plans = []
     if not args.no_sway:
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-        from test_sim import double_support_plan
-
         plans.append(
             ("sway", double_support_plan(lambda s: 0.02 * np.sin(2 * np.pi * s), 1.0, True))
         )
     for g in args.gaits:
-        plans.append(
-            (g, footfall.plan(g) if args.knots is None else footfall.plan(g, knots=args.knots))
+        if g.startswith("ds-walk-"):
+            speed = float(g.split("-")[-1])
+            plan = rigid_contact_walk(speed, speed / 2)
+        elif args.knots is None:
+            plan = footfall.plan(g)
+        else:
+            plan = footfall.plan(g, knots=args.knots)
+        plans.append((g, plan))
+    for name, plan in plans:
+        d = deficit_summary(plan)
+        print(
+            f"{name}: rigid-contact deficit per cycle {d['liftoff']:.2f} N s in lift-off "
+            f"intervals, {d['other']:.2f} N s elsewhere (peak momentum m |v_com| "
+            f"{d['momentum']:.2f} N s)"
         )
 
     print(
@@ -82,7 +104,7 @@ def main() -> None:
         + (", LIFT-OFF ASSIST (oracle)" if args.liftoff_assist else "")
     )
     print(
-        f"{'gait':<6} {'perturbation':<28} {'result':<44} {'distance [m]':>13} {'speed [m/s]':>12}"
+        f"{'gait':<11} {'perturbation':<28} {'result':<44} {'distance [m]':>13} {'speed [m/s]':>12}"
     )
     summary = {}
     for name, plan in plans:
@@ -118,7 +140,7 @@ def main() -> None:
                 result = "fell before the push"
             summary.setdefault(name, []).append((label, result == "survived"))
             print(
-                f"{name:<6} {label:<28} {result:<44} "
+                f"{name:<11} {label:<28} {result:<44} "
                 f"{m['distance']:>6.3f}/{m['planned_distance']:<6.3f} "
                 f"{m['mean_speed']:>5.2f}/{m['planned_speed']:<5.2f}  "
                 f"({time.perf_counter() - t0:.1f} s)",

@@ -23,7 +23,11 @@ def test_problem_is_built_from_named_families():
     p = GaitProblem("walk")
     assert set(FAMILIES) <= set(p.bindings)
     # on flat ground the terrain profile is the linear swing bound, no extra rows
-    assert all(len(p.bindings[name]) > 0 for name in FAMILIES if name != "terrain_clearance")
+    assert all(
+        len(p.bindings[name]) > 0
+        for name in FAMILIES
+        if name not in ("terrain_clearance", "touchdown")
+    )
     assert p.bindings["terrain_clearance"] == []
     assert len(p.bindings["kinematics"]) == p.N
 
@@ -226,3 +230,23 @@ def test_explicit_options_override_the_gait_preset():
 def test_unknown_force_gating_is_a_clear_error():
     with pytest.raises(ParameterError, match="force_gating"):
         NlpOptions(force_gating="end")
+
+
+def test_touchdown_speed_limits_the_landing_foot(tmp_path):
+    """NlpOptions.touchdown_speed: at each touchdown knot the foot's
+    backward-Euler velocity (from the saved plan) is within the limit."""
+    limit = 0.5  # [m/s]
+    free = GaitProblem("walk")
+    assert free.bindings["touchdown"] == []
+    p = GaitProblem("walk", options=NlpOptions(touchdown_speed=limit))
+    assert len(p.bindings["touchdown"]) == 2 * 2  # two landings, x and z
+    plan = saved_and_loaded(p.solve().to_plan(), tmp_path)
+    assert plan.succeeded, plan.solver["status"]
+    h = np.diff(plan.t)
+    for foot in plan.feet:
+        s = foot.in_stance
+        for n in np.flatnonzero(s[1:] & ~s[:-1]) + 1:
+            v = (foot.position[n] - foot.position[n - 1]) / h[n - 1]
+            assert np.abs(v[[0, 2]]).max() <= limit + 1e-6, (foot.name, n, v)
+    with pytest.raises(ParameterError, match="touchdown_speed"):
+        NlpOptions(touchdown_speed=0.0)

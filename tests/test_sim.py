@@ -1,9 +1,11 @@
 """Simulation in Drake: physical outcomes, not "it ran".
 
 Fixture plans are synthesised here (standing, swaying and leaning on both
-feet: motions the hips can fully drive), so the default tests are quick and
-do not depend on the planner. The planner's walk and run are in the slow
-tests at the end.
+feet: motions the hips can fully drive), so most default tests are quick and
+do not depend on the planner. One default test walks a 0.1 m/s walk planned
+for rigid contact (``force_gating="both"``, double support at both
+hand-overs, about 3 s to plan). The planner's shipped walk and run are in the
+slow tests at the end.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import json
 import numpy as np
 import pytest
 
+import footfall
 import footfall.sim as fs
 from footfall.cli import main
 from footfall.errors import FootfallError, ParameterError
@@ -188,8 +191,9 @@ def test_hydroelastic_contact_really_runs(stand):
     assert log.foot_force[-100:, :, 2].sum(axis=1).mean() == pytest.approx(MG, rel=0.02)
 
 
-def test_double_support_sway_is_tracked(sway):
-    r = fs.simulate(sway, strides=2)
+@pytest.mark.parametrize("controller", ["lqr", "qp"])
+def test_double_support_sway_is_tracked(sway, controller):
+    r = fs.simulate(sway, strides=2, controller=controller)
     m = r.metrics
     assert not m["fell"] and m["finished"]
     tr = m["tracking"]
@@ -218,7 +222,7 @@ def test_leaning_forward_advances_x():
 def test_small_push_survived_large_push_falls(stand):
     small = fs.simulate(stand, strides=1, push=(0.3, 0.5))
     assert not small.fell
-    big = fs.simulate(stand, strides=1, push=(0.3, 4.0))
+    big = fs.simulate(stand, strides=1, push=(0.3, 8.0))
     assert big.fell and big.metrics["fall_time"] > 0.3
     assert big.metrics["fall_reason"]
     # the push moved the robot forward before it fell
@@ -275,7 +279,7 @@ def test_torque_stays_within_the_urdf_limit(sway):
         ({"contact": "magic"}, "contact model"),
         ({"friction": -1.0}, "friction"),
         ({"mass_error": -2.0}, "mass error"),
-        ({"controller": "lqr"}, "controller"),
+        ({"controller": "mpc"}, "controller"),
         ({"interpolation": "slerp"}, "interpolation"),
         ({"strides": 0}, "strides"),
         ({"push": (-1.0, 1.0)}, "push"),
@@ -321,6 +325,87 @@ def test_cli_simulate(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["simulate", str(path), "--push", "soon"])
     assert e.value.code == 2
+
+
+# ------------------------------------------------- walks rigid contact allows
+def rigid_contact_walk(speed: float, stride: float) -> Plan:
+    """The shipped ``amble`` (``force_gating="both"``: no push on a lifting
+    foot; double support at both hand-overs) at another speed and stride."""
+    return footfall.plan("amble", speed=speed, stride=stride)
+
+
+@pytest.fixture(scope="module")
+def slow_walk():
+    """0.1 m/s, 0.05 m stride."""
+    plan = rigid_contact_walk(0.1, 0.05)
+    assert plan.check()["liftoff_impulse"].value < 1e-6  # [N s]: nothing pushes a lifting foot
+    return plan
+
+
+def assert_walks(r, strides: int = 5) -> None:
+    """Stays up for all strides, at the planned speed, and tracks the plan.
+    Bounds [m, rad]: measured 0.012-0.04 rad pitch RMS and 0.05-0.09 rad joint
+    RMS on the 0.1 and 0.2 m/s walks, point and hydroelastic contact."""
+    m = r.metrics
+    assert not m["fell"], m["fall_reason"]
+    assert m["finished"] and m["strides"] == strides
+    assert 0.8 <= m["speed_ratio"] <= 1.2
+    assert m["distance"] > 0.8 * m["planned_distance"]
+    # x advances in every stride, by at least half the planned stride
+    assert len(m["stride_speeds"]) == strides
+    assert min(m["stride_speeds"]) > 0.5 * m["planned_speed"]
+    tr = m["tracking"]
+    assert tr["base_pitch_rms"] < 0.06  # [rad]
+    assert tr["joint_rms"] < 0.12  # [rad]
+    assert tr["base_y"]["max"] < 0.02  # [m] body height
+    assert m["body_contact_steps"] == 0
+    assert all(t["peak"] <= t["limit"] + 1e-9 for t in m["torque"].values())
+
+
+def test_rigid_contact_walk_walks_five_strides(slow_walk):
+    r = fs.simulate(slow_walk, strides=5)
+    assert r.info.controller == "lqr"
+    assert_walks(r)
+    assert r.metrics["contact_model_ran"] == "point" and np.all(r.log.n_hydro == 0)
+    # it walked: each foot was loaded and unloaded every stride (>= 5 touchdowns)
+    for j in range(2):
+        loaded = r.log.foot_force[:, j, 2] > 1.0
+        assert np.count_nonzero(np.diff(loaded.astype(int)) == 1) >= 5
+
+
+def test_shipped_amble_walks_five_strides():
+    """`footfall plan amble` at its own 0.3 m/s: planned, checked, and walked."""
+    plan = footfall.plan("amble")
+    assert plan.check().ok
+    r = fs.simulate(plan, strides=5)
+    assert_walks(r)
+
+
+@pytest.mark.slow
+def test_faster_rigid_contact_walk_walks_on_hydroelastic_feet():
+    plan = rigid_contact_walk(0.2, 0.1)
+    r = fs.simulate(plan, strides=5, contact="hydroelastic")
+    assert_walks(r)
+    assert r.metrics["contact_model_ran"] == "hydroelastic"
+    assert r.metrics["hydroelastic_fraction"] > 0.99
+
+
+@pytest.mark.slow
+def test_rigid_contact_walk_keeps_walking_for_twenty_strides(slow_walk):
+    r = fs.simulate(slow_walk, strides=20)
+    assert_walks(r, strides=20)
+
+
+@pytest.mark.slow
+def test_impact_invariance_is_what_keeps_the_walk_up(slow_walk):
+    """The mechanism, as a physical outcome: feeding back the whole velocity
+    error (also the part a touchdown impact is removing) makes the LQR answer
+    the first touchdown with saturated torques, and the walk falls in its
+    first stride; the QP (no impact handling) falls too."""
+    plain = fs.simulate(slow_walk, strides=5, gains=fs.Gains(lqr_impact_invariant=False))
+    assert plain.fell and plain.metrics["fall_time"] < slow_walk.duration
+    qp = fs.simulate(slow_walk, strides=5, controller="qp")
+    assert qp.fell or qp.metrics["distance"] < 0.5 * qp.metrics["planned_distance"]
 
 
 # -------------------------------------------------------- the planner's gaits
@@ -374,10 +459,11 @@ def test_liftoff_push_is_what_the_walk_misses(walk_plan):
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=False,
-    reason="not met with today's plans: the walk and the run complete their first step and stall "
-    "(~0.15 m of 1.0 / 1.25 m): in each lift-off interval the NLP lets the rising foot push "
-    "(1.2-1.4 N s forward, a third of a stride's forward impulse), which real contact cannot "
-    "do; see test_liftoff_push_is_what_the_walk_misses",
+    reason="not met with the shipped plans (default force gating): the LQR falls in the first "
+    "stride (walk 0.11 s, run 0.94 s; the QP stalls at ~0.15 m of 1.0 / 1.25 m): in each "
+    "lift-off interval the NLP lets the rising foot push (1.95 N s on the walk, 3.0 N s on the "
+    "run), which rigid contact cannot deliver; see test_liftoff_push_is_what_the_walk_misses "
+    "and test_liftoff_deficit_of_the_shipped_gaits",
 )
 @pytest.mark.parametrize("gait", ["walk_plan", "run_plan"])
 def test_planned_gait_walks_five_strides_at_speed(gait, request):
@@ -388,3 +474,25 @@ def test_planned_gait_walks_five_strides_at_speed(gait, request):
     assert m["finished"]
     assert m["distance"] > 0.8 * m["planned_distance"]
     assert 0.8 <= m["speed_ratio"] <= 1.2
+
+
+def test_liftoff_deficit_of_the_shipped_gaits(walk_plan, run_plan, slow_walk):
+    """What rigid contact cannot deliver, per cycle: with only the feet that
+    stay down as contacts, torques within limits and forces in the friction
+    cone, the best any controller can do leaves this base impulse unexplained.
+    The rigid-contact walk: nothing (its own dynamics residual); the shipped
+    walk and run: most of a stride's momentum, all of it in the intervals in
+    which a foot lifts off while the plan still has it push."""
+    from footfall.sim.feasibility import deficit_summary
+
+    ok = deficit_summary(slow_walk)
+    assert ok["liftoff"] + ok["other"] < 0.03  # [N s]
+    for plan, at_least in ((walk_plan, 1.5), (run_plan, 4.0)):  # [N s]
+        s = deficit_summary(plan)
+        assert s["liftoff"] > at_least
+        assert s["liftoff"] > 10 * s["other"]
+        assert s["liftoff"] > 0.4 * s["momentum"]
+        # it is what the plan has the lifting feet push (the feet that stay
+        # down can take over part of that push, here never more than half)
+        pushed = sum(np.hypot(*r.planned_lift_impulse) for r in s["intervals"] if r.lifting)
+        assert 0.45 * pushed < s["liftoff"] < 1.05 * pushed

@@ -857,7 +857,7 @@ def report_markdown(c: Comparison, figure: str | None = "report.png") -> str:
         "",
         f"Settings: {s.describe()}; pipeline NLP foothold mode "
         f"{s.foothold_mode!r}; simulation {'on' if s.simulate else 'off'} (Drake, point "
-        "contact, whole-body QP controller).",
+        "contact, time-varying LQR tracking controller).",
         "",
         "Methods: **nlp** = fixed-mode NLP with a given schedule (periodic gait on flat "
         "ground; on a terrain a rest-to-rest crossing, two steps per cycle, footholds from "

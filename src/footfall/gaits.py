@@ -27,6 +27,11 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   same with a flight on knots 11-12 between back and front stance; its lift
   comes from the legs swinging up while the body is ballistic. Both need the
   COM down to 0.05 m (``min_com_height``).
+* **amble** -- a slower rigid-contact walk (0.3 m/s, 0.15 m stride) with
+  double support at both hand-overs (knots 10-11 and 19-1), so no foot lifts
+  off before the other one carries the body. It is the fastest walk of this
+  kind found: at 0.4 m/s the schedule is infeasible. The simulation follows it
+  for 5 strides (time-varying LQR, see :mod:`footfall.sim`).
 * **bound** -- back stance 1-6, flight 7-9, front stance 10-15, flight 16-0:
   two flights per stride.
 * **pronk** -- both feet together on 0-6 and 14-20, flight on 7-13.
@@ -289,6 +294,14 @@ GAITS: dict[str, Gait] = {
             "run that rigid contact can deliver: flight on knots 11-12",
             speed=0.5,
             stride=0.25,
+            nlp_options=RIGID_CONTACT,
+        ),
+        _gait(
+            "amble",
+            "front=##........###########;back=############.......##",
+            "slow rigid-contact walk, double support at both hand-overs",
+            speed=0.3,
+            stride=0.15,
             nlp_options=RIGID_CONTACT,
         ),
         _gait(

@@ -69,9 +69,10 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--controller",
-        choices=["qp", "pd"],
-        default="qp",
-        help="whole-body QP (default) or inverse-dynamics feed-forward + joint PD",
+        choices=["lqr", "qp", "pd"],
+        default="lqr",
+        help="time-varying LQR around the plan (default), whole-body QP, or "
+        "inverse-dynamics feed-forward + joint PD",
     )
     p.add_argument(
         "--interpolation",

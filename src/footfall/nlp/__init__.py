@@ -65,9 +65,7 @@ def plan_gait(
         if isinstance(schedule, str):
             schedule = parse_schedule(schedule, g.feet)
         changes["schedule"] = np.asarray(schedule)
-        changes["name"] = (
-            f"{g.name}-custom" if g.name in GAITS else g.name
-        )
+        changes["name"] = f"{g.name}-custom" if g.name in GAITS else g.name
     elif knots is not None:
         changes["knots"] = knots
     if changes:

@@ -42,6 +42,9 @@ class NlpOptions:
             shipped gaits are infeasible (SNOPT info 13); a walk with double
             support at both hand-overs solves up to 0.3 m/s (0.15 m stride,
             min_com_height 0.06).
+        touchdown_speed: if set, a landing foot's velocity at its touchdown
+            knot, per axis, is at most this [m/s] (None: free; measured on the
+            rigid walk: 0.85 m/s, which the simulation meets as an impact).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -54,6 +57,7 @@ class NlpOptions:
     forward_velocity_nonnegative: bool = True
     kinematics: str = "planar"
     force_gating: str = "start"
+    touchdown_speed: float | None = None
     weights: dict = field(default_factory=dict)
 
     @classmethod
@@ -72,6 +76,10 @@ class NlpOptions:
             raise ParameterError(
                 f"unknown force_gating {self.force_gating!r}; choose one of "
                 f"{', '.join(FORCE_GATINGS)}"
+            )
+        if self.touchdown_speed is not None and not self.touchdown_speed > 0:
+            raise ParameterError(
+                f"touchdown_speed must be positive [m/s] or None, got {self.touchdown_speed}"
             )
         lo, hi = self.step_bounds
         if not 0 < lo <= 1 <= hi:

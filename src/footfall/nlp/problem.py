@@ -40,6 +40,8 @@ solving. The families, and where they depart from the paper:
   inertia left out), stays within the URDF effort limit.
 * ``stance`` -- eqs. (13)-(14): stance feet on their terrain segment at its
   height and not slipping, swing feet at least epsilon above the lowest ground.
+* ``touchdown`` -- optional (``NlpOptions.touchdown_speed``): a landing foot
+  arrives slowly, since real contact stops it at once.
 * ``task`` -- eq. (15); a non-periodic task also starts and ends at rest.
 * ``periodicity`` -- eq. (16) and, new, comdot[N-1] = comdot[0]: without it the
   COM velocity jumps for free where the cycle wraps around.
@@ -73,6 +75,7 @@ FAMILIES = (
     "contact_forces",
     "torque_limits",
     "stance",
+    "touchdown",
     "task",
     "periodicity",
 )
@@ -743,6 +746,25 @@ class GaitProblem:
             for n in (0, N - 1):
                 out.append(p.AddBoundingBoxConstraint(0.0, 0.0, V.v[n]))
                 out.append(p.AddBoundingBoxConstraint(0.0, 0.0, V.comdot[n]))
+        return out
+
+    def _add_touchdown(self):
+        """With ``NlpOptions.touchdown_speed``: a landing foot arrives at most that
+        fast, |r[n] - r[n-1]| <= s h[n-1] per axis at each touchdown knot n
+        (swing at n-1, stance at n), i.e. its backward-Euler velocity. Linear
+        in r and h. Real contact stops a landing foot at once (an impact)."""
+        s = self.options.touchdown_speed
+        if s is None:
+            return []
+        V, S, N, out = self.vars, self.stance, self.N, []
+        for i in range(S.shape[0]):
+            for n in range(1, N):
+                if S[i, n] and not S[i, n - 1]:
+                    for d in range(2):
+                        # r[n] - r[n-1] - s h <= 0 and -(r[n] - r[n-1]) - s h <= 0
+                        A = np.array([[1.0, -1.0, -s], [-1.0, 1.0, -s]])
+                        z = [V.r[i, n, d], V.r[i, n - 1, d], V.h[n - 1]]
+                        out.append(self.prog.AddLinearConstraint(A, [-np.inf] * 2, [0.0] * 2, z))
         return out
 
     def _add_periodicity(self):

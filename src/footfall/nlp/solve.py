@@ -183,6 +183,7 @@ def to_plan(problem, x, report: dict) -> Plan:
         "body_clearance": problem.options.body_clearance,
         "max_force": problem.options.max_force,
         "force_gating": problem.options.force_gating,
+        "touchdown_speed": problem.options.touchdown_speed,
         "step_bounds": list(problem.options.step_bounds),
         "duration_bounds": list(problem.options.duration_bounds),
         "weights": dict(problem.options.weights),

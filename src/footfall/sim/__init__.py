@@ -1,7 +1,8 @@
 """Run a plan in Drake's physics with contact and a tracking controller.
 
 plan -> Reference (K strides, interpolated) -> discrete MultibodyPlant with
-ground from plan.terrain -> controller (whole-body QP or feed-forward + PD)
+ground from plan.terrain -> controller (time-varying LQR, whole-body QP, or
+feed-forward + PD)
 -> per-step log -> metrics, sim.json, HTML animation, plots
 
 >>> import footfall, footfall.sim
@@ -44,7 +45,7 @@ def simulate(
     friction: float | None = None,
     mass_error: float = 0.0,
     *,
-    controller: str = "qp",
+    controller: str = "lqr",
     interpolation: str = "euler",
     time_step: float = 1e-3,
     discrete_approximation: str = "lagged",
@@ -67,8 +68,10 @@ def simulate(
             (default 1: the plan's mu). The controller still assumes the plan's mu.
         mass_error: fractional error of every link's mass and inertia in the
             simulated robot (0.1 = 10 % heavier than the controller believes).
-        controller: "qp" (whole-body QP, the default) or "pd" (inverse-dynamics
-            feed-forward + joint PD).
+        controller: "lqr" (the default: time-varying LQR around the plan,
+            impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
+            QP with a phase clock) or "pd" (inverse-dynamics feed-forward +
+            joint PD).
         interpolation: "euler" (the backward-Euler reading of the plan:
             velocity linear between knot velocities, the acceleration their
             difference quotient; see :mod:`footfall.sim.reference`), "spline"
@@ -81,7 +84,7 @@ def simulate(
         settle: extra simulated time after the reference ends [s] (the last
             reference state is held).
         stop_on_fall: stop the run when the robot falls.
-        control_period: the QP controller's update period [s] (its torque is
+        control_period: the QP's / LQR's update period [s] (the torque is
             held in between).
         time_limit_factor: the QP controller's phase clock may run slow; the
             run stops at this many times the reference duration [s/s].

@@ -1,14 +1,19 @@
 """Controllers that make the simulated robot follow a plan.
 
 The base is unactuated, so what the hips can do depends on the contacts.
-Two controllers, both driven by the same :class:`~footfall.sim.reference.Reference`:
+Three controllers, all driven by the same :class:`~footfall.sim.reference.Reference`:
 
 * ``"pd"`` -- feed-forward + joint PD. The feed-forward torque is the plan's
   inverse dynamics *with the planned contact forces*: the actuated rows of
   ``M(q) vdot + C(q, v) = tau_g(q) + B u + sum_i J_i^T f_i`` evaluated on the
   reference. The PD runs inside the plant (actuator gains, implicit in the
   discrete solver), so it is stiff and cheap. The base is not fed back at all.
-* ``"qp"`` (the default) -- a whole-body QP every control period (2 ms).
+* ``"lqr"`` (the default) -- time-varying LQR around the plan in the
+  coordinates the contacts leave free, impact invariant, with the gains of
+  the contact mode that really holds; see :mod:`footfall.sim.lqr`. The
+  only one of the three that walks plans made with ``force_gating="both"``
+  (the 0.1 and 0.2 m/s walks with double support at both hand-overs).
+* ``"qp"`` -- a whole-body QP every control period (2 ms).
   Unknowns: accelerations ``vdot`` and the forces ``f`` of the feet that are
   both planned in stance and really touching (a foot late in its planned
   swing that touches down counts as an early touchdown). Constraints: the
@@ -51,7 +56,7 @@ from footfall.robot import Robot
 from footfall.sim.plant import ground_height
 from footfall.sim.reference import Reference
 
-CONTROLLERS = ("qp", "pd")
+CONTROLLERS = ("qp", "pd", "lqr")
 
 
 @dataclass
@@ -113,6 +118,37 @@ class Gains:
             contact cannot do. With this on, that foot is released from the
             contact set and its planned force is applied to it from outside
             (an oracle; the total is reported as ``qp.assist_impulse`` [N s]).
+            Works with the ``qp`` and ``lqr`` controllers.
+        release_force: (QP) over its planned lift-off interval a foot whose
+            planned normal force is below this [N] leaves the QP's contact
+            set (it may only rise: its vertical acceleration is kept >= the
+            one that holds it at the ground). Measured: the swing legs then
+            follow the plan (joint RMS 0.48 -> 0.19 rad on the 0.1 m/s
+            rigid-contact walk), but the QP still falls within a stride.
+
+    LQR (``controller="lqr"``, see :mod:`footfall.sim.lqr`); the weights are
+    per second of the running cost, in SI units of the state:
+
+        lqr_q: position error weights (x, z, pitch, front hip, back hip)
+            [1/m^2, 1/rad^2].
+        lqr_qd: velocity error weights, same order [s^2/m^2, s^2/rad^2].
+        lqr_r: torque weights [1/(N m)^2].
+        lqr_touchdown: (x, z) weight of a landing foot's position error just
+            before its planned touchdown (not per second) [1/m^2].
+        lqr_passes: at most this many backward passes over a period to make
+            the periodic Riccati solution converge.
+        lqr_consistent_reference: make the reference velocity and
+            acceleration consistent with the pinned feet (rigid-impact image).
+        lqr_min_force: a planned stance foot carrying less than this [N] over
+            an interval is not taken as pinned in the plan's mode sequence.
+        lqr_actual_mode: use the gains of the contact mode that holds (from
+            the feet's heights) instead of the planned one.
+        lqr_delay: model the one-plant-step delay of the actuation.
+        lqr_impact_invariant: feed back only the velocity error a contact
+            impact does not change (``P (v - v_ref)``). The one that matters:
+            without it the 0.1 and 0.2 m/s walks fall at the first touchdown.
+        lqr_touch_height, lqr_release_height: a foot counts as on the ground
+            below touch height and as off it above release height [m].
     """
 
     base_kp: tuple[float, float, float] = (100.0, 100.0, 100.0)
@@ -153,6 +189,19 @@ class Gains:
     com_kd: float = 20.0
     com_max_error: float = 0.03
     liftoff_assist: bool = False
+    release_force: float = 1.0
+    lqr_q: tuple[float, ...] = (400.0, 4.0e4, 400.0, 100.0, 100.0)
+    lqr_qd: tuple[float, ...] = (25.0, 100.0, 1.0, 0.25, 0.25)
+    lqr_r: tuple[float, ...] = (1.0, 1.0)
+    lqr_touchdown: tuple[float, float] = (1.0e4, 1.0e4)
+    lqr_passes: int = 20
+    lqr_consistent_reference: bool = True
+    lqr_min_force: float = 2.0
+    lqr_actual_mode: bool = True
+    lqr_delay: bool = True
+    lqr_impact_invariant: bool = True
+    lqr_touch_height: float = 2e-3
+    lqr_release_height: float = 5e-3
 
 
 class RobotModel:
@@ -424,10 +473,17 @@ class WholeBodyQP:
             bool(touching[i] and (planned[i] or frac[i] >= self.gains.early_contact))
             for i in range(self.n_feet)
         ]
-        if self.gains.liftoff_assist:
-            n_int = self.ref.interval(tau)
-            mode = [m and not self._lifting(i, n_int) for i, m in enumerate(mode)]
+        n_int = self.ref.interval(tau)
+        mode = [m and not self._released(i, n_int) for i, m in enumerate(mode)]
         return tuple(mode)
+
+    def _released(self, i: int, n: int) -> bool:
+        """Foot i is in its planned lift-off interval n and leaves the
+        contact set: the plan puts (almost) no force on it there, or the
+        lift-off assist oracle takes over its planned force."""
+        if not self._lifting(i, n):
+            return False
+        return self.gains.liftoff_assist or self.ref.force[i, n, 2] < self.gains.release_force
 
     def _lifting(self, i: int, n: int) -> bool:
         """Foot i is planned in stance over interval n and in swing at its end."""
@@ -509,10 +565,12 @@ class WholeBodyQP:
         # the planned height now and at the end of the horizon: a foot that
         # the plan puts down within the horizon need not stay up
         planned_h = np.minimum(self.ref.foot_height(tau), self.ref.foot_height(tau + h * rate))
+        n_now = self.ref.interval(tau)
         for i in range(self.n_feet):
-            if mode[i] or planned[i]:
+            if mode[i] or (planned[i] and not self._released(i, n_now)):
                 continue
-            zmin = min(g.swing_clearance, 0.5 * planned_h[i])
+            # a released lift-off foot may only rise (the ground cannot pull)
+            zmin = 0.0 if planned[i] else min(g.swing_clearance, 0.5 * planned_h[i])
             z = d["p"][i][2] - ground_height(self.segments, d["p"][i][0])
             if not np.isfinite(z):
                 continue
@@ -542,7 +600,7 @@ class WholeBodyQP:
         # pitches the body). Both are soft tasks on the vertical acceleration.
         n_int = self.ref.interval(tau)
         for i in range(self.n_feet):
-            if mode[i] or (g.liftoff_assist and self._lifting(i, n_int)):
+            if mode[i] or self._released(i, n_int):
                 continue
             z = d["p"][i][2] - ground_height(self.segments, d["p"][i][0])
             if not np.isfinite(z):

@@ -69,10 +69,13 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
     planned_speed = ref.speed
     period = ref.period
     stride_speeds = []
+    # (a run that finished stops when the controller's clock reaches the
+    # reference end, up to two control periods before that in simulated time)
+    slack = 2.0 * info.control_period + 1e-9 if info.finished else 1e-9
     if period > 0:
         for k in range(ref.strides):
             t0, t1 = k * period, (k + 1) * period
-            if len(t) and t[-1] >= t1 - 1e-9:
+            if len(t) and t[-1] >= t1 - slack:
                 x0 = np.interp(t0, t, log.q[:, ix])
                 x1 = np.interp(t1, t, log.q[:, ix])
                 stride_speeds.append(float((x1 - x0) / period))

@@ -34,12 +34,15 @@ class FallCriteria:
     """When the robot counts as fallen (the run stops there).
 
     Attributes:
-        min_height: body origin below this height above the lowest ground [m].
+        min_height: body origin below this height above the lowest ground [m]
+            (0.03: the 0.05 m thick body box is then within 5 mm of the
+            ground; the rigid-contact walks stand at 0.06 m, so the earlier
+            0.05 m counted a 1 cm sag at a hand-over as a fall).
         max_pitch: |body pitch| above this [rad].
         body_contact: any robot part other than a foot touching the ground.
     """
 
-    min_height: float = 0.05
+    min_height: float = 0.03
     max_pitch: float = 0.8
     body_contact: bool = True
 
@@ -118,7 +121,7 @@ def run(
     push: Push | tuple[float, float] | None = None,
     friction: float | None = None,
     mass_error: float = 0.0,
-    controller: str = "qp",
+    controller: str = "lqr",
     interpolation: str = "euler",
     time_step: float = 1e-3,
     discrete_approximation: str = "lagged",
@@ -221,6 +224,14 @@ def run(
         xd = np.hstack([s["q"][:, model.actuator_q], s["v"][:, model.actuator_v]])
         dsrc = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(dtimes, xd.T)))
         builder.Connect(dsrc.get_output_port(), plant.get_desired_state_input_port(inst))
+    elif controller == "lqr":
+        from footfall.sim.lqr import make_lqr_controller
+
+        qp_system = builder.AddSystem(
+            make_lqr_controller(model, ref, gains, control_period, time_step, segments)
+        )
+        builder.Connect(plant.get_state_output_port(inst), qp_system.state_port)
+        builder.Connect(qp_system.actuation_port, plant.get_actuation_input_port(inst))
     else:
         qp_system = builder.AddSystem(
             make_qp_controller(model, ref, gains, plan.friction, segments, control_period)
@@ -405,6 +416,11 @@ def run(
             },
             "assist_impulse": [float(x) for x in st.assist_impulse],
         }
+        core = qp_system.qp
+        if hasattr(core, "tables"):  # the LQR
+            qp_info["mode_mismatch_steps"] = int(core.mismatch)
+            qp_info["table_build_time"] = float(core.tables.build_time)
+            qp_info["riccati_passes"] = int(core.tables.passes)
     info = RunInfo(
         contact=contact,
         drake_contact_model=world.drake_contact_model,

@@ -29,7 +29,6 @@ Nothing is read from stored results: :func:`compare` solves everything, and
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -40,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import FootfallError, ParameterError, SolveFailedError, UnknownNameError
-from footfall.plan import Plan, _jsonable, write_atomic
+from footfall.plan import Plan, _jsonable, write_atomic, write_json
 from footfall.terrain import TERRAINS, get_terrain
 
 METHODS = ("nlp", "miqp", "miqp+nlp")
@@ -907,16 +906,6 @@ def write_report(c: Comparison, out: str | Path) -> list[Path]:
     write_atomic(md, report_markdown(c, "report.png"))
     paths.insert(0, md)
     res = out / "results.json"
-    write_atomic(res, json.dumps(_finite(c.to_dict()), indent=1) + "\n")
+    write_json(res, c.to_dict())
     paths.append(res)
     return paths
-
-
-def _finite(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_finite(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x

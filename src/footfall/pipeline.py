@@ -29,7 +29,6 @@ later one fails; nothing is half-written (every file goes through
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
@@ -40,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import FootfallError, ParameterError, SolveFailedError
-from footfall.plan import FootTrajectory, Plan, _jsonable, write_atomic
+from footfall.plan import FootTrajectory, Plan, _jsonable, write_json
 from footfall.terrain import Terrain, get_terrain
 
 STAGES = ("miqp", "nlp", "check", "sim")
@@ -192,7 +191,7 @@ class PipelineResult:
     def save(self, path: str | Path) -> Path:
         """Write the stage records as JSON (atomically)."""
         path = Path(path)
-        write_atomic(path, json.dumps(_finite(self.to_dict()), indent=1) + "\n")
+        write_json(path, self.to_dict())
         return path
 
 
@@ -460,7 +459,7 @@ def cross_pipeline(
             )
         if out_dir is not None:
             path = out_dir / ("nlp" if target is result.nlp_plan else "miqp") / "check.json"
-            write_atomic(path, json.dumps(_finite(report.to_dict()), indent=1) + "\n")
+            write_json(path, report.to_dict())
             s.files.append(str(path))
     else:
         s.message = "skipped: no plan to check"
@@ -741,14 +740,3 @@ def _animation(plan: Plan, path: Path) -> Path:
     from footfall.viz import save_animation
 
     return save_animation(plan, path)
-
-
-def _finite(x: Any) -> Any:
-    """JSON has no NaN/inf: write them as null."""
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_finite(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x

@@ -315,6 +315,25 @@ class Plan:
         return "\n".join(lines)
 
 
+def json_safe(x: Any) -> Any:
+    """A copy of nested dicts/lists with NaN and inf floats replaced by None
+    (JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {k: json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_safe(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
+
+
+def write_json(path: str | os.PathLike, data: Any, indent: int | None = 1) -> Path:
+    """Write ``data`` as JSON (NaN/inf as null), atomically (see write_atomic)."""
+    path = Path(path)
+    write_atomic(path, json.dumps(json_safe(_jsonable(data)), indent=indent) + "\n")
+    return path
+
+
 def write_atomic(path: Path, text: str | bytes) -> None:
     """Write a file via a temporary sibling and rename, so a crash or an
     exception never leaves a half-written file behind."""

@@ -684,20 +684,31 @@ def make_qp_controller(
     that rate, and its torque reaches the plant one update later, as on a
     real robot). The system's ``qp`` attribute is the :class:`WholeBodyQP`.
     """
+    qp = WholeBodyQP(model, ref, gains, friction, terrain_segments)
+    qp.control_period = control_period
+    return controller_system(qp, model, ref.t[0], control_period)
+
+
+def controller_system(core, model: RobotModel, t0: float, control_period: float):
+    """A Drake LeafSystem that runs ``core.solve(tau, q, v) -> u`` every
+    ``control_period`` [s] and holds its torque in between.
+
+    Input ``state`` (the plant's state port); outputs ``actuation`` [N m] and
+    ``assist`` (``core.last["assist"]``, the diagnostic lift-off assist
+    generalized force). Discrete state: the phase tau [s], the actuation and the
+    assist. tau advances by ``control_period * core.last.get("rate", 1)``: the
+    QP's phase clock, or plain time. The system's ``qp`` attribute is ``core``.
+    """
     from pydrake.systems.framework import BasicVector, LeafSystem
 
     nq, nv, nu = model.nq, model.nv, model.nu
-    qp = WholeBodyQP(model, ref, gains, friction, terrain_segments)
-    qp.control_period = control_period
 
-    class WholeBodyQPSystem(LeafSystem):
+    class ControllerSystem(LeafSystem):
         def __init__(self):
             super().__init__()
-            self.qp = qp
+            self.qp = core
             self.state_port = self.DeclareVectorInputPort("state", nq + nv)
-            self.state_index = self.DeclareDiscreteState(
-                np.concatenate([[ref.t[0]], np.zeros(nu + nv)])
-            )
+            self.state_index = self.DeclareDiscreteState(np.concatenate([[t0], np.zeros(nu + nv)]))
             self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update)
             self.actuation_port = self.DeclareVectorOutputPort(
                 "actuation", nu, self._output, {self.xd_ticket()}
@@ -709,10 +720,10 @@ def make_qp_controller(
         def _update(self, context, discrete_state):
             x = self.state_port.Eval(context)
             tau = context.get_discrete_state(self.state_index).get_value()[0]
-            u = qp.solve(tau, x[:nq], x[nq:])
-            tau_next = tau + control_period * qp.last["rate"]
+            u = core.solve(tau, x[:nq], x[nq:])
+            tau_next = tau + control_period * core.last.get("rate", 1.0)
             discrete_state.get_mutable_vector(self.state_index).SetFromVector(
-                np.concatenate([[tau_next], u, qp.last["assist"]])
+                np.concatenate([[tau_next], u, core.last["assist"]])
             )
 
         def _output(self, context, output: BasicVector):
@@ -726,4 +737,4 @@ def make_qp_controller(
         def phase(self, context) -> float:
             return float(context.get_discrete_state(self.state_index).get_value()[0])
 
-    return WholeBodyQPSystem()
+    return ControllerSystem()

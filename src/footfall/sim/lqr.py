@@ -536,46 +536,9 @@ def make_lqr_controller(
     """A Drake LeafSystem around :class:`PlanLQR`, with the same ports as the
     QP controller's system (input ``state``; outputs ``actuation`` [N m] and
     ``assist`` (always zero)). Its clock is simulated time."""
-    from pydrake.systems.framework import BasicVector, LeafSystem
+    from footfall.sim.controller import controller_system
 
-    nq, nv, nu = model.nq, model.nv, model.nu
     # The torque computed at an update reaches the plant one plant step later.
     delay = time_step if gains.lqr_delay else 0.0
     core = PlanLQR(model, ref, gains, control_period, delay=delay, segments=segments)
-
-    class PlanLQRSystem(LeafSystem):
-        def __init__(self):
-            super().__init__()
-            self.qp = core
-            self.state_port = self.DeclareVectorInputPort("state", nq + nv)
-            self.state_index = self.DeclareDiscreteState(
-                np.concatenate([[ref.t[0]], np.zeros(nu + nv)])
-            )
-            self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update)
-            self.actuation_port = self.DeclareVectorOutputPort(
-                "actuation", nu, self._output, {self.xd_ticket()}
-            )
-            self.assist_port = self.DeclareVectorOutputPort(
-                "assist", nv, self._assist, {self.xd_ticket()}
-            )
-
-        def _update(self, context, discrete_state):
-            x = self.state_port.Eval(context)
-            tau = context.get_discrete_state(self.state_index).get_value()[0]
-            u = core.solve(tau, x[:nq], x[nq:])
-            discrete_state.get_mutable_vector(self.state_index).SetFromVector(
-                np.concatenate([[tau + control_period], u, core.last["assist"]])
-            )
-
-        def _output(self, context, output: BasicVector):
-            output.SetFromVector(
-                context.get_discrete_state(self.state_index).get_value()[1 : 1 + nu]
-            )
-
-        def _assist(self, context, output: BasicVector):
-            output.SetFromVector(context.get_discrete_state(self.state_index).get_value()[1 + nu :])
-
-        def phase(self, context) -> float:
-            return float(context.get_discrete_state(self.state_index).get_value()[0])
-
-    return PlanLQRSystem()
+    return controller_system(core, model, ref.t[0], control_period)

@@ -16,13 +16,12 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from footfall.plan import Plan, _jsonable, write_atomic
+from footfall.plan import Plan, _jsonable, write_json
 
 FORMAT = "footfall-sim"
 VERSION = 1
@@ -150,16 +149,5 @@ class SimResult:
     def save(self, path: str | Path) -> Path:
         """Write ``sim.json`` (atomically). Returns the path."""
         path = Path(path)
-        write_atomic(path, json.dumps(_finite(self.to_dict()), indent=None) + "\n")
+        write_json(path, self.to_dict(), indent=None)
         return path
-
-
-def _finite(x):
-    """JSON has no NaN/inf: write them as null."""
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_finite(v) for v in x]
-    if isinstance(x, float) and not np.isfinite(x):
-        return None
-    return x

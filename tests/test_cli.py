@@ -5,6 +5,7 @@ import json
 import pytest
 
 from footfall.cli import main
+from footfall.gaits import GAITS
 from footfall.plan import Plan
 
 
@@ -69,7 +70,7 @@ def test_gaits_lists_parameters(capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["plan", "hop"], "unknown gait 'hop'; known gaits: bound, pronk, rigid-run, rigid-walk, run, walk"),
+        (["plan", "hop"], "unknown gait 'hop'; known gaits: " + ", ".join(sorted(GAITS))),
         (["plan", "walk", "--speed", "-0.2"], "speed must be a positive number"),
         (["plan", "walk", "--schedule", "front=#..#;back=#.#"], "differ in length"),
         (["plan", "walk", "--schedule", "front=#...#"], "missing: ['back']"),

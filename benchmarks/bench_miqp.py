@@ -1,32 +1,33 @@
 """Benchmark of the mixed-integer crossing planner: time, gap, relaxation error.
 
 Prints one row per solve: problem size, solver status, the optimality gap
-reached, solve time, nodes, and the torque relaxation error |tau_relaxed -
-tau_true| [N m] (max and mean over intervals) and the reach error [mm].
+reached, solve time, nodes, the root gap, the torque relaxation error
+|tau_relaxed - tau_true| [N m] (max and mean over intervals) and the reach
+error [mm]. With ``--baseline`` (the default) every case is solved twice, with
+the current formulation ("new") and with the previous one ("base":
+``strengthen=False``, the cost as one second-order cone, 9 perspective cuts),
+in the same run, and a "vs base" column gives the ratio of their times to the
+gap, or their gaps when the time limit stopped them.
 
-    python benchmarks/bench_miqp.py                      # M sweep, N sweep, hull vs big-M
+    python benchmarks/bench_miqp.py                          # N sweep and M sweep
     python benchmarks/bench_miqp.py --sweep n --knots 8 12 16 20 --time-limit 120
-    python benchmarks/bench_miqp.py --sweep m --partitions 1 2 4 8 --knots 12
+    python benchmarks/bench_miqp.py --sweep m --partitions 1 2 4 8 --knots 10
+    python benchmarks/bench_miqp.py --sweep h --knots 20 --durations 1.2 1.67 2.2
+    python benchmarks/bench_miqp.py --sweep terrains --knots 12 --no-baseline
 
 Runs are sequential (the machine is shared); each has its own time limit.
+SCIP is deterministic for a given problem, but its time limit is wall-clock:
+on a loaded machine the same solve gets fewer nodes (compare the node counts).
 
-Measured here (2 shared cores, SCIP 10 via pyscipopt 6.3, default weights,
-gap terrain unless noted, M = 1, hull regions; time to the 1% gap or the gap
-left at the time limit):
-
-    N = 8   0.7% in 2 s      N = 10  0.4% in 9 s      N = 12  0.1% in 27 s
-    N = 16  8.6% after 60 s; 0.9% after 371 s (16k nodes)
-    N = 20  10.4% after 60 s; 5.6% after 600 s (14k nodes)
-    N = 10 on every terrain: 1% in 7-27 s (flat 7 s, stepping_stones 25 s)
-    M (N = 10): torque error max / mean [N m] 2.11 / 1.12 (M = 1, 9 s),
-        1.18 / 0.69 (M = 2, 33 s), 0.73 / 0.45 (M = 4, 7.4% gap at 60 s),
-        0.42 / 0.26 (M = 8, 12.6% gap at 60 s)
-    hull vs big-M regions (N = 10): same root gap (7.8%), 9.5 s vs 10.9 s
+Measured here (2 cores shared with two other jobs, SCIP 10 via pyscipopt 6.3,
+default weights, M = 1, hull regions): see the numbers recorded at the end of
+this docstring by the last session.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 
@@ -35,10 +36,17 @@ import numpy as np
 from footfall import miqp
 from footfall.errors import FootfallError
 
+#: The previous formulation, for the baseline rows.
+BASELINE = {
+    "settings": {"strengthen": False},
+    "solver": {"cost_form": "soc", "perspective_cuts": 9},
+}
+CURRENT: dict[str, dict] = {"settings": {}, "solver": {}}
+
 HEADER = (
-    f"{'terrain':>16} {'N':>3} {'M':>2} {'regions':>7} {'vars':>5} {'bins':>4} {'rows':>5} "
-    f"{'status':>9} {'gap%':>7} {'time s':>7} {'nodes':>6} {'root%':>6} "
-    f"{'tau err max':>11} {'mean':>6} {'reach mm':>8}  schedule"
+    f"{'terrain':>15} {'N':>3} {'M':>2} {'h s':>5} {'form':>4} {'vars':>5} {'bins':>4} "
+    f"{'rows':>5} {'status':>9} {'gap%':>6} {'time s':>6} {'nodes':>6} {'root%':>6} "
+    f"{'tau max':>7} {'mean':>5} {'reach':>5}  vs base"
 )
 
 
@@ -46,35 +54,39 @@ def run_one(
     terrain: str,
     knots: int,
     partitions: int,
-    regions: str,
     time_limit: float,
     gap: float,
+    formulation: dict,
     **settings,
 ) -> dict:
+    """Build and solve one case; a dict of the numbers to print."""
     t0 = time.perf_counter()
     cr = miqp.build_crossing(
-        terrain, knots=knots, partitions=partitions, region_formulation=regions, **settings
+        terrain, knots=knots, partitions=partitions, **settings, **formulation["settings"]
     )
     size = cr.size()
-    row = dict(terrain=terrain, N=knots, M=partitions, regions=regions, **size)
+    row = dict(terrain=terrain, N=knots, M=partitions, h=cr.h, gap_limit=gap, **size)
     try:
-        plan = miqp.solve_crossing(cr, time_limit=time_limit, gap=gap)
+        plan = miqp.solve_crossing(
+            cr, time_limit=time_limit, gap=gap, **formulation["solver"]
+        )
     except FootfallError as e:
         row.update(
             status=type(e).__name__,
-            gap=float("nan"),
+            gap=math.nan,
             solve_time=time.perf_counter() - t0,
             nodes=0,
-            root=float("nan"),
-            tau_max=float("nan"),
-            tau_mean=float("nan"),
-            reach=float("nan"),
-            schedule=str(e)[:60],
+            root=math.nan,
+            tau_max=math.nan,
+            tau_mean=math.nan,
+            reach=math.nan,
+            reached=False,
+            note=str(e)[:60],
         )
         return row
     s, e = plan.solver, plan.extra
     tau = np.asarray(e["torque_relaxation_error"])
-    root = (s["primal_bound"] - s["root_dual_bound"]) / max(abs(s["primal_bound"]), 1e-12)
+    root = (s["primal_bound"] - s["root_dual_bound"]) / max(abs(s["root_dual_bound"]), 1e-12)
     row.update(
         status=s["status"],
         gap=s["gap"],
@@ -84,37 +96,75 @@ def run_one(
         tau_max=float(tau.max()),
         tau_mean=float(tau.mean()),
         reach=1000 * e["reach_error_max"],
-        schedule=plan.gait["schedule"],
+        reached=bool(s["gap"] <= gap + 1e-9),
+        note=plan.gait["schedule"],
     )
     return row
 
 
-def print_row(r: dict) -> None:
+def compare(new: dict, base: dict | None) -> str:
+    """How the new formulation did against the baseline on the same case."""
+    if base is None:
+        return ""
+    if new["reached"] and base["reached"]:
+        return f"{base['solve_time'] / max(new['solve_time'], 1e-3):.1f}x faster"
+    if new["reached"]:
+        return f">{base['solve_time'] / max(new['solve_time'], 1e-3):.1f}x faster (base stopped)"
+    if base["reached"]:
+        return f"{new['solve_time'] / max(base['solve_time'], 1e-3):.1f}x slower (new stopped)"
+    return f"gap {100 * base['gap']:.1f}% -> {100 * new['gap']:.1f}% at the limit"
+
+
+def print_row(r: dict, form: str, versus: str = "") -> None:
     print(
-        f"{r['terrain']:>16} {r['N']:>3} {r['M']:>2} {r['regions']:>7} {r['variables']:>5} "
-        f"{r['unfixed_binaries']:>4} {r['linear_constraints']:>5} {r['status']:>9} "
-        f"{100 * r['gap']:>7.2f} {r['solve_time']:>7.1f} {r['nodes']:>6} {100 * r['root']:>6.1f} "
-        f"{r['tau_max']:>11.3f} {r['tau_mean']:>6.3f} {r['reach']:>8.1f}  {r['schedule']}",
+        f"{r['terrain']:>15} {r['N']:>3} {r['M']:>2} {r['h']:>5.3f} {form:>4} "
+        f"{r['variables']:>5} {r['unfixed_binaries']:>4} {r['linear_constraints']:>5} "
+        f"{r['status'][:9]:>9} {100 * r['gap']:>6.2f} {r['solve_time']:>6.1f} {r['nodes']:>6} "
+        f"{100 * r['root']:>6.1f} {r['tau_max']:>7.3f} {r['tau_mean']:>5.2f} {r['reach']:>5.1f}  "
+        f"{versus}",
         flush=True,
     )
+
+
+def run_case(args, terrain: str, knots: int, partitions: int, **settings) -> None:
+    new = run_one(terrain, knots, partitions, args.time_limit, args.gap, CURRENT, **settings)
+    base = None
+    if args.baseline:
+        base = run_one(terrain, knots, partitions, args.time_limit, args.gap, BASELINE, **settings)
+    print_row(new, "new", compare(new, base))
+    if base is not None:
+        print_row(base, "base")
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--sweep", choices=("all", "m", "n", "regions", "terrains"), default="all")
+    p.add_argument("--sweep", choices=("all", "m", "n", "h", "regions", "terrains"), default="all")
     p.add_argument("--terrain", default="gap")
     p.add_argument(
         "--knots",
         type=int,
         nargs="+",
         default=None,
-        help="N values (N sweep) or the single N of the M sweep",
+        help="N values (N sweep) or the single N of the M and h sweeps",
     )
-    p.add_argument("--partitions", type=int, nargs="+", default=[1, 2, 4])
+    p.add_argument("--partitions", type=int, nargs="+", default=[1, 2, 4, 8])
+    p.add_argument(
+        "--durations",
+        type=float,
+        nargs="+",
+        default=[1.2, 1.67, 2.2, 2.8],
+        help="crossing durations of the h sweep [s]",
+    )
     p.add_argument("--time-limit", type=float, default=60.0, help="per solve [s]")
-    p.add_argument("--gap", type=float, default=0.01)
+    p.add_argument("--gap", type=float, default=0.01, help="relative gap tolerance (0.01 = 1%%)")
+    p.add_argument(
+        "--baseline",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also solve every case with the previous formulation (default: on)",
+    )
     args = p.parse_args(argv)
 
     print(
@@ -122,30 +172,30 @@ def main(argv=None) -> int:
         f"gap tolerance {100 * args.gap:.1f}%"
     )
     print(
-        "# bins = binaries left after bounds fix the unreachable regions; root% = "
-        "(incumbent - root bound) / incumbent; tau err = |tau_relaxed - tau_true| [N m]"
+        "# bins = binaries left after the bounds fix unreachable regions; root% = (incumbent "
+        "- root bound) / root bound; tau = |tau_relaxed - tau_true| [N m]; reach [mm]"
     )
     print(HEADER)
-    rows = []
+    if args.sweep in ("all", "n"):
+        for n in args.knots or [8, 10, 12, 16, 20]:
+            run_case(args, args.terrain, n, 1)
     if args.sweep in ("all", "m"):
         n = (args.knots or [10])[0]
         for m in args.partitions:
-            rows.append(run_one(args.terrain, n, m, "hull", args.time_limit, args.gap))
-            print_row(rows[-1])
-    if args.sweep in ("all", "n"):
-        for n in args.knots or [8, 12, 16, 20]:
-            rows.append(run_one(args.terrain, n, 1, "hull", args.time_limit, args.gap))
-            print_row(rows[-1])
-    if args.sweep in ("all", "regions"):
+            run_case(args, args.terrain, n, m)
+    if args.sweep == "h":
+        n = (args.knots or [20])[0]
+        for d in args.durations:
+            run_case(args, args.terrain, n, 1, duration=d)
+    if args.sweep == "regions":
         n = (args.knots or [10])[0]
         for reg in ("hull", "bigm"):
-            rows.append(run_one(args.terrain, n, 1, reg, args.time_limit, args.gap))
-            print_row(rows[-1])
+            print(f"# regions: {reg}")
+            run_case(args, args.terrain, n, 1, region_formulation=reg)
     if args.sweep == "terrains":
         for name in ("flat", "gap", "gaps", "stepping_stones", "step_up", "step_down"):
             for n in args.knots or [12]:
-                rows.append(run_one(name, n, 1, "hull", args.time_limit, args.gap))
-                print_row(rows[-1])
+                run_case(args, name, n, 1)
     return 0
 
 

@@ -5,7 +5,9 @@ from the returned plan alone (plus the robot model), so they check the plan,
 not the solver's own claim.
 """
 
+import dataclasses
 import math
+import re
 import subprocess
 import sys
 
@@ -247,16 +249,18 @@ def test_plan_round_trips_through_a_file(gap_plan, tmp_path):
     check_plan_constraints(back)
 
 
-def test_mccormick_pieces_tighten_the_envelope():
+@pytest.mark.parametrize("compact", [False, True])
+def test_mccormick_pieces_tighten_the_envelope(compact):
     """Max minus min of w at the centre of the box: (uU-uL)(vU-vL)/2 for the
-    plain envelope (half above, half below u v), 1/M of it with M pieces."""
+    plain envelope (half above, half below u v), 1/M of it with M pieces.
+    The compact M = 1 envelope (no split copies) is the same set."""
     u_b, v_b = (-0.1, 0.3), (0.0, 50.0)
     widths = {}
     for M in (1, 2, 4):
         prog = Program()
         u = prog.var("u", (), *u_b)
         v = prog.var("v", (), *v_b)
-        w, parts = add_bilinear(prog, "w", u, v, u_b, v_b, pieces=M)
+        w, parts = add_bilinear(prog, "w", u, v, u_b, v_b, pieces=M, compact=compact)
         wv = prog.var("wv", (), -1e3, 1e3)
         prog.eq(wv, w, "def")
         um, vm = 0.5 * sum(u_b) + 0.001, 0.5 * sum(v_b)
@@ -276,16 +280,20 @@ def test_mccormick_pieces_tighten_the_envelope():
     assert widths[2] < 0.55 * widths[1] and widths[4] < 0.3 * widths[1]
 
 
-def test_mccormick_is_exact_when_the_term_is_off():
+@pytest.mark.parametrize(("pieces", "compact"), [(3, False), (1, False), (1, True)])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_mccormick_is_exact_when_the_term_is_off(pieces, compact, sign):
     prog = Program()
     u = prog.var("u", (), -0.1, 0.3)
     v = prog.var("v", (), 0.0, 50.0)
     on = prog.var("on", (), 0.0, 0.0)  # contact off
     prog.le(v, 50.0 * on, "force")
-    w, _ = add_bilinear(prog, "w", u, v, (-0.1, 0.3), (0.0, 50.0), pieces=3, active=on)
+    w, _ = add_bilinear(
+        prog, "w", u, v, (-0.1, 0.3), (0.0, 50.0), pieces=pieces, active=on, compact=compact
+    )
     wv = prog.var("wv", (), -1e3, 1e3)
     prog.eq(wv, w, "def")
-    prog.linear_cost = -1.0 * wv
+    prog.linear_cost = sign * wv  # push w up, then down: it cannot move from 0
     sol = solve(prog, time_limit=10, gap=0.0, isolate=False)
     assert abs(sol.x[prog.blocks["wv"]].item()) < 1e-9
 
@@ -353,8 +361,6 @@ def test_cli_reports_bad_input_without_a_traceback(tmp_path):
     r = run("--terrain", "lava", "--out", str(tmp_path))
     assert r.returncode == 2 and "unknown terrain 'lava'" in r.stderr
     assert "Traceback" not in r.stderr
-    r = run("--refine", "--out", str(tmp_path))
-    assert r.returncode == 2 and "not yet available" in r.stderr
 
 
 def test_cli_writes_a_plan(tmp_path):
@@ -419,3 +425,95 @@ def test_minimum_swing_and_stance_durations():
             if 0 < a and b < len(s) - 1:  # runs cut by the ends are exempt
                 assert b - a + 1 >= 2, (f.name, runs)
         assert any(not st for st, _, _ in runs)
+
+
+def test_fewest_swing_knots_know_that_a_foot_cannot_land_in_a_gap():
+    from footfall.miqp.formulation import min_swing_knots
+
+    ground = [Region(-1.0, 2.0, 0.0)]
+    # 0.1 m per interval: k one-knot swings move a foot 0.2 k
+    assert min_swing_knots(0.0, (0.6, 0.7), ground, 0.1) == 3
+    assert min_swing_knots(0.0, (-0.1, 0.1), ground, 0.1) == 0
+    # no footholds in (0.25, 0.45): the foot lands at 0.25 at best, then 0.45 or,
+    # with a two-knot swing, 0.5; one more knot than on flat ground
+    gapped = [Region(-1.0, 0.25, 0.0), Region(0.45, 2.0, 0.0)]
+    assert min_swing_knots(0.0, (0.6, 0.7), gapped, 0.1) == 4
+    # out of reach in the knots available
+    assert min_swing_knots(0.0, (0.6, 0.7), gapped, 0.1, max_knots=3) == 4
+    # the two-knot minimum swing makes short steps no cheaper
+    assert min_swing_knots(0.0, (0.6, 0.7), ground, 0.1, min_swing=2) == 4
+
+
+def test_swing_count_cut_holds_on_a_solved_crossing(gap_plan):
+    """The cut is a lower bound, never more than a solution uses."""
+    cr = miqp.build_crossing("gap", knots=8)
+    for f in gap_plan.feet:
+        assert int((~f.in_stance).sum()) >= cr.bounds["min_swings"][f.name] >= 1
+
+
+@pytest.mark.parametrize(
+    "variant",
+    [
+        {"settings": {"strengthen": False}, "solver": {"cost_form": "soc"}},
+        {"settings": {}, "solver": {"cost_form": "soc"}},
+        {"settings": {}, "solver": {"cost_form": "tangents"}},
+        {"settings": {}, "solver": {}},
+    ],
+    ids=["baseline", "strengthened-soc", "strengthened-tangents", "default"],
+)
+def test_formulation_variants_reach_the_same_optimum(variant):
+    """The strengthening cuts are valid and the cost forms equivalent: every
+    variant proves the same optimal cost (within the gap asked for)."""
+    reference = 1.82680  # flat, N = 6, default weights: every variant, solved to a 1e-6 gap
+    cr = miqp.build_crossing("flat", knots=6, **variant["settings"])
+    plan = miqp.solve_crossing(cr, time_limit=60, gap=1e-4, **variant["solver"])
+    assert plan.solver["gap"] <= 1e-4 + 1e-9
+    assert plan.solver["cost"] == pytest.approx(reference, rel=2e-4)
+    check_plan_constraints(plan)
+
+
+def test_animation_marks_feet_out_of_their_legs_reach(gap_plan, tmp_path):
+    from footfall.plan import FootTrajectory
+    from footfall.viz.animation import (
+        REACH_TOLERANCE,
+        _reach_frames,
+        reach_errors,
+        replay,
+        save_animation,
+    )
+
+    # the viewer's own forward kinematics agree with the planner's reach error
+    err = reach_errors(gap_plan)
+    assert np.allclose(err, gap_plan.extra["reach_error"], atol=1e-6)
+    # move the front foot's plan 3 cm up at knot 3: now it is off its leg there
+    feet = []
+    for f in gap_plan.feet:
+        pos = f.position.copy()
+        if f.name == "front":
+            pos[3, 2] += 0.03
+        feet.append(
+            FootTrajectory(f.name, f.frame, f.point, f.in_stance.copy(), pos, f.force.copy())
+        )
+    moved = dataclasses.replace(gap_plan, feet=feet)
+    err2 = reach_errors(moved)
+    assert err2[3, 0] > 0.02 and np.allclose(np.delete(err2, 3, axis=0), np.delete(err, 3, axis=0))
+    # the red marks are on exactly in the frames nearest to a knot out of reach,
+    # at the planned foot
+    ts, *_ = replay(moved)
+    targets, flagged = _reach_frames(moved, ts, err2)
+    nearest = np.abs(ts[:, None] - (moved.t - moved.t[0])[None, :]).argmin(axis=1)
+    for i, f in enumerate(moved.feet):
+        assert np.array_equal(flagged[f.name], err2[nearest, i] > REACH_TOLERANCE)
+    k = int(np.argmin(np.abs(ts - (moved.t[3] - moved.t[0]))))
+    assert flagged["front"][k]
+    assert np.allclose(targets["front"][k], moved.feet[0].position[3], atol=0.03)
+    # and the page says so: which foot, when
+    html = save_animation(moved, tmp_path / "animation.html").read_text()
+    caption = html[html.index('id="footfall-caption"') :]
+    assert "Out of the leg's reach" in caption
+    front = caption.split("front foot at t = ")[1].split("(")[0]  # "0.24-0.95 s, 1.43 s"
+    spans = [
+        (float(a), float(b or a)) for a, b in re.findall(r"(\d+\.\d+)(?:-(\d+\.\d+))? s", front)
+    ]
+    t3 = moved.t[3] - moved.t[0]
+    assert spans and any(a - 0.005 <= t3 <= b + 0.005 for a, b in spans)

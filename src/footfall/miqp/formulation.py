@@ -594,6 +594,7 @@ def build(task: CrossingTask) -> Crossing:
                     pieces=task.partitions,
                     active=contact_on[i, n],
                     family="mccormick",
+                    compact=task.strengthen,
                 )
     for n in range(N - 1):
         prog.eq(tau[n], lsum(w[:, :, n].ravel()), "torque")
@@ -695,11 +696,14 @@ def build(task: CrossingTask) -> Crossing:
         prog.add_linear_cost(
             W.support * lsum((1.0 - contact_on[i, n]) for i in range(nf) for n in range(N))
         )
+    t_effort = np.empty((nf, N - 1), dtype=object)
     for i in range(nf):
         for n in range(N - 1):
             parts = [lam[i, 0, n], lam[i, 1, n]]
             if task.perspective_effort:
-                prog.add_perspective(parts, contact_on[i, n], W.effort, "cost.effort")
+                t_effort[i, n] = prog.add_perspective(
+                    parts, contact_on[i, n], W.effort, "cost.effort"
+                )
             else:
                 for p in parts:
                     prog.add_square(p, W.effort, "cost.effort")

@@ -236,14 +236,19 @@ class Program:
             return
         self.squares.append((Lin.of(expr), float(weight), family))
 
-    def add_perspective(self, exprs: list, on, weight: float, family: str) -> None:
+    def add_perspective(self, exprs: list, on, weight: float, family: str) -> Lin:
         """weight * |exprs|^2 / on, with affine `on` in [0, 1]: the convex hull
-        of {on = 1, cost = weight |exprs|^2} and {on = 0, exprs = 0}."""
+        of {on = 1, cost = weight |exprs|^2} and {on = 0, exprs = 0}.
+
+        Returns the epigraph variable t >= |exprs|^2 / on (the cost is
+        weight * t). With weight 0 the term is a constraint only, for valid
+        inequalities that bound other terms of the cost from below."""
         t = self.var(f"_t_{family}_{len(self.perspectives)}", (), 0.0, np.inf)
         (k,) = t.terms
         self.perspectives.append(
             Perspective([Lin.of(e) for e in exprs], Lin.of(on), float(weight), family, k)
         )
+        return t
 
     # ----------------------------------------------------------- evaluation
     def cost_terms(self, x: np.ndarray) -> dict[str, float]:
@@ -254,6 +259,8 @@ class Program:
         for e, w, fam in self.squares:
             out[fam] += w * e.value(x) ** 2
         for p in self.perspectives:
+            if p.weight == 0:
+                continue  # a bound, not a cost
             num = sum(e.value(x) ** 2 for e in p.exprs)
             on = p.on.value(x)
             out[p.family] += p.weight * (

@@ -158,10 +158,10 @@ def _scip_solve(
     time_limit: float = 60.0,
     gap: float = 0.01,
     verbose: bool = False,
-    cost_form: str = "soc",
+    cost_form: str = "separable",
     perspective_form: str = "cuts",
-    perspective_cuts: int = 9,
-    square_tangents: int = 0,
+    perspective_cuts: int = 33,
+    square_tangents: int = 17,
     warm_start: np.ndarray | None = None,
     params: dict[str, Any] | None = None,
     statistics_file: str | None = None,
@@ -206,7 +206,21 @@ def _scip_solve(
         elif lo is not None:
             model.addCons(e >= lo)
     objective = lin_of(prog.linear_cost)
-    if prog.squares:
+    # (t, e, on, w): t >= w e^2 / on, for the tangent separator (on None = 1)
+    tangent_terms: list[tuple[Any, Any, Any, float]] = []
+    if prog.squares and cost_form == "tangents":
+        # one epigraph per square, t_k >= w e_k^2, cut at every node by tangents
+        for k, (e, w, _) in enumerate(prog.squares):
+            tk = model.addVar(f"ts{k}", lb=0.0)
+            ek = lin_of(e)
+            model.addCons(w * ek * ek <= tk)
+            lo, hi = prog.expr_bounds(e)
+            if square_tangents and math.isfinite(lo) and math.isfinite(hi) and hi > lo:
+                for a in tangent_points(lo, hi, square_tangents):
+                    model.addCons(w * (2 * a * ek - a * a) <= tk)
+            tangent_terms.append((tk, e, None, w))
+            objective = objective + tk
+    elif prog.squares:
         t_sq = model.addVar("t_squares", lb=0.0)
         if cost_form == "soc":
             ys = []
@@ -232,7 +246,9 @@ def _scip_solve(
             quad = scip.quicksum(w * lin_of(e) * lin_of(e) for e, w, _ in prog.squares)
             model.addCons(quad <= t_sq)
         else:
-            raise ParameterError(f"cost_form must be 'soc' or 'expanded', got {cost_form!r}")
+            raise ParameterError(
+                f"cost_form must be 'tangents', 'soc', 'separable' or 'expanded', got {cost_form!r}"
+            )
         objective = objective + t_sq
     for p in prog.perspectives:
         t = xs[p.t]
@@ -253,6 +269,7 @@ def _scip_solve(
                     for a in tangent_points(lo, hi, perspective_cuts):
                         model.addCons(2 * a * ek - a * a * on <= tk)
                 parts.append(tk)
+                tangent_terms.append((tk, e, p.on, 1.0))
             model.addCons(scip.quicksum(parts) <= t)
         elif perspective_form == "rotated":
             model.addCons(num <= t * on)
@@ -281,6 +298,15 @@ def _scip_solve(
     model.setParam("constraints/nonlinear/sepafreq", -1)
     for key, value in (params or {}).items():
         model.setParam(key, value)
+    if tangent_terms and cost_form == "tangents":
+        model.includeSepa(
+            _TangentSepa(tangent_terms, xs),
+            "footfall_tangents",
+            "tangent and perspective cuts of the cost's squares",
+            priority=100000,
+            freq=1,
+            maxbounddist=1.0,
+        )
     if warm_start is not None:
         # a partial solution (NaN = unknown, e.g. only the binaries): SCIP's
         # completesol heuristic fixes the known values and solves for the rest
@@ -323,6 +349,82 @@ def _scip_solve(
         "scip_constraints": int(model.getNConss()),
     }
     return Solution(x, report)
+
+
+def _tangent_separator_class():
+    import pyscipopt as scip
+
+    class TangentSepa(scip.Sepa):
+        """Cuts t >= w (2 a e - a^2 on), a = e* / on*, at the LP point (e*, on*)
+        where t >= w e^2 / on is violated: the tangent of the square (on = 1) or
+        of its perspective. Globally valid, so they go to the cut pool too.
+        Exact at the cut point, so the node LPs see the convex cost as it is,
+        without SCIP's general nonlinear separation (much slower here)."""
+
+        def __init__(self, terms, xs):
+            super().__init__()
+            self.raw = terms
+            self.xs = xs
+            self.terms = None
+
+        def _prepare(self):
+            m = self.model
+            tv = {}
+
+            def tvar(k):
+                if k not in tv:
+                    tv[k] = m.getTransformedVar(self.xs[k])
+                return tv[k]
+
+            out = []
+            for t, e, on, w in self.raw:
+                ev = [(tvar(k), c) for k, c in e.terms.items()]
+                onv = [] if on is None else [(tvar(k), c) for k, c in on.terms.items()]
+                out.append(
+                    (m.getTransformedVar(t), ev, e.const, onv, 1.0 if on is None else on.const, w)
+                )
+            self.terms = out
+
+        def sepaexeclp(self):
+            m = self.model
+            if self.terms is None:
+                self._prepare()
+            val = m.getSolVal
+            found = 0
+            for t, ev, e0, onv, on0, w in self.terms:
+                e = e0 + sum(c * val(None, v) for v, c in ev)
+                on = on0 + sum(c * val(None, v) for v, c in onv)
+                if on <= 1e-6:
+                    continue
+                need = w * e * e / on
+                if val(None, t) >= need - 1e-6 * (1.0 + need):
+                    continue
+                a = e / on
+                # t - 2 w a sum(c x) + w a^2 sum(d z) >= 2 w a e0 - w a^2 on0
+                row = m.createEmptyRowSepa(
+                    self,
+                    "tangent",
+                    lhs=2 * w * a * e0 - w * a * a * on0,
+                    rhs=None,
+                    local=False,
+                    removable=True,
+                )
+                m.cacheRowExtensions(row)
+                m.addVarToRow(row, t, 1.0)
+                for v, c in ev:
+                    m.addVarToRow(row, v, -2.0 * w * a * c)
+                for v, c in onv:
+                    m.addVarToRow(row, v, w * a * a * c)
+                m.flushRowExtensions(row)
+                m.addCut(row)
+                found += 1
+            return {"result": scip.SCIP_RESULT.SEPARATED if found else scip.SCIP_RESULT.DIDNOTFIND}
+
+    return TangentSepa
+
+
+def _TangentSepa(terms, xs):
+    return _tangent_separator_class()(terms, xs)
 
 
 class GurobiBackend(Backend):

@@ -25,6 +25,7 @@ from pydrake.geometry import (
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     Rgba,
+    Sphere,
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
@@ -35,6 +36,8 @@ from footfall.plan import Plan, write_atomic
 from footfall.viz.figures import PlanKinematics, check_drawable, terrain_regions
 
 FORCE_SCALE = 0.1  # arrow length per body weight m*g [m]
+REACH_TOLERANCE = 1e-3  # a planned foot farther than this from its leg's tip is out of reach [m]
+_REACH_RGBA = (0.85, 0.12, 0.10, 1.0)
 _GROUND_RGBA = (0.62, 0.58, 0.52, 1.0)
 _FORCE_RGBA = (0.16, 0.62, 0.56, 1.0)
 _COM_RGBA = (0.15, 0.15, 0.15, 1.0)
@@ -90,6 +93,7 @@ def save_animation(
     strides: int = 3,
     show_forces: bool = True,
     fps: float = 30.0,
+    show_reach: bool = True,
 ) -> Path:
     """Write a self-contained HTML animation of ``plan`` to ``path``.
 
@@ -101,12 +105,19 @@ def save_animation(
         show_forces: draw contact forces as arrows at the feet,
             ``FORCE_SCALE`` = 0.1 m per body weight m*g.
         fps: frame rate of the recording [1/s].
+        show_reach: where a planned foot is out of its leg's reach (more than
+            ``REACH_TOLERANCE`` from the tip of the leg in the drawn pose, e.g.
+            a mixed-integer plan whose feet lie inside the leg's arc), mark the
+            planned foot with a red ball joined to the leg's tip, and list those
+            feet and times in a caption on the page.
 
     Returns the path written. The page loops the motion in real time; Meshcat's
     "Animations" panel can pause, scrub and slow it down.
     """
     kin = check_drawable(plan)
     ts, qs, forces, com = replay(plan, strides, fps)
+    reach = reach_errors(plan, kin) if show_reach else None
+    off_reach = reach is not None and bool((reach > REACH_TOLERANCE).any())
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
@@ -151,6 +162,15 @@ def save_animation(
                 meshcat.SetObject(
                     f"/footfall/forces/{f.name}_head", MeshcatCone(0.022, 0.011, 0.011), rgba
                 )
+        if off_reach:
+            targets, flagged = _reach_frames(plan, ts, reach)
+            for f in plan.feet:
+                rgba = Rgba(*_REACH_RGBA)
+                meshcat.SetObject(f"/footfall/reach/{f.name}/planned", Sphere(0.008), rgba)
+                meshcat.SetObject(f"/footfall/reach/{f.name}/bar/shaft", Cylinder(0.003, 1.0), rgba)
+                meshcat.SetTransform(
+                    f"/footfall/reach/{f.name}/bar/shaft", RigidTransform([0.0, 0.0, 0.5])
+                )
 
         meshcat.SetProperty("/Grid", "visible", False)
         meshcat.SetProperty("/Axes", "visible", False)
@@ -182,6 +202,18 @@ def save_animation(
                         scale,
                         float(t),
                     )
+            if off_reach:
+                for f in plan.feet:
+                    _set_reach_mark(
+                        meshcat,
+                        f.name,
+                        plant,
+                        plant_context,
+                        kin,
+                        targets[f.name][i],
+                        bool(flagged[f.name][i]),
+                        float(t),
+                    )
         meshcat.StopRecording()
         recording = meshcat.get_mutable_recording()
         recording.set_autoplay(True)
@@ -191,9 +223,121 @@ def save_animation(
         html = meshcat.StaticHtml()
     finally:
         del meshcat
+    if off_reach:
+        html = _add_caption(html, reach_caption(plan, reach))
     path = Path(path)
     write_atomic(path, html.encode("utf-8"))
     return path
+
+
+def reach_errors(plan: Plan, kin: PlanKinematics | None = None) -> np.ndarray:
+    """[knots, feet] distance [m] in the side view between each planned foot
+    (``plan.feet[i].position``) and the contact point of its leg in the pose
+    ``plan.q``. Zero up to round-off for a plan whose q places the feet (an NLP
+    plan); positive where a plan's feet are out of its legs' reach."""
+    kin = kin if kin is not None else check_drawable(plan)
+    out = np.zeros((plan.knots, len(plan.feet)))
+    for n in range(plan.knots):
+        pose = kin.pose(plan.q[n])
+        for i, f in enumerate(plan.feet):
+            out[n, i] = float(np.linalg.norm(pose.foot_points[f.name] - f.position[n, [0, 2]]))
+    return out
+
+
+def reach_caption(plan: Plan, reach: np.ndarray, tolerance: float = REACH_TOLERANCE) -> str:
+    """One line per foot that is out of its leg's reach: when [s] and how far [mm]."""
+    t = plan.t - plan.t[0]
+    lines = []
+    for i, f in enumerate(plan.feet):
+        bad = reach[:, i] > tolerance
+        if not bad.any():
+            continue
+        spans = []
+        n = 0
+        while n < len(bad):
+            if bad[n]:
+                m = n
+                while m + 1 < len(bad) and bad[m + 1]:
+                    m += 1
+                spans.append(f"{t[n]:.2f} s" if m == n else f"{t[n]:.2f}-{t[m]:.2f} s")
+                n = m + 1
+            else:
+                n += 1
+        lines.append(
+            f"{f.name} foot at t = {', '.join(spans)} "
+            f"(up to {1000 * float(reach[bad, i].max()):.0f} mm off)"
+        )
+    return (
+        "Out of the leg's reach (red: the planned foot, joined to where the leg ends): "
+        + "; ".join(lines)
+    )
+
+
+def _add_caption(html: str, text: str) -> str:
+    """A fixed caption at the top of the page (the text is escaped)."""
+    import html as html_lib
+
+    div = (
+        '<div id="footfall-caption" style="position:fixed;top:8px;left:8px;right:280px;'
+        "z-index:10;padding:6px 10px;background:rgba(255,255,255,0.85);color:#a01010;"
+        'font:14px sans-serif;border-left:4px solid #c01a10">'
+        f"{html_lib.escape(text, quote=False)}</div>"
+    )
+    k = html.rfind("</body>")
+    return html[:k] + div + html[k:] if k >= 0 else html + div
+
+
+def _reach_frames(plan: Plan, ts: np.ndarray, reach: np.ndarray):
+    """Per frame: the planned foot position (world, interpolated between knots,
+    shifted per cycle like the replay) and whether the nearest knot is out of
+    reach. Only the knots are judged: between knots the interpolated pose and
+    the interpolated foot differ slightly even when both knots agree."""
+    T = plan.duration
+    tk = plan.t - plan.t[0]
+    cycle = np.floor(ts / T + 1e-9) if plan.periodic else np.zeros_like(ts)
+    if plan.periodic:
+        cycle = np.minimum(cycle, np.floor(ts[-1] / T + 1e-9))
+    local = np.clip(ts - cycle * T, 0.0, T)
+    nearest = np.clip(np.searchsorted(tk, local), 0, plan.knots - 1)
+    left = np.clip(nearest - 1, 0, plan.knots - 1)
+    nearest = np.where(np.abs(tk[left] - local) < np.abs(tk[nearest] - local), left, nearest)
+    targets, flagged = {}, {}
+    for i, f in enumerate(plan.feet):
+        pos = np.column_stack([np.interp(local, tk, f.position[:, k]) for k in range(3)])
+        pos[:, 0] += cycle * (plan.stride if plan.periodic else 0.0)
+        targets[f.name] = pos
+        flagged[f.name] = reach[nearest, i] > REACH_TOLERANCE
+    return targets, flagged
+
+
+def _set_reach_mark(
+    meshcat,
+    foot: str,
+    plant,
+    plant_context,
+    kin: PlanKinematics,
+    target: np.ndarray,
+    visible: bool,
+    t: float,
+) -> None:
+    """Show (or hide) the planned foot of one leg and a bar from the leg's tip to it."""
+    base = f"/footfall/reach/{foot}"
+    meshcat.SetProperty(f"{base}/planned", "visible", visible, t)
+    meshcat.SetProperty(f"{base}/bar", "visible", visible, t)
+    if not visible:
+        return
+    spec = kin.robot.foot(foot)
+    X_WL = plant.GetFrameByName(spec.frame).CalcPoseInWorld(plant_context)
+    tip = X_WL.multiply(np.asarray(spec.point, dtype=float))
+    goal = np.asarray(target, dtype=float).copy()
+    # in front of the robot (towards the side camera), like the force arrows
+    tip[1] = goal[1] = -(kin.robot.body_box[1] + 0.02)
+    meshcat.SetTransform(f"{base}/planned", RigidTransform(goal), t)
+    d = goal - tip
+    length = float(np.linalg.norm(d))
+    R = RotationMatrix.MakeFromOneVector(d / length, 2) if length > 1e-9 else RotationMatrix()
+    meshcat.SetTransform(f"{base}/bar", RigidTransform(R, tip), t)
+    meshcat.SetProperty(f"{base}/bar", "scale", [1.0, 1.0, max(length, 1e-4)], t)
 
 
 def _offline_meshcat() -> Meshcat:
@@ -242,4 +386,4 @@ def _set_arrow(
     meshcat.SetProperty(f"{base}_head", "visible", visible, t)
 
 
-__all__ = ["FORCE_SCALE", "replay", "save_animation"]
+__all__ = ["FORCE_SCALE", "REACH_TOLERANCE", "reach_caption", "reach_errors", "replay", "save_animation"]

@@ -533,7 +533,10 @@ def build(task: CrossingTask) -> Crossing:
         prog.tighten(zc[i, j, 0], lb=1.0)
         prog.tighten(rx[i, 0], lb=fx, ub=fx)
         prog.tighten(rz[i, 0], lb=fz, ub=fz)
+        # the task ends at rest, standing: every foot down on the last two
+        # knots (the NLP's backward Euler needs the same contacts there)
         prog.add(contact_on[i, N - 1], 1.0, 1.0, "boundary")
+        prog.add(contact_on[i, N - 2], 1.0, 1.0, "boundary")
     for var, val in (
         (cx[0], x0),
         (cz[0], z_stand),
@@ -707,15 +710,30 @@ def build(task: CrossingTask) -> Crossing:
             else:
                 for p in parts:
                     prog.add_square(p, W.effort, "cost.effort")
+    # (the ranges below follow from the swing-speed and reach rows; they only
+    # place the solver's tangent cuts)
+    step_x = (0.0 if task.forward_only else -1.0, 1.0)
+    uz_lo, uz_hi = reach.support((0.0, 1.0))
     for n in range(N - 1):
         prog.add_square((vx[n + 1] - vx[n]) / (g * h), W.acceleration, "cost.acceleration")
         prog.add_square((vz[n + 1] - vz[n]) / (g * h), W.acceleration, "cost.acceleration")
         for i in range(nf):
-            prog.add_square((rx[i, n + 1] - rx[i, n]) / (V * h), W.swing, "cost.swing")
-            prog.add_square((rz[i, n + 1] - rz[i, n]) / (V * h), W.swing, "cost.swing")
+            prog.add_square(
+                (rx[i, n + 1] - rx[i, n]) / (V * h), W.swing, "cost.swing", values=step_x
+            )
+            prog.add_square(
+                (rz[i, n + 1] - rz[i, n]) / (V * h), W.swing, "cost.swing", values=(-1.0, 1.0)
+            )
     for n in range(N):
         for i, f in enumerate(feet):
-            prog.add_square((u[i, 1, n] + L[f]) / L[f], W.leg, "cost.leg")
+            # u_z within the reach polygon, give or take the pitch linearisation
+            slack = abs(hip[f][1][1]) * task.max_pitch
+            prog.add_square(
+                (u[i, 1, n] + L[f]) / L[f],
+                W.leg,
+                "cost.leg",
+                values=((uz_lo - slack + L[f]) / L[f], (uz_hi + slack + L[f]) / L[f]),
+            )
         if task.max_pitch > 0:
             prog.add_square(th[n] / task.max_pitch, W.pitch, "cost.pitch")
         prog.add_square(H[n] / Hmax, W.angular_momentum, "cost.angular_momentum")

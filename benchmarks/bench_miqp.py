@@ -67,9 +67,7 @@ def run_one(
     size = cr.size()
     row = dict(terrain=terrain, N=knots, M=partitions, h=cr.h, gap_limit=gap, **size)
     try:
-        plan = miqp.solve_crossing(
-            cr, time_limit=time_limit, gap=gap, **formulation["solver"]
-        )
+        plan = miqp.solve_crossing(cr, time_limit=time_limit, gap=gap, **formulation["solver"])
     except FootfallError as e:
         row.update(
             status=type(e).__name__,
@@ -107,7 +105,8 @@ def compare(new: dict, base: dict | None) -> str:
     if base is None:
         return ""
     if new["reached"] and base["reached"]:
-        return f"{base['solve_time'] / max(new['solve_time'], 1e-3):.1f}x faster"
+        ratio = base["solve_time"] / max(new["solve_time"], 1e-3)
+        return f"{ratio:.1f}x faster" if ratio >= 1 else f"{1 / ratio:.1f}x slower"
     if new["reached"]:
         return f">{base['solve_time'] / max(new['solve_time'], 1e-3):.1f}x faster (base stopped)"
     if base["reached"]:
@@ -165,11 +164,21 @@ def main(argv=None) -> int:
         default=True,
         help="also solve every case with the previous formulation (default: on)",
     )
+    p.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="what the time limit and the times measure: wall-clock, or SCIP's CPU time, "
+        "which another job on the machine does not inflate (default: wall)",
+    )
     args = p.parse_args(argv)
+    if args.clock == "cpu":
+        for form in (CURRENT, BASELINE):
+            form["solver"] = {**form["solver"], "params": {"timing/clocktype": 1}}
 
     print(
-        f"# footfall MIQP benchmark: SCIP, time limit {args.time_limit:.0f} s per solve, "
-        f"gap tolerance {100 * args.gap:.1f}%"
+        f"# footfall MIQP benchmark: SCIP, time limit {args.time_limit:.0f} s ({args.clock} "
+        f"clock) per solve, gap tolerance {100 * args.gap:.1f}%"
     )
     print(
         "# bins = binaries left after the bounds fix unreachable regions; root% = (incumbent "

@@ -456,10 +456,9 @@ def test_swing_count_cut_holds_on_a_solved_crossing(gap_plan):
     [
         {"settings": {"strengthen": False}, "solver": {"cost_form": "soc"}},
         {"settings": {}, "solver": {"cost_form": "soc"}},
-        {"settings": {}, "solver": {"cost_form": "tangents"}},
         {"settings": {}, "solver": {}},
     ],
-    ids=["baseline", "strengthened-soc", "strengthened-tangents", "default"],
+    ids=["baseline", "strengthened-soc", "default"],
 )
 def test_formulation_variants_reach_the_same_optimum(variant):
     """The strengthening cuts are valid and the cost forms equivalent: every

@@ -36,7 +36,9 @@ Constraint families (the ``family`` tags of the rows; see :func:`build`)
     walk          at least one foot in contact at every knot (unless flight).
     timing        optional minimum swing and stance durations in knots.
     swing.count   each swing knot moves a foot at most 2 V h, so a foot that
-                  must travel D needs ceil(D / (2 V h)) of them (a valid cut).
+                  must travel D needs ceil(D / (2 V h)) of them; with
+                  `strengthen`, the count of :func:`min_swing_knots`, which
+                  also knows that a foot cannot land in a gap (valid cuts).
     order.*       (forward crossings) feet and COM never move back, a foot
                   never returns to a contact region behind the one it stood
                   on, and it needs ceil(dist / (V h)) intervals between two
@@ -46,11 +48,29 @@ Constraint families (the ``family`` tags of the rows; see :func:`build`)
 Tightness (what decides the solve time): every variable has bounds from the
 speed limits and the reach (binaries of regions out of reach at a knot are
 fixed to 0), the region and McCormick disaggregations are convex hulls, the
-effort is a perspective term, and the valid cuts above. What remains loose is
-inherent to time-indexed contact: the LP relaxation spreads a fraction of
-swing over every knot and lets a stance foot creep, which the per-foot effort
-(convex in the load share) and the posture terms reward. Small weights on the
-posture and smoothness terms keep that part of the gap small.
+effort is a perspective term, and the valid cuts above. The solver backend
+gives the node LPs dense tangent cuts of every square and perspective term
+(:mod:`footfall.miqp.solvers`): that, more than any cut here, is what made
+N = 14-16 solvable. What remains loose is inherent to time-indexed contact:
+the LP relaxation is a blend of schedules, a fraction of swing at every knot
+with the stance feet creeping along. Each knot's part of it is exact (the
+perspective is the convex hull of one knot's disjunction), but a single
+schedule has to lower the COM in single support to share the load, and pays
+for that in effort, acceleration and leg posture, while the blend keeps the
+COM level for free. Measured at N = 20 on the gap: root bound 5.63-5.69
+against an optimum of about 6.03; effort 5.81 in the best plan against 5.67
+in the relaxation, the posture and smoothness terms 0.23 against 0.01.
+
+Measured and not kept (N = 14-20, gap terrain; numbers in the benchmark's
+docstring): the convex hull of each interval's disjunction over the number of
+feet down (effort and acceleration split by support count: +0.4% root bound,
+a twice larger LP), explicit contact binaries branched first, integer
+cumulative swing counts branched first, contacts that switch only every
+second knot and minimum swing/stance of 2 knots (a higher optimum and no
+tighter bound), SCIP settings (nonlinear separation at every node,
+separation rounds, node selection, presolve off), and a separator adding
+exact tangents at every node (tighter, but slower nodes than static cuts).
+SCIP 10's diving heuristics crash on this model and are switched off.
 
 Cost (all terms dimensionless, weights in :class:`CostWeights`)
     effort        sum |lambda / mg|^2, as a perspective term |lambda|^2 / contact
@@ -91,9 +111,11 @@ class CostWeights:
     percent, while the small posture and smoothness terms are nearly free in
     the relaxation (a creeping stance foot keeps the legs vertical), so every
     unit of their weight is almost all optimality gap. Measured on the gap
-    terrain at N = 20 after 60 s: these defaults 9.7% gap, reach error 17 mm;
-    leg 0.05, acceleration 0.02, pitch and angular momentum 0.01: 6.1%, 36 mm;
-    effort only: 4.7%, 39 mm.
+    terrain at N = 20 after 60 s, with the previous solver form (one cone for
+    the squares): these defaults 9.7% gap, reach error 17 mm; leg 0.05,
+    acceleration 0.02, pitch and angular momentum 0.01: 6.1%, 36 mm; effort
+    only: 4.7%, 39 mm. (Effort only, now: 1.7% after 90 s; its root gap is
+    1.7%, against about 6% with the defaults.)
     """
 
     effort: float = 1.0  # sum over feet and intervals of |lambda / mg|^2
@@ -138,9 +160,10 @@ class CrossingTask:
             (both: 1 = no constraint; 2-3 gives swings the exact multibody
             model can follow when h is small).
         perspective_effort: write the effort cost as a perspective term.
-        strengthen: add the valid inequalities and tighter bounds that make
-            N = 20 solvable (see the module docstring); False builds the
-            previous, weaker formulation, kept for the benchmark's baseline.
+        strengthen: the gap-aware swing count (:func:`min_swing_knots`) and
+            the compact M = 1 McCormick envelope (same set at integer points,
+            half the rows); False builds the previous formulation, kept for
+            the benchmark's baseline.
         tangents: tangent lines of the reach polygon.
         weights: cost weights.
         robot: robot registry name.
@@ -647,8 +670,17 @@ def build(task: CrossingTask) -> Crossing:
         k = int(math.ceil(travel / (2 * V * h) - 1e-6)) if travel > 0 else 0
         if task.forward_only and task.strengthen:
             # the same count, knowing that a foot cannot land in a gap
-            k = max(k, min_swing_knots(start_feet[f][0], (x1 + s_x[f][0], x1 + s_x[f][1]),
-                                       contact, V * h, task.min_swing_knots, N - 2))
+            k = max(
+                k,
+                min_swing_knots(
+                    start_feet[f][0],
+                    (x1 + s_x[f][0], x1 + s_x[f][1]),
+                    contact,
+                    V * h,
+                    task.min_swing_knots,
+                    N - 2,
+                ),
+            )
         min_swings[f] = k
         if k > 0:
             prog.add(lsum(1.0 - contact_on[i, n] for n in range(N)), k, np.inf, "swing.count")

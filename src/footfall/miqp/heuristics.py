@@ -68,14 +68,14 @@ def greedy_schedule(cr: Crossing, safety: float = 0.005):
             p, j = current[f]
             other_busy = any(swing_until[g] >= n for g in feet if g != f)
             lift = (
-                n < N - 1
+                n < N - 2  # the task ends with every foot down on the last two knots
                 and not other_busy
                 and n - landed_at[f] >= min_stance
                 and last_reach(f, p, n - 1) <= n + 1
             )
             landed = False
             if lift:
-                for k in range(min_swing, N - n):  # k knots in the air, land at n + k
+                for k in range(min_swing, N - 1 - n):  # k knots in the air, land at n + k
                     land = landing(f, p, n + k, k)
                     if land is not None and land[0] > p + 1e-9:
                         for m in range(n, n + k):
@@ -92,7 +92,7 @@ def greedy_schedule(cr: Crossing, safety: float = 0.005):
                     return None  # stuck: the foothold left the leg's reach
                 region[f][n], pos[f][n] = j, p
     for f in feet:
-        if region[f][N - 1] < 0:
+        if region[f][N - 1] < 0 or region[f][N - 2] < 0:
             return None
     if any(all(region[f][n] < 0 for f in feet) for n in range(N)):
         return None

@@ -125,6 +125,10 @@ class Program:
     rows: list[Row] = field(default_factory=list)
     linear_cost: Lin = field(default_factory=Lin)
     squares: list[tuple[Lin, float, str]] = field(default_factory=list)
+    # where each square's values lie, when the formulation knows better than
+    # the variable bounds (index into `squares` -> (lo, hi)); only a hint for
+    # placing tangent cuts, which are valid anywhere
+    square_ranges: dict[int, tuple[float, float]] = field(default_factory=dict)
     perspectives: list[Perspective] = field(default_factory=list)
 
     # ------------------------------------------------------------ variables
@@ -226,15 +230,29 @@ class Program:
     def add_linear_cost(self, expr) -> None:
         self.linear_cost = self.linear_cost + expr
 
-    def add_square(self, expr, weight: float, family: str) -> None:
-        """weight * expr^2 (elementwise sum for arrays)."""
+    def add_square(self, expr, weight: float, family: str, values=None) -> None:
+        """weight * expr^2 (elementwise sum for arrays). `values` = (lo, hi):
+        where expr lies at feasible points, if tighter than its variables'
+        bounds say (it guides the solver's outer approximation)."""
         if weight == 0:
             return
         if isinstance(expr, np.ndarray):
             for e in expr.ravel():
-                self.add_square(e, weight, family)
+                self.add_square(e, weight, family, values)
             return
+        if values is not None:
+            lo, hi = self.expr_bounds(Lin.of(expr))
+            self.square_ranges[len(self.squares)] = (
+                max(lo, float(values[0])),
+                min(hi, float(values[1])),
+            )
         self.squares.append((Lin.of(expr), float(weight), family))
+
+    def square_range(self, k: int) -> tuple[float, float]:
+        """(lo, hi) of square k's expression at feasible points."""
+        if k in self.square_ranges:
+            return self.square_ranges[k]
+        return self.expr_bounds(self.squares[k][0])
 
     def add_perspective(self, exprs: list, on, weight: float, family: str) -> Lin:
         """weight * |exprs|^2 / on, with affine `on` in [0, 1]: the convex hull

@@ -1,14 +1,21 @@
 """Mixed-integer solver backends for a :class:`~footfall.miqp.program.Program`.
 
 * ``scip`` (default): SCIP through ``pyscipopt`` (``pip install pyscipopt``).
-  SCIP wants a linear objective, so the squares go into one convex constraint
-  ``sum y_k^2 <= t`` over factored residuals ``y = F x + g`` (cost_form="soc";
-  "expanded" and "separable" are there to compare). Each perspective term
-  ``|e|^2 / s`` becomes ``t_k >= e_k^2`` plus linear perspective cuts
+  SCIP wants a linear objective, so every square of the cost gets its own
+  epigraph ``t_k >= w e_k^2`` plus static tangent cuts ``t_k >= w (2 a e_k -
+  a^2)`` (cost_form="separable"; "soc", one cone ``sum y_k^2 <= t`` over
+  factored residuals, and "expanded" are there to compare). Each perspective
+  term ``|e|^2 / s`` becomes ``t_k >= e_k^2`` plus linear perspective cuts
   ``t_k >= 2 a e_k - a^2 s`` (perspective_form="cuts"; "rotated" passes the
-  rotated cone ``|e|^2 <= t s`` instead). Cone cuts are separated only at
-  integral LP solutions (an LP/NLP branch-and-bound); the model runs in a
-  child process so a solver crash cannot kill the caller.
+  rotated cone ``|e|^2 <= t s`` instead). SCIP separates the cones themselves
+  only at integral LP solutions (an LP/NLP branch-and-bound: separating them at
+  every node made each node several times slower), so what the node LPs know
+  of the cost is the tangent cuts. That is why they are many and dense where
+  the values are (33 per perspective term, up to 17 per square, fewer for the
+  small terms): with one cone and 9 perspective cuts (the previous form) the
+  node bounds missed most of the posture terms and a few percent of the
+  effort, and the tree could not close the gap beyond N = 12. The model runs
+  in a child process so a solver crash cannot kill the caller.
 * ``gurobi`` (optional): when ``gurobipy`` imports and its license can hold the
   model (the pip license is limited to toy sizes).
 
@@ -61,6 +68,17 @@ def tangent_points(lo: float, hi: float, count: int) -> np.ndarray:
     return np.concatenate([lo * s[::-1], [0.0], hi * s])
 
 
+def tangent_count(lo: float, hi: float, weight: float, most: int, tolerance: float) -> int:
+    """How many tangents of w e^2 over e in [lo, hi] keep the linear outer
+    approximation within about `tolerance` of the square (a tangent grid of
+    spacing d under-estimates by w d^2 / 4 at worst), between 3 and `most`.
+    Small terms (e.g. the swing-speed cost) need few rows; 0 if unbounded."""
+    if most <= 0 or not (math.isfinite(lo) and math.isfinite(hi)) or not hi > lo:
+        return 0
+    need = (hi - lo) * math.sqrt(max(weight, 0.0) / (4.0 * tolerance))
+    return int(min(most, max(3, math.ceil(need) + 1)))
+
+
 class Backend:
     name = "?"
     install_hint = ""
@@ -83,10 +101,11 @@ class ScipBackend(Backend):
 
     def solve(self, prog: Program, isolate: bool = True, **options) -> Solution:
         """Solve with SCIP. Options: time_limit [s], gap, verbose, cost_form
-        ("soc" | "separable" | "expanded"), perspective_form ("cuts" |
-        "rotated" | "separable"), perspective_cuts, square_tangents,
-        warm_start (x with NaN for unknowns), params (raw SCIP parameters),
-        statistics_file.
+        ("separable" | "soc" | "expanded"), perspective_form ("cuts" |
+        "rotated" | "separable"), perspective_cuts (per perspective term),
+        square_tangents (most per square), tangent_tolerance (the outer
+        approximation error a square's tangents aim for), warm_start (x with
+        NaN for unknowns), params (raw SCIP parameters), statistics_file.
 
         With `isolate` (default) SCIP runs in a child process, so that a crash
         inside the solver library cannot take the caller down with it."""
@@ -153,6 +172,24 @@ def _worker_main(argv: list[str]) -> int:
     return 0
 
 
+_DIVING_HEURISTICS = (
+    "actconsdiving",
+    "adaptivediving",
+    "coefdiving",
+    "conflictdiving",
+    "distributiondiving",
+    "farkasdiving",
+    "fracdiving",
+    "guideddiving",
+    "linesearchdiving",
+    "nlpdiving",
+    "objpscostdiving",
+    "pscostdiving",
+    "rootsoldiving",
+    "veclendiving",
+)
+
+
 def _scip_solve(
     prog: Program,
     time_limit: float = 60.0,
@@ -162,6 +199,7 @@ def _scip_solve(
     perspective_form: str = "cuts",
     perspective_cuts: int = 33,
     square_tangents: int = 17,
+    tangent_tolerance: float = 1e-4,
     warm_start: np.ndarray | None = None,
     params: dict[str, Any] | None = None,
     statistics_file: str | None = None,
@@ -206,19 +244,19 @@ def _scip_solve(
         elif lo is not None:
             model.addCons(e >= lo)
     objective = lin_of(prog.linear_cost)
-    # (t, e, on, w): t >= w e^2 / on, for the tangent separator (on None = 1)
-    tangent_terms: list[tuple[Any, Any, Any, float]] = []
-    if prog.squares and cost_form == "tangents":
-        # one epigraph per square, t_k >= w e_k^2, cut at every node by tangents
+    if prog.squares and cost_form == "separable":
+        # one epigraph per square, t_k >= w e_k^2, plus static tangent cuts:
+        # the node LPs see the cost (a single cone would be cut only at
+        # integral LP solutions, leaving the node bounds blind to these terms)
         for k, (e, w, _) in enumerate(prog.squares):
             tk = model.addVar(f"ts{k}", lb=0.0)
             ek = lin_of(e)
             model.addCons(w * ek * ek <= tk)
-            lo, hi = prog.expr_bounds(e)
-            if square_tangents and math.isfinite(lo) and math.isfinite(hi) and hi > lo:
-                for a in tangent_points(lo, hi, square_tangents):
+            lo, hi = prog.square_range(k)
+            count = tangent_count(lo, hi, w, square_tangents, tangent_tolerance)
+            if count:
+                for a in tangent_points(lo, hi, count):
                     model.addCons(w * (2 * a * ek - a * a) <= tk)
-            tangent_terms.append((tk, e, None, w))
             objective = objective + tk
     elif prog.squares:
         t_sq = model.addVar("t_squares", lb=0.0)
@@ -229,25 +267,12 @@ def _scip_solve(
                 model.addCons(y == math.sqrt(w) * lin_of(e))
                 ys.append(y)
             model.addCons(scip.quicksum(y * y for y in ys) <= t_sq)
-        elif cost_form == "separable":
-            # one epigraph per square: y_k^2 <= t_k, sum t_k <= t
-            ts = []
-            for k, (e, w, _) in enumerate(prog.squares):
-                tk = model.addVar(f"ts{k}", lb=0.0)
-                ek = lin_of(e)
-                model.addCons(w * ek * ek <= tk)
-                lo, hi = prog.expr_bounds(e)
-                if square_tangents and math.isfinite(lo) and math.isfinite(hi) and hi > lo:
-                    for a in tangent_points(lo, hi, square_tangents):
-                        model.addCons(w * (2 * a * ek - a * a) <= tk)
-                ts.append(tk)
-            model.addCons(scip.quicksum(ts) <= t_sq)
         elif cost_form == "expanded":
             quad = scip.quicksum(w * lin_of(e) * lin_of(e) for e, w, _ in prog.squares)
             model.addCons(quad <= t_sq)
         else:
             raise ParameterError(
-                f"cost_form must be 'tangents', 'soc', 'separable' or 'expanded', got {cost_form!r}"
+                f"cost_form must be 'separable', 'soc' or 'expanded', got {cost_form!r}"
             )
         objective = objective + t_sq
     for p in prog.perspectives:
@@ -269,7 +294,6 @@ def _scip_solve(
                     for a in tangent_points(lo, hi, perspective_cuts):
                         model.addCons(2 * a * ek - a * a * on <= tk)
                 parts.append(tk)
-                tangent_terms.append((tk, e, p.on, 1.0))
             model.addCons(scip.quicksum(parts) <= t)
         elif perspective_form == "rotated":
             model.addCons(num <= t * on)
@@ -292,21 +316,17 @@ def _scip_solve(
     # the MPEC heuristic targets nonconvex complementarity problems; here it
     # only costs time
     model.setParam("heuristics/mpec/freq", -1)
+    # SCIP 10's diving heuristics crashed the process ("free(): invalid
+    # pointer", reproducibly, gap terrain N = 20) on this model; LNS heuristics
+    # (RINS, ALNS) and completesol find the incumbents instead
+    for heuristic in _DIVING_HEURISTICS:
+        model.setParam(f"heuristics/{heuristic}/freq", -1)
     # separate the cost's cones only at LP solutions that are integral (an
     # LP/NLP branch-and-bound): cutting them at every node made each node's
     # LP several times more expensive and did not pay back in bound
     model.setParam("constraints/nonlinear/sepafreq", -1)
     for key, value in (params or {}).items():
         model.setParam(key, value)
-    if tangent_terms and cost_form == "tangents":
-        model.includeSepa(
-            _TangentSepa(tangent_terms, xs),
-            "footfall_tangents",
-            "tangent and perspective cuts of the cost's squares",
-            priority=100000,
-            freq=1,
-            maxbounddist=1.0,
-        )
     if warm_start is not None:
         # a partial solution (NaN = unknown, e.g. only the binaries): SCIP's
         # completesol heuristic fixes the known values and solves for the rest
@@ -349,82 +369,6 @@ def _scip_solve(
         "scip_constraints": int(model.getNConss()),
     }
     return Solution(x, report)
-
-
-def _tangent_separator_class():
-    import pyscipopt as scip
-
-    class TangentSepa(scip.Sepa):
-        """Cuts t >= w (2 a e - a^2 on), a = e* / on*, at the LP point (e*, on*)
-        where t >= w e^2 / on is violated: the tangent of the square (on = 1) or
-        of its perspective. Globally valid, so they go to the cut pool too.
-        Exact at the cut point, so the node LPs see the convex cost as it is,
-        without SCIP's general nonlinear separation (much slower here)."""
-
-        def __init__(self, terms, xs):
-            super().__init__()
-            self.raw = terms
-            self.xs = xs
-            self.terms = None
-
-        def _prepare(self):
-            m = self.model
-            tv = {}
-
-            def tvar(k):
-                if k not in tv:
-                    tv[k] = m.getTransformedVar(self.xs[k])
-                return tv[k]
-
-            out = []
-            for t, e, on, w in self.raw:
-                ev = [(tvar(k), c) for k, c in e.terms.items()]
-                onv = [] if on is None else [(tvar(k), c) for k, c in on.terms.items()]
-                out.append(
-                    (m.getTransformedVar(t), ev, e.const, onv, 1.0 if on is None else on.const, w)
-                )
-            self.terms = out
-
-        def sepaexeclp(self):
-            m = self.model
-            if self.terms is None:
-                self._prepare()
-            val = m.getSolVal
-            found = 0
-            for t, ev, e0, onv, on0, w in self.terms:
-                e = e0 + sum(c * val(None, v) for v, c in ev)
-                on = on0 + sum(c * val(None, v) for v, c in onv)
-                if on <= 1e-6:
-                    continue
-                need = w * e * e / on
-                if val(None, t) >= need - 1e-6 * (1.0 + need):
-                    continue
-                a = e / on
-                # t - 2 w a sum(c x) + w a^2 sum(d z) >= 2 w a e0 - w a^2 on0
-                row = m.createEmptyRowSepa(
-                    self,
-                    "tangent",
-                    lhs=2 * w * a * e0 - w * a * a * on0,
-                    rhs=None,
-                    local=False,
-                    removable=True,
-                )
-                m.cacheRowExtensions(row)
-                m.addVarToRow(row, t, 1.0)
-                for v, c in ev:
-                    m.addVarToRow(row, v, -2.0 * w * a * c)
-                for v, c in onv:
-                    m.addVarToRow(row, v, w * a * a * c)
-                m.flushRowExtensions(row)
-                m.addCut(row)
-                found += 1
-            return {"result": scip.SCIP_RESULT.SEPARATED if found else scip.SCIP_RESULT.DIDNOTFIND}
-
-    return TangentSepa
-
-
-def _TangentSepa(terms, xs):
-    return _tangent_separator_class()(terms, xs)
 
 
 class GurobiBackend(Backend):

@@ -386,4 +386,11 @@ def _set_arrow(
     meshcat.SetProperty(f"{base}_head", "visible", visible, t)
 
 
-__all__ = ["FORCE_SCALE", "REACH_TOLERANCE", "reach_caption", "reach_errors", "replay", "save_animation"]
+__all__ = [
+    "FORCE_SCALE",
+    "REACH_TOLERANCE",
+    "reach_caption",
+    "reach_errors",
+    "replay",
+    "save_animation",
+]

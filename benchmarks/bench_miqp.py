@@ -126,6 +126,8 @@ def print_row(r: dict, form: str, versus: str = "") -> None:
 
 
 def run_case(args, terrain: str, knots: int, partitions: int, **settings) -> None:
+    if args.handover:
+        settings = {"handover_knots": args.handover, **settings}
     new = run_one(terrain, knots, partitions, args.time_limit, args.gap, CURRENT, **settings)
     base = None
     if args.baseline:
@@ -165,6 +167,14 @@ def main(argv=None) -> int:
         help="also solve every case with the previous formulation (default: on)",
     )
     p.add_argument(
+        "--handover",
+        type=int,
+        default=0,
+        metavar="K",
+        help="solve with hand-overs of K double-support intervals before every lift-off "
+        "(CrossingTask.handover_knots; default 0: none)",
+    )
+    p.add_argument(
         "--clock",
         choices=("wall", "cpu"),
         default="wall",
@@ -179,6 +189,7 @@ def main(argv=None) -> int:
     print(
         f"# footfall MIQP benchmark: SCIP, time limit {args.time_limit:.0f} s ({args.clock} "
         f"clock) per solve, gap tolerance {100 * args.gap:.1f}%"
+        + (f", hand-overs of {args.handover} interval(s)" if args.handover else "")
     )
     print(
         "# bins = binaries left after the bounds fix unreachable regions; root% = (incumbent "

@@ -101,6 +101,14 @@ def check_plan_constraints(plan: Plan) -> None:
     # walking: a foot on the ground at every knot
     if not s["flight"]:
         assert stance.any(axis=0).all()
+    # hand-overs: a foot lifts off only after K intervals with both feet down
+    K = s.get("handover_knots", 0)
+    for i in range(len(plan.feet)):
+        for n in range(1, N):
+            if K and stance[i, n - 1] and not stance[i, n]:
+                assert n - 1 - K >= 0, f"foot {i} lifts off at knot {n}, before a hand-over"
+                others = np.delete(stance, i, axis=0)[:, n - 1 - K : n]
+                assert others.all(), f"foot {i} lifts off at knot {n} without a hand-over"
     # reach: foot - hip (linearised in pitch) inside the arc's hull
     poly = arc_hull(model.leg_length[model.feet[0]], s["max_leg_angle"], s["tangents"])
     for i, foot in enumerate(model.feet):
@@ -427,6 +435,18 @@ def test_minimum_swing_and_stance_durations():
         assert any(not st for st, _, _ in runs)
 
 
+def test_hand_overs_let_a_foot_unload_before_it_lifts():
+    plan = miqp.cross("gap", knots=16, handover_knots=1, time_limit=120, gap=0.05)
+    check_plan_constraints(plan)  # includes: every lift-off follows double support
+    stance = np.array([f.in_stance for f in plan.feet])
+    lifts = [
+        (i, n) for i in range(2) for n in range(1, plan.knots) if stance[i, n - 1] > stance[i, n]
+    ]
+    assert len(lifts) >= 2  # both feet step (the gap is crossed)
+    with pytest.raises(ParameterError, match="handover_knots"):
+        miqp.build_crossing("gap", knots=16, handover_knots=-1)
+
+
 def test_fewest_swing_knots_know_that_a_foot_cannot_land_in_a_gap():
     from footfall.miqp.formulation import min_swing_knots
 
@@ -516,3 +536,24 @@ def test_animation_marks_feet_out_of_their_legs_reach(gap_plan, tmp_path):
     ]
     t3 = moved.t[3] - moved.t[0]
     assert spans and any(a - 0.005 <= t3 <= b + 0.005 for a, b in spans)
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi", "weight"),
+    [(0.0, 1.0, 0.001), (-1.0, 1.0, 0.02), (-0.3, 0.68, 0.1), (0.0, 2.0, 1.0)],
+)
+def test_tangent_cuts_under_estimate_the_square_within_their_tolerance(lo, hi, weight):
+    from footfall.miqp.solvers import tangent_count, tangent_points
+
+    tol = 3e-4
+    count = tangent_count(lo, hi, weight, 1000, tol)
+    assert count >= 3
+    a = tangent_points(lo, hi, count)
+    e = np.linspace(lo, hi, 2001)
+    cut = np.max(weight * (2 * a[None, :] * e[:, None] - a[None, :] ** 2), axis=1)
+    err = weight * e**2 - cut
+    assert np.all(err >= -1e-12)  # valid: every tangent is below the square
+    near = np.abs(e) <= 0.25 * max(abs(lo), abs(hi))
+    assert err[near].max() <= 1.5 * tol and err.max() <= 6 * tol
+    # a tiny term gets the fewest cuts, a large one the most allowed
+    assert tangent_count(lo, hi, 1e-9, 9, tol) == 3 and tangent_count(lo, hi, 1e3, 9, tol) == 9

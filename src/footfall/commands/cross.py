@@ -126,6 +126,14 @@ def register(subparsers) -> None:
         help="a foot that lands stays down at least K knots (default: 1)",
     )
     p.add_argument(
+        "--handover",
+        type=int,
+        default=0,
+        metavar="K",
+        help="a foot lifts off only after K intervals with both feet down, so that it can "
+        "unload first, as rigid contact needs (default: 0, no constraint)",
+    )
+    p.add_argument(
         "--solver", default="scip", choices=("scip", "gurobi"), help="MIQP solver (default: scip)"
     )
     p.add_argument(
@@ -247,6 +255,7 @@ def run(args) -> int:
         max_switches=args.max_switches,
         min_swing_knots=args.min_swing,
         min_stance_knots=args.min_stance,
+        handover_knots=args.handover,
     )
     size = crossing.size()
     task = crossing.task
@@ -361,6 +370,7 @@ def run_pipeline(args) -> int:
         "flight": args.flight,
         "max_switches": args.max_switches,
         "min_stance_knots": args.min_stance,
+        "handover_knots": args.handover,
     }
 
     def progress(line: str) -> None:

@@ -35,6 +35,8 @@ Constraint families (the ``family`` tags of the rows; see :func:`build`)
                   no slip while in contact, swing speed <= V otherwise; |dz| <= V h.
     walk          at least one foot in contact at every knot (unless flight).
     timing        optional minimum swing and stance durations in knots.
+    handover      optional: a foot lifts off only after some intervals of
+                  double support (rigid contact must unload it first).
     swing.count   each swing knot moves a foot at most 2 V h, so a foot that
                   must travel D needs ceil(D / (2 V h)) of them; with
                   `strengthen`, the count of :func:`min_swing_knots`, which
@@ -159,6 +161,12 @@ class CrossingTask:
         min_stance_knots: a foot that lands stays down this many knots
             (both: 1 = no constraint; 2-3 gives swings the exact multibody
             model can follow when h is small).
+        handover_knots: a foot lifts off only after both feet have stood
+            together for this many intervals (0 = no constraint). Rigid
+            contact needs 1 or more: a foot must unload before it leaves
+            the ground, over an interval with both feet down, or the
+            refining NLP with ``force_gating="both"`` has nothing to push
+            with (see :mod:`footfall.gaits`, the amble).
         perspective_effort: write the effort cost as a perspective term.
         strengthen: the gap-aware swing count (:func:`min_swing_knots`) and
             the compact M = 1 McCormick envelope (same set at integer points,
@@ -192,6 +200,7 @@ class CrossingTask:
     max_switches: int | None = None
     min_swing_knots: int = 1
     min_stance_knots: int = 1
+    handover_knots: int = 0
     perspective_effort: bool = True
     strengthen: bool = True
     tangents: int = 7
@@ -289,6 +298,10 @@ def validate(task: CrossingTask) -> None:
         value = getattr(task, name)
         if not isinstance(value, int) or not 1 <= value <= task.knots - 2:
             raise ParameterError(f"{name} must be an integer in [1, knots - 2], got {value!r}")
+    if not isinstance(task.handover_knots, int) or not 0 <= task.handover_knots <= task.knots - 3:
+        raise ParameterError(
+            f"handover_knots must be an integer in [0, knots - 3], got {task.handover_knots!r}"
+        )
     if task.max_switches is not None and task.max_switches < 1:
         raise ParameterError(f"max_switches must be >= 1 or None, got {task.max_switches}")
     model = CentroidalModel.from_robot(task.robot)
@@ -661,6 +674,20 @@ def build(task: CrossingTask) -> Crossing:
             for k in range(1, task.min_stance_knots):
                 if n + k <= N - 1:  # landed at n -> still down at n + k
                     prog.add(c[n] - c[n - 1] - c[n + k], -np.inf, 0.0, "timing")
+    # hand-overs: lifted at n -> every other foot down at n - 1 - k, k <= K
+    # (then the K intervals before the lift-off have both feet down at both
+    # ends); none in the first K knots, which have no such intervals before
+    K = task.handover_knots
+    for i in range(nf):
+        for n in range(1, N if K else 0):
+            lift = contact_on[i, n - 1] - contact_on[i, n]
+            if n - 1 - K < 0:
+                prog.add(lift, -np.inf, 0.0, "handover")
+                continue
+            for j in range(nf):
+                for k in range(K + 1):
+                    if j != i:
+                        prog.add(lift - contact_on[j, n - 1 - k], -np.inf, 0.0, "handover")
     # each knot in swing lets the foot move at most 2 V h (the intervals on
     # either side), so a foot that must travel D needs ceil(D / (2 V h)) swing
     # knots: a valid cut the LP relaxation only knows as D / (2 V h)

@@ -10,12 +10,14 @@
   rotated cone ``|e|^2 <= t s`` instead). SCIP separates the cones themselves
   only at integral LP solutions (an LP/NLP branch-and-bound: separating them at
   every node made each node several times slower), so what the node LPs know
-  of the cost is the tangent cuts. That is why they are many and dense where
-  the values are (33 per perspective term, up to 17 per square, fewer for the
-  small terms): with one cone and 9 perspective cuts (the previous form) the
-  node bounds missed most of the posture terms and a few percent of the
-  effort, and the tree could not close the gap beyond N = 12. The model runs
-  in a child process so a solver crash cannot kill the caller.
+  of the cost is the tangent cuts. That is why there are many: 33 per
+  perspective term (the effort), up to 9 per square, as few as keep each
+  square's outer approximation within ``tangent_tolerance``. With one cone
+  and 9 perspective cuts (the previous form) the node bounds missed most of
+  the posture terms and a few percent of the effort, and the tree could not
+  close the gap beyond N = 12; with 17 tangents per square the LPs got so
+  large that fewer nodes did worse. The model runs in a child process so a
+  solver crash cannot kill the caller.
 * ``gurobi`` (optional): when ``gurobipy`` imports and its license can hold the
   model (the pip license is limited to toy sizes).
 
@@ -69,10 +71,12 @@ def tangent_points(lo: float, hi: float, count: int) -> np.ndarray:
 
 
 def tangent_count(lo: float, hi: float, weight: float, most: int, tolerance: float) -> int:
-    """How many tangents of w e^2 over e in [lo, hi] keep the linear outer
-    approximation within about `tolerance` of the square (a tangent grid of
-    spacing d under-estimates by w d^2 / 4 at worst), between 3 and `most`.
-    Small terms (e.g. the swing-speed cost) need few rows; 0 if unbounded."""
+    """How many tangents of w e^2 over e in [lo, hi] (placed by
+    :func:`tangent_points`) keep the linear outer approximation within about
+    `tolerance` of the square near e = 0, where the values mostly are, and a
+    few times that at the far ends of the range (a grid of spacing d
+    under-estimates by w d^2 / 4 at worst); between 3 and `most`. Small terms
+    (e.g. the swing-speed cost) need few rows; 0 if the range is unbounded."""
     if most <= 0 or not (math.isfinite(lo) and math.isfinite(hi)) or not hi > lo:
         return 0
     need = (hi - lo) * math.sqrt(max(weight, 0.0) / (4.0 * tolerance))
@@ -198,8 +202,8 @@ def _scip_solve(
     cost_form: str = "separable",
     perspective_form: str = "cuts",
     perspective_cuts: int = 33,
-    square_tangents: int = 17,
-    tangent_tolerance: float = 1e-4,
+    square_tangents: int = 9,
+    tangent_tolerance: float = 3e-4,
     warm_start: np.ndarray | None = None,
     params: dict[str, Any] | None = None,
     statistics_file: str | None = None,

@@ -19,9 +19,30 @@ Runs are sequential (the machine is shared); each has its own time limit.
 SCIP is deterministic for a given problem, but its time limit is wall-clock:
 on a loaded machine the same solve gets fewer nodes (compare the node counts).
 
-Measured here (2 cores shared with two other jobs, SCIP 10 via pyscipopt 6.3,
-default weights, M = 1, hull regions): see the numbers recorded at the end of
-this docstring by the last session.
+Measured here on 2026-12-13 (2 cores shared with two other jobs, SCIP 10 via
+pyscipopt 6.3, default weights, hull regions; gap = the relative gap reached,
+"time" = SCIP's clock, 60 s limit):
+
+* N sweep, gap, M = 1, CPU clock: N = 8 optimal in 4.9 s, 10 to 0.26% in 7.5
+  s, 12 optimal in 18.8 s, 16 stopped at 4.0%. The 1% target of the tests
+  (flat and gap at N = 8) is reached in seconds.
+* M sweep, gap, N = 8: M = 1, 2, 4, 8 optimal in 6.0, 9.5, 22.6 and 57 s
+  (0.78%); the worst torque relaxation error falls with M: 3.23, 1.55, 0.92,
+  0.47 N m (mean 1.54, 0.79, 0.48, 0.40).
+* N = 20 on every terrain, wall clock, "new" against "base": flat 2.4% vs
+  3.7%, gap 14.4% vs 8.6%, gaps 18.3% vs 8.3%, stepping_stones 30.0% vs
+  9.5%, step_up 11.5% vs 10.1%, step_down 11.7% vs 11.5%. At N = 20 the
+  current formulation's bound is higher, but in 60 s it finds worse
+  incumbents (a third of the nodes: its node LPs carry more cuts). On the gap
+  with the CPU clock, the dual / primal bounds were: new 5.677 / 6.509, base
+  5.631 / 6.117, strengthen with the one-cone cost 5.632 / 6.087, no
+  strengthening with the separable cost 5.732 / 6.101 (6.4%). None reaches 1%.
+* N = 20 with ``--handover 1`` (a foot lifts off only after an interval of
+  double support), CPU clock: gap to 0.41% in 45.7 s, gaps to 0.22% in 37.5
+  s, flat 1.4% and step_up 3.5% at the limit, step_down 11.5%,
+  stepping_stones no feasible crossing found in 60 s. The hand-over rule
+  removes most schedules; those it keeps are the ones rigid contact can
+  follow (see :mod:`footfall.gaits`, the amble).
 """
 
 from __future__ import annotations

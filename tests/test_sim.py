@@ -69,11 +69,9 @@ def double_support_plan(base_x, duration: float, periodic: bool) -> Plan:
                 force=force.copy(),
             )
         )
-    return Plan(
-        robot=ROBOT.name,
-        urdf=ROBOT.urdf,
+    return Plan.for_robot(
+        ROBOT,
         position_names=names,
-        velocity_names=ROBOT.velocity_names,
         t=t,
         q=q,
         v=v,
@@ -82,7 +80,6 @@ def double_support_plan(base_x, duration: float, periodic: bool) -> Plan:
         com_velocity=comv,
         angular_momentum=np.zeros((len(t), 3)),
         mass=ROBOT.mass,
-        gravity=GRAVITY.copy(),
         friction=1.0,
         clearance=0.0,
         periodic=periodic,

@@ -20,7 +20,7 @@ import pytest
 
 from footfall.cli import main
 from footfall.plan import FootTrajectory, Plan
-from footfall.robot import GRAVITY, get_robot
+from footfall.robot import get_robot
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 N = 9
@@ -70,11 +70,9 @@ def sway_plan(terrain: dict | None = None, n: int = N) -> Plan:
         com[k] = plant.CalcCenterOfMassPositionInWorld(ctx)
         com_v[k] = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
     kwargs = {} if terrain is None else {"terrain": terrain}
-    return Plan(
-        robot=robot.name,
-        urdf=robot.urdf,
+    return Plan.for_robot(
+        robot,
         position_names=names,
-        velocity_names=robot.velocity_names,
         t=t,
         q=q,
         v=v,
@@ -83,7 +81,6 @@ def sway_plan(terrain: dict | None = None, n: int = N) -> Plan:
         com_velocity=com_v,
         angular_momentum=np.zeros((n, 3)),
         mass=robot.mass,
-        gravity=GRAVITY.copy(),
         friction=0.8,
         clearance=0.01,
         periodic=True,

@@ -7,7 +7,7 @@ import numpy as np
 from footfall.miqp.formulation import Crossing
 from footfall.miqp.ik import PlanarIK
 from footfall.plan import FootTrajectory, Plan
-from footfall.robot import GRAVITY, get_robot
+from footfall.robot import get_robot
 
 
 def values(cr: Crossing, x: np.ndarray) -> dict[str, np.ndarray]:
@@ -150,11 +150,8 @@ def to_plan(cr: Crossing, x: np.ndarray, report: dict) -> Plan:
         "c[n+1] = c[n] + h v[n+1]; force[n] acts at feet[n] over interval n",
         "inertia": model.inertia,
     }
-    return Plan(
-        robot=robot.name,
-        urdf=robot.urdf,
-        position_names=robot.position_names,
-        velocity_names=robot.velocity_names,
+    return Plan.for_robot(
+        robot,
         t=t,
         q=q,
         v=v,
@@ -163,7 +160,6 @@ def to_plan(cr: Crossing, x: np.ndarray, report: dict) -> Plan:
         com_velocity=comv,
         angular_momentum=hw,
         mass=model.mass,
-        gravity=GRAVITY.copy(),
         friction=task.friction,
         clearance=task.clearance,
         periodic=False,

@@ -44,17 +44,7 @@ def simulate(
     push: Push | tuple[float, float] | None = None,
     friction: float | None = None,
     mass_error: float = 0.0,
-    *,
-    controller: str = "lqr",
-    interpolation: str = "euler",
-    time_step: float = 1e-3,
-    discrete_approximation: str = "lagged",
-    gains: Gains | None = None,
-    fall: FallCriteria | None = None,
-    settle: float = 0.0,
-    stop_on_fall: bool = True,
-    control_period: float = 2e-3,
-    time_limit_factor: float = 2.0,
+    **options,
 ) -> SimResult:
     """Simulate ``plan`` in Drake and measure how well the robot follows it.
 
@@ -68,6 +58,8 @@ def simulate(
             (default 1: the plan's mu). The controller still assumes the plan's mu.
         mass_error: fractional error of every link's mass and inertia in the
             simulated robot (0.1 = 10 % heavier than the controller believes).
+
+    Keyword-only options (their defaults live in :func:`footfall.sim.run.run`):
         controller: "lqr" (the default: time-varying LQR around the plan,
             impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
             QP with a phase clock) or "pd" (inverse-dynamics feed-forward +
@@ -104,16 +96,7 @@ def simulate(
         push=push,
         friction=friction,
         mass_error=mass_error,
-        controller=controller,
-        interpolation=interpolation,
-        time_step=time_step,
-        discrete_approximation=discrete_approximation,
-        gains=gains,
-        fall=fall,
-        settle=settle,
-        stop_on_fall=stop_on_fall,
-        control_period=control_period,
-        time_limit_factor=time_limit_factor,
+        **options,
     )
     metrics = compute_metrics(ref, log, info, RobotModel(get_robot(plan.robot)))
     return SimResult(plan=plan, reference=ref, log=log, info=info, metrics=metrics)

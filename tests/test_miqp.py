@@ -101,6 +101,9 @@ def check_plan_constraints(plan: Plan) -> None:
     # walking: a foot on the ground at every knot
     if not s["flight"]:
         assert stance.any(axis=0).all()
+    # the COM height above every stance foot, when bounded
+    if s.get("min_com_height") is not None:
+        assert np.all((com[None, :, 1] - feet[..., 1])[stance] >= s["min_com_height"] - TOL)
     # hand-overs: a foot lifts off only after K intervals with both feet down
     K = s.get("handover_knots", 0)
     for i in range(len(plan.feet)):
@@ -445,6 +448,17 @@ def test_hand_overs_let_a_foot_unload_before_it_lifts():
     assert len(lifts) >= 2  # both feet step (the gap is crossed)
     with pytest.raises(ParameterError, match="handover_knots"):
         miqp.build_crossing("gap", knots=16, handover_knots=-1)
+
+
+def test_com_height_bound_keeps_the_body_up_over_stance_feet(gap_plan):
+    low = float(np.min(gap_plan.com[:, 2]))
+    assert low < 0.065  # without the bound the reach hull lets the COM sink
+    plan = miqp.cross("gap", knots=8, min_com_height=0.07, time_limit=120, gap=0.01)
+    check_plan_constraints(plan)  # includes: COM >= 0.07 m above each stance foot
+    assert plan.com[:, 2].min() >= 0.07 - TOL
+    assert plan.solver["cost"] >= gap_plan.solver["dual_bound"] - 1e-6  # a restriction costs
+    with pytest.raises(ParameterError, match="min_com_height"):
+        miqp.build_crossing("gap", knots=8, min_com_height=0.2)
 
 
 def test_fewest_swing_knots_know_that_a_foot_cannot_land_in_a_gap():

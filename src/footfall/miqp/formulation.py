@@ -34,6 +34,7 @@ Constraint families (the ``family`` tags of the rows; see :func:`build`)
     slip          |r_i[n+1] - r_i[n]|_x <= V h (2 - contact[n] - contact[n+1]):
                   no slip while in contact, swing speed <= V otherwise; |dz| <= V h.
     walk          at least one foot in contact at every knot (unless flight).
+    com_height    optional: cz - r_z >= min_com_height for every stance foot.
     timing        optional minimum swing and stance durations in knots.
     handover      optional: a foot lifts off only after some intervals of
                   double support (rigid contact must unload it first).
@@ -152,6 +153,10 @@ class CrossingTask:
         swing_speed: foot speed bound V in swing [m/s].
         max_speed: COM speed bound, forward [m/s].
         max_vertical_speed: COM vertical speed bound [m/s].
+        min_com_height: the COM at least this high above every stance foot
+            [m], or None. The reach hull alone lets it down to about 0.045 m
+            on 0.1 m legs, lower than the exact model's NLP allows (0.06-0.07
+            m): set it to the refining NLP's bound.
         flight: allow knots with both feet off the ground.
         region_formulation: "hull" (perspective, default) or "bigm".
         forward_only: feet and COM never move backward (valid for a crossing
@@ -194,6 +199,7 @@ class CrossingTask:
     swing_speed: float = 1.0
     max_speed: float = 1.0
     max_vertical_speed: float = 0.5
+    min_com_height: float | None = None
     flight: bool = False
     region_formulation: str = "hull"
     forward_only: bool = True
@@ -301,6 +307,13 @@ def validate(task: CrossingTask) -> None:
     if not isinstance(task.handover_knots, int) or not 0 <= task.handover_knots <= task.knots - 3:
         raise ParameterError(
             f"handover_knots must be an integer in [0, knots - 3], got {task.handover_knots!r}"
+        )
+    if task.min_com_height is not None and not (
+        math.isfinite(task.min_com_height) and 0.0 < task.min_com_height < 0.1
+    ):
+        raise ParameterError(
+            f"min_com_height must be in (0, 0.1) m for 0.1 m legs, or None; got "
+            f"{task.min_com_height!r}"
         )
     if task.max_switches is not None and task.max_switches < 1:
         raise ParameterError(f"max_switches must be >= 1 or None, got {task.max_switches}")
@@ -664,6 +677,18 @@ def build(task: CrossingTask) -> Crossing:
     if not task.flight:
         for n in range(N):
             prog.add(lsum(contact_on[:, n]), 1.0, np.inf, "walk")
+    if task.min_com_height is not None:
+        # cz - rz >= zc when the foot is down; off, the bounds of cz - rz hold
+        zc_min = task.min_com_height
+        slack = zc_min - (cz_lo - rz_hi)
+        for i in range(nf):
+            for n in range(N):
+                prog.add(
+                    cz[n] - rz[i, n] + slack * (1.0 - contact_on[i, n]),
+                    zc_min,
+                    np.inf,
+                    "com_height",
+                )
     # minimum swing and stance durations (min up/down time constraints)
     for i in range(nf):
         c = contact_on[i]

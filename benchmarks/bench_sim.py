@@ -63,7 +63,7 @@ def main() -> None:
     ap.add_argument(
         "--seconds", type=float, default=2.0, help="simulated time of the synthetic plans [s]"
     )
-    ap.add_argument("--no-gaits", action="store_true", help="skip the planner's walk and run")
+    ap.add_argument("--no-gaits", action="store_true", help="skip the planner's gaits")
     args = ap.parse_args()
     strides = max(1, int(round(args.seconds)))
     plans = [("stand", standing_plan(duration=1.0)), ("sway", sway_plan())]
@@ -76,12 +76,12 @@ def main() -> None:
         plans.append(("ds-walk", rigid_contact_walk(0.1, 0.05)))
         print(f"(planned ds-walk in {time.perf_counter() - t0:.1f} s)", flush=True)
 
-        for g in ("walk", "run"):
+        for g in ("walk", "run", "amble", "shuffle"):
             t0 = time.perf_counter()
             plans.append((g, footfall.plan(g)))
             print(f"(planned {g} in {time.perf_counter() - t0:.1f} s)", flush=True)
     print(
-        f"{'plan':<6} {'controller':<10} {'contact':<13} {'RTF':>6} {'wall/sim':>9} {'sim [s]':>8} "
+        f"{'plan':<8} {'controller':<10} {'contact':<13} {'RTF':>6} {'wall/sim':>9} {'sim [s]':>8} "
         f"{'QP [ms]':>8} {'outcome':>8} {'ran':>13}"
     )
     for name, plan in plans:
@@ -95,7 +95,7 @@ def main() -> None:
                     contact=contact,
                 )
                 print(
-                    f"{name:<6} {controller:<10} {contact:<13} {m['rtf']:>6.2f} "
+                    f"{name:<8} {controller:<10} {contact:<13} {m['rtf']:>6.2f} "
                     f"{m['wall_per_s']:>9.2f} "
                     f"{m['sim']:>8.2f} {m['qp_ms']:>8.3f} {m['outcome']:>8} {m['ran']:>13}",
                     flush=True,

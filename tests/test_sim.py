@@ -379,6 +379,22 @@ def test_shipped_amble_walks_five_strides():
 
 
 @pytest.mark.slow
+def test_shuffle_walks_five_strides_at_the_walk_speed():
+    """`footfall plan shuffle`: 0.4 m/s (the walk's speed) with 0.1 m strides,
+    a foot always down, no push on a lifting foot: it walks 5 strides, and
+    its simulated mean speed is within 20 % of the gait's 0.4 m/s too (the
+    plan itself may run at 0.9-1.1 x that: its period has 10 % slack)."""
+    plan = footfall.plan("shuffle")
+    assert plan.check().ok
+    assert plan.check()["liftoff_impulse"].value < 1e-6  # [N s]
+    stance = np.array([f.in_stance for f in plan.feet])
+    assert stance.any(axis=0).all()  # a foot down at every knot
+    r = fs.simulate(plan, strides=5)
+    assert_walks(r)
+    assert 0.8 * 0.4 <= r.metrics["mean_speed"] <= 1.2 * 0.4  # [m/s]
+
+
+@pytest.mark.slow
 def test_faster_rigid_contact_walk_walks_on_hydroelastic_feet():
     plan = rigid_contact_walk(0.2, 0.1)
     r = fs.simulate(plan, strides=5, contact="hydroelastic")

@@ -32,6 +32,19 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   off before the other one carries the body. It is the fastest walk of this
   kind found: at 0.4 m/s the schedule is infeasible. The simulation follows it
   for 5 strides (time-varying LQR, see :mod:`footfall.sim`).
+* **shuffle** -- the amble's schedule at 0.4 m/s with a 0.1 m stride
+  (period 0.25 s): the walk speed with short steps. The simulation follows
+  it for 5 and 10 strides (point and hydroelastic contact, SAP, a 0.5 ms
+  step, +5 % mass, 0.8 x friction; speed ratio 0.95-1.14). Why the walk
+  speed needs short steps: at a 0.2 m stride every rigid-contact walk the
+  planner solves (direct mid hand-over; double support there is infeasible
+  for strides >= 0.175 m) surges to 1.3 m/s and vaults its hip over a
+  straight back leg at 1.2-1.4 m/s, above sqrt(g L) = 0.99 m/s for the
+  0.1 m leg: the ground would have to pull, so in simulation that foot
+  unloads 15-20 ms before its planned lift-off and the robot falls at the
+  first mid hand-over. With that limit imposed
+  (``NlpOptions(stance_hip_speed=1)``) no 0.2 m-stride walk or 0.25 m-stride
+  run schedule solves.
 * **bound** -- back stance 1-6, flight 7-9, front stance 10-15, flight 16-0:
   two flights per stride.
 * **pronk** -- both feet together on 0-6 and 14-20, flight on 7-13.
@@ -302,6 +315,14 @@ GAITS: dict[str, Gait] = {
             "slow rigid-contact walk, double support at both hand-overs",
             speed=0.3,
             stride=0.15,
+            nlp_options=RIGID_CONTACT,
+        ),
+        _gait(
+            "shuffle",
+            "front=##........###########;back=############.......##",
+            "rigid-contact walk at 0.4 m/s with short (0.1 m) strides",
+            speed=0.4,
+            stride=0.1,
             nlp_options=RIGID_CONTACT,
         ),
         _gait(

@@ -45,6 +45,16 @@ class NlpOptions:
         touchdown_speed: if set, a landing foot's velocity at its touchdown
             knot, per axis, is at most this [m/s] (None: free; measured on the
             rigid walk: 0.85 m/s, which the simulation meets as an impact).
+        stance_hip_speed: if set (a fraction c <= 1 [-]), at every stance knot the
+            stance hip's speed satisfies |v_hip|^2 <= c g L cos(leg tilt): a
+            rigid leg of length L cannot pull its hip round the top of its
+            arc (None: unconstrained, the paper's formulation). Measured with
+            c = 1: no rigid-contact walk at 0.4 m/s / 0.2 m stride and no run
+            at 0.5 m/s / 0.25 m solves (N = 21); see ``tests/test_sim_limits.py``.
+        effort_fraction: the hip torques of the plan stay within this
+            fraction of the URDF effort limit [-] (1: the full limit; less
+            leaves the tracking controller headroom).
+        velocity_fraction: the same for the hip joints' velocity limits [-].
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -58,6 +68,9 @@ class NlpOptions:
     kinematics: str = "planar"
     force_gating: str = "start"
     touchdown_speed: float | None = None
+    stance_hip_speed: float | None = None
+    effort_fraction: float = 1.0
+    velocity_fraction: float = 1.0
     weights: dict = field(default_factory=dict)
 
     @classmethod
@@ -81,6 +94,15 @@ class NlpOptions:
             raise ParameterError(
                 f"touchdown_speed must be positive [m/s] or None, got {self.touchdown_speed}"
             )
+        if self.stance_hip_speed is not None and not 0 < self.stance_hip_speed <= 1:
+            raise ParameterError(
+                "stance_hip_speed must be a fraction in (0, 1] or None, "
+                f"got {self.stance_hip_speed}"
+            )
+        for name in ("effort_fraction", "velocity_fraction"):
+            value = getattr(self, name)
+            if not 0 < value <= 1:
+                raise ParameterError(f"{name} must be in (0, 1], got {value}")
         lo, hi = self.step_bounds
         if not 0 < lo <= 1 <= hi:
             raise ParameterError(

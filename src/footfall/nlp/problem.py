@@ -39,7 +39,9 @@ solving. The families, and where they depart from the paper:
   torque that transmits each stance force, tau = J_foot' F (quasi-static, leg
   inertia left out), stays within the URDF effort limit.
 * ``stance`` -- eqs. (13)-(14): stance feet on their terrain segment at its
-  height and not slipping, swing feet at least epsilon above the lowest ground.
+  height and not slipping, swing feet at least epsilon above the lowest ground;
+  optionally (``NlpOptions.stance_hip_speed``) a stance hip no faster than a
+  rigid leg can carry it over the top, |v_hip|^2 <= c g L cos(tilt).
 * ``touchdown`` -- optional (``NlpOptions.touchdown_speed``): a landing foot
   arrives slowly, since real contact stops it at once.
 * ``task`` -- eq. (15); a non-periodic task also starts and ends at rest.
@@ -207,7 +209,8 @@ class _HipTorqueConstraint:
             col = names.index(f"{foot.hip_joint}_q")
             self.cols.append(col)
             # actuator order follows the joints in the URDF; look the limit up by joint
-            self.scale.append(problem.mass * problem.g / _effort_limit(robot, foot.hip_joint, lim))
+            effort = _effort_limit(robot, foot.hip_joint, lim) * problem.options.effort_fraction
+            self.scale.append(problem.mass * problem.g / effort)
 
     def __call__(self, z):
         from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
@@ -233,6 +236,39 @@ class _HipTorqueConstraint:
         if not ad:
             return val
         return InitializeAutoDiff(val, J @ ExtractGradient(z))
+
+
+class _StanceHipSpeedConstraint:
+    """|v_hip|^2 - c g L cos(leg angle) at one knot, for a foot in stance;
+    inputs [q, v]. A rigid leg of length L pinned at its foot moves its hip
+    on a circle: at hip speed |v_hip| that needs a centripetal acceleration
+    |v_hip|^2 / L towards the foot, which gravity (g cos of the leg's tilt)
+    must supply, since the ground cannot pull. The point-mass-at-the-hip
+    reading of that limit (the walking speed limit sqrt(g L)), with c <= 1."""
+
+    def __init__(self, problem, foot: int, fraction: float):
+        kin, robot = problem.kin, problem.robot
+        from footfall.nlp.guess import hip_offsets
+
+        f = robot.feet[foot]
+        self.ix, self.iz, self.ith = kin.base_x_index, kin.base_z_index, kin.pitch_index
+        self.ihip = robot.index(f"{f.hip_joint}_q")
+        self.off = np.asarray(hip_offsets(problem)[foot], dtype=float)  # (x, z) at zero pitch
+        self.nq = problem.nq
+        self.k = fraction * problem.g * f.leg_length
+
+    def __call__(self, z):
+        from pydrake.math import cos, sin
+
+        nq = self.nq
+        q, v = z[:nq], z[nq:]
+        th, w = q[self.ith], v[self.ith]
+        ox, oz = self.off
+        # d/dt of R(th) (ox, oz), R a rotation by th in the x-z side view
+        vx = v[self.ix] + w * (-sin(th) * ox - cos(th) * oz)
+        vz = v[self.iz] + w * (cos(th) * ox - sin(th) * oz)
+        leg = q[self.ihip] + th
+        return np.array([(vx * vx + vz * vz) - self.k * cos(leg)]) / self.k
 
 
 def _effort_limit(robot: Robot, joint: str, limits: np.ndarray) -> float:
@@ -525,10 +561,16 @@ class GaitProblem:
         q, v = self.vars.q, self.vars.v
         qlo, qhi = lim["q_lower"].copy(), lim["q_upper"].copy()
         qlo[self.kin.pitch_index], qhi[self.kin.pitch_index] = -PITCH_LIMIT, PITCH_LIMIT
+        # the joints' velocity limits, scaled by NlpOptions.velocity_fraction
+        # (the base's bounds, if any, are left as they are)
+        frac = np.ones(self.nq)
+        for f in self.robot.feet:
+            frac[self.robot.index(f"{f.hip_joint}_q")] = self.options.velocity_fraction
+        vlo, vhi = lim["v_lower"] * frac, lim["v_upper"] * frac
         out = []
         for n in range(self.N):
             out.append(self.prog.AddBoundingBoxConstraint(qlo, qhi, q[n]))
-            out.append(self.prog.AddBoundingBoxConstraint(lim["v_lower"], lim["v_upper"], v[n]))
+            out.append(self.prog.AddBoundingBoxConstraint(vlo, vhi, v[n]))
         return out
 
     def _add_velocity_consistency(self):
@@ -703,6 +745,24 @@ class GaitProblem:
                     out.append(
                         self.prog.AddBoundingBoxConstraint(self.ground + eps, np.inf, V.r[i, n, 1])
                     )
+        c = self.options.stance_hip_speed
+        if c is not None:  # a stance leg cannot pull its hip round the top
+            for i in range(len(self.robot.feet)):
+                ev = _StanceHipSpeedConstraint(self, i, c)
+                for n in range(self.N):
+                    # v[n] is the motion over interval n-1 (backward Euler):
+                    # constrain it where that interval is a stance interval
+                    prev = n - 1 if n > 0 else (self.N - 2 if self.gait.periodic else None)
+                    if self.stance[i, n] and prev is not None and self.stance[i, prev]:
+                        out.append(
+                            self.prog.AddConstraint(
+                                ev,
+                                [-np.inf],
+                                [0.0],
+                                np.concatenate([V.q[n], V.v[n]]),
+                                description=f"stance_hip_speed[{i},{n}]",
+                            )
+                        )
         return out
 
     def _add_terrain_clearance(self):

@@ -10,13 +10,13 @@ perturbation: survived or fell (when, why), distance and mean speed against
 the plan. A synthetic
 double-support sway (no stepping) is included as a reference row set.
 
-    python scripts/perturbation_table.py [--gaits ds-walk-0.1 ds-walk-0.2 walk run]
+    python scripts/perturbation_table.py [--gaits ds-walk-0.1 ds-walk-0.2 amble shuffle walk run]
         [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd]
         [--no-sway] [--knots N] [--interpolation euler|spline|hermite|foh]
         [--liftoff-assist]
 
 Gaits: any name of the gait registry (walk, run, rigid-walk, rigid-run,
-bound, pronk), or ds-walk-0.1 / ds-walk-0.2: walks with double support at
+bound, pronk, amble, shuffle), or ds-walk-0.1 / ds-walk-0.2: walks with double support at
 both hand-overs planned with force_gating="both" (0.1 m/s with a 0.05 m
 stride, 0.2 m/s with 0.1 m), the plans rigid contact can deliver.
 
@@ -56,7 +56,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--gaits", nargs="+", default=["ds-walk-0.1", "ds-walk-0.2", "walk", "run"])
+    ap.add_argument(
+        "--gaits",
+        nargs="+",
+        default=["ds-walk-0.1", "ds-walk-0.2", "amble", "shuffle", "walk", "run"],
+    )
     ap.add_argument("--strides", type=int, default=5)
     ap.add_argument("--contact", choices=["point", "hydroelastic"], default="point")
     ap.add_argument("--controller", choices=list(fs.CONTROLLERS), default="lqr")

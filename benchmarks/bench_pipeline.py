@@ -10,6 +10,7 @@ the physics check, and the simulated outcome.
 
     python benchmarks/bench_pipeline.py                         # gap, stepping_stones
     python benchmarks/bench_pipeline.py --terrains gap --limits nodes:1 time:30
+    python benchmarks/bench_pipeline.py --guesses default reference --no-sim
 
 Runs are sequential (the machine is shared).
 """
@@ -29,6 +30,7 @@ from footfall.pipeline import (
     DEFAULT_KNOTS,
     DEFAULT_MIN_SWING_KNOTS,
     FOOTHOLD_MODES,
+    NLP_GUESSES,
     PIPELINE_MIN_COM_HEIGHT,
     foothold_shift,
     judge_simulation,
@@ -66,13 +68,24 @@ def main() -> None:
     ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS)
     ap.add_argument("--min-swing", type=int, default=DEFAULT_MIN_SWING_KNOTS)
     ap.add_argument("--min-com-height", type=float, default=PIPELINE_MIN_COM_HEIGHT)
+    ap.add_argument(
+        "--guesses",
+        nargs="+",
+        default=["default"],
+        choices=list(NLP_GUESSES),
+        help="NLP starting points to compare: its own guess, or the MIQP plan's trajectory",
+    )
     ap.add_argument("--no-sim", action="store_true")
     args = ap.parse_args()
     print(
-        f"{'terrain':>16} {'miqp':>8} {'gap%':>5} {'mode':>6} {'ok':>3} {'iters':>5} "
+        f"{'terrain':>16} {'miqp':>8} {'gap%':>5} {'mode':>6} {'guess':>9} {'ok':>3} {'iters':>5} "
         f"{'time s':>6} {'shift mm':>8} {'check':>5}  sim"
     )
-    tally = {m: {"ok": 0, "n": 0, "time": [], "iters": []} for m in FOOTHOLD_MODES}
+    tally = {
+        (m, g): {"ok": 0, "n": 0, "time": [], "iters": []}
+        for m in FOOTHOLD_MODES
+        for g in args.guesses
+    }
     for terrain in args.terrains:
         for limit in args.limits:
             try:
@@ -81,13 +94,14 @@ def main() -> None:
                 print(f"{terrain:>16} {limit:>8} MIQP failed: {e}")
                 continue
             ready, _ = nlp_ready(ref)
-            for mode in FOOTHOLD_MODES:
+            for mode, guess in tally:
                 t0 = time.perf_counter()
                 plan = refine(
                     ready,
                     foothold_mode=mode,
                     options=NlpOptions(min_com_height=args.min_com_height),
                     keep_failed=True,
+                    guess=guess,
                 )
                 wall = time.perf_counter() - t0
                 s = plan.solver
@@ -98,22 +112,23 @@ def main() -> None:
                     from footfall.sim import simulate
 
                     sim = judge_simulation(simulate(plan).metrics)[1][:70]
-                t = tally[mode]
+                t = tally[mode, guess]
                 t["n"] += 1
                 t["ok"] += int(ok)
                 t["time"].append(wall)
                 t["iters"].append(s.get("iterations") or 0)
                 print(
-                    f"{terrain:>16} {limit:>8} {100 * ref.solver['gap']:5.1f} {mode:>6} "
+                    f"{terrain:>16} {limit:>8} {100 * ref.solver['gap']:5.1f} {mode:>6} {guess:>9} "
                     f"{'yes' if ok else 'no':>3} {s.get('iterations', 0):5d} {wall:6.1f} "
                     f"{1e3 * foothold_shift(ref, plan):8.0f} {str(check):>5}  {sim}",
                     flush=True,
                 )
     print()
-    for mode, t in tally.items():
+    for (mode, guess), t in tally.items():
         if t["n"]:
             print(
-                f"{mode:>6}: converged {t['ok']}/{t['n']}, median {np.median(t['time']):.1f} s, "
+                f"{mode:>6} {guess:>9}: converged {t['ok']}/{t['n']}, "
+                f"median {np.median(t['time']):.1f} s, "
                 f"median {np.median(t['iters']):.0f} iterations"
             )
 

@@ -15,6 +15,7 @@ import sys
 import numpy as np
 import pytest
 
+from footfall.errors import ParameterError
 from footfall.pipeline import (
     cross_pipeline,
     judge_simulation,
@@ -188,6 +189,19 @@ def test_bad_input_is_a_one_line_error_before_any_stage(tmp_path):
     assert r.returncode == 2 and "only applies with --refine or --simulate" in r.stderr
     for name in "yzw":
         assert not (tmp_path / name).exists()
+
+
+def test_bad_nlp_settings_raise_before_anything_is_written(tmp_path):
+    for kwargs, words in (
+        ({"nlp_guess": "miqp"}, "NLP guess"),
+        ({"nlp_settings": {"body_clearence": 0.01}}, "unknown NLP setting"),
+        ({"nlp_settings": {"force_gating": "both"}}, "own argument"),
+        ({"nlp_settings": {"touchdown_speed": -1.0}}, "touchdown_speed"),
+    ):
+        out = tmp_path / words.replace(" ", "_")
+        with pytest.raises(ParameterError, match=words):
+            cross_pipeline("gap", out=out, **kwargs)
+        assert not out.exists()
 
 
 @pytest.mark.slow

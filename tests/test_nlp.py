@@ -124,9 +124,7 @@ def test_failed_solve_is_not_a_plan():
 
 # ------------------------------------------------------------------ bad input
 def test_unknown_gait_lists_known_ones():
-    with pytest.raises(
-        UnknownNameError, match="known gaits: " + ", ".join(sorted(footfall.GAITS))
-    ):
+    with pytest.raises(UnknownNameError, match="known gaits: " + ", ".join(sorted(footfall.GAITS))):
         footfall.plan("hop")
 
 

@@ -99,3 +99,31 @@ def test_footholds_pick_segments_and_stay_off_gaps():
         or np.allclose(fx, 0.32 + 0.01)
         or set(np.round(fx, 3)) <= {0.16, 0.33}
     )
+
+
+def test_a_solved_plan_seeds_its_own_refinement(step_down_plan):
+    """guess_from_plan on the plan's own grid gives its solution back: the
+    seeded point meets every constraint family, the default guess does not,
+    and the refine from it converges in a few iterations."""
+    from footfall.nlp.guess import guess_from_plan
+    from footfall.nlp.refine import problem_from_plan, refine
+
+    problem = problem_from_plan(step_down_plan)
+    seeded = problem.violations(guess_from_plan(problem, step_down_plan))
+    # the refined problem's nominal duration is the plan's (the solver may
+    # have shortened it by up to 10%), so only the step bounds may be off
+    del seeded["time_steps"]
+    assert max(seeded.values()) < 1e-4, seeded
+    default = problem.violations(problem.initial_guess())
+    assert max(v for k, v in default.items() if k != "time_steps") > 1e-2
+    plan = refine(step_down_plan, guess="reference")
+    assert plan.succeeded and plan.check().ok
+    # measured: 33 major iterations (1.3 s) against 349 (17 s) from the default guess
+    assert plan.solver["iterations"] <= 100, plan.solver["iterations"]
+
+
+def test_refine_rejects_an_unknown_guess(step_down_plan):
+    from footfall.nlp.refine import refine
+
+    with pytest.raises(ParameterError, match="guess"):
+        refine(step_down_plan, guess="miqp")

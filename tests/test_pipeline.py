@@ -31,7 +31,7 @@ def test_refined_crossing_passes_physics_on_the_gap(miqp_gap, mode, tmp_path):
     report = plan.check()
     assert report.ok, report.table()
     terrain = get_terrain("gap")
-    (gap_lo, gap_hi), = terrain.gaps()
+    ((gap_lo, gap_hi),) = terrain.gaps()
     for foot in plan.feet:
         x = foot.position[foot.in_stance, 0]
         assert np.isfinite(terrain.height(x)).all()

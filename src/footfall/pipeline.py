@@ -60,6 +60,13 @@ DEFAULT_GAP = 0.05
 # its bounded time; the other mode is tried when the first does not converge.
 DEFAULT_FOOTHOLD_MODE = "guess"
 FOOTHOLD_MODES = ("guess", "target")
+# Where the NLP starts (footfall.nlp.refine). Measured on one MIQP plan each of
+# gap, stepping_stones, gaps, step_up and step_down (N = 20, min_com_height
+# 0.06, force gating "start"): both converge on all 5 and pass the check;
+# "reference" (the MIQP's own trajectory) took 45-76 SNOPT iterations, 0.8-1.6
+# s, "default" 62-288 iterations, 0.9-6.3 s; cost lower on 3 of 5 from
+# "reference". Neither simulated (every plan fell at 0.19-0.75 s).
+NLP_GUESSES = ("default", "reference")
 # The MIQP has no COM-height bound; its convex hull of each leg's reach lets
 # the body sit lower than the NLP's default 0.07 m, with the feet up to ~0.33
 # m apart. Refining at 0.07 m failed on 3 of 8 MIQP plans of gap and
@@ -208,6 +215,8 @@ def cross_pipeline(
     foothold_mode: str = DEFAULT_FOOTHOLD_MODE,
     min_com_height: float = PIPELINE_MIN_COM_HEIGHT,
     force_gating: str = "start",
+    nlp_settings: dict[str, Any] | None = None,
+    nlp_guess: str = "default",
     miqp_settings: dict[str, Any] | None = None,
     miqp_solver: str = "scip",
     miqp_options: dict[str, Any] | None = None,
@@ -240,6 +249,11 @@ def cross_pipeline(
         force_gating: the NLP's force gating, "start" (the paper's eq. 8) or
             "both" (a foot pushes only between two stance knots, as rigid
             contact allows); see :class:`footfall.nlp.NlpOptions`.
+        nlp_settings: more :class:`footfall.nlp.NlpOptions` fields, e.g.
+            ``{"body_clearance": 0.008, "touchdown_speed": 0.5}`` [m], [m/s].
+        nlp_guess: where the NLP starts: "default" (its own guess: the body
+            at constant speed) or "reference" (the MIQP plan's trajectory,
+            :func:`footfall.nlp.guess.guess_from_plan`).
         miqp_settings: more :class:`footfall.miqp.CrossingTask` fields (start,
             goal [m], duration [s], partitions, friction, flight, ...).
         miqp_solver: "scip" or "gurobi"; nlp_solver: "snopt" or "ipopt";
@@ -276,7 +290,20 @@ def cross_pipeline(
         )
     from footfall.nlp import NlpOptions
 
-    nlp_options = NlpOptions(min_com_height=min_com_height, force_gating=force_gating)
+    if nlp_guess not in NLP_GUESSES:
+        raise ParameterError(
+            f"the NLP guess must be one of {', '.join(NLP_GUESSES)}, got {nlp_guess!r}"
+        )
+    extra_nlp = dict(nlp_settings or {})
+    for key in ("min_com_height", "force_gating"):
+        if key in extra_nlp:
+            raise ParameterError(f"give {key} as its own argument, not in nlp_settings")
+    try:
+        nlp_options = NlpOptions(
+            min_com_height=min_com_height, force_gating=force_gating, **extra_nlp
+        )
+    except TypeError as e:
+        raise ParameterError(f"unknown NLP setting: {e}") from None
     ground = get_terrain(terrain)
     say = progress or (lambda _line: None)
     settings = dict(miqp_settings or {})
@@ -299,6 +326,8 @@ def cross_pipeline(
             "foothold_mode": foothold_mode,
             "min_com_height": min_com_height,
             "force_gating": force_gating,
+            "settings": extra_nlp,
+            "guess": nlp_guess,
         },
         "sim": dict(sim_options or {}),
     }
@@ -377,7 +406,13 @@ def cross_pipeline(
         try:
             reference, notes = nlp_ready(result.miqp_plan)
             plan, attempts = _refine(
-                reference, foothold_mode, nlp_options, nlp_solver, nlp_solver_options, say
+                reference,
+                foothold_mode,
+                nlp_options,
+                nlp_solver,
+                nlp_solver_options,
+                say,
+                guess=nlp_guess,
             )
         except FootfallError as e:
             _fail(s, t0, f"the MIQP's schedule cannot be refined: {e}")
@@ -662,6 +697,7 @@ def _refine(
     solver: str,
     solver_options: dict[str, Any] | None,
     say: Callable[[str], None],
+    guess: str = "default",
 ) -> tuple[Plan, list[dict[str, Any]]]:
     """NLP attempts until one converges: the asked foothold mode, then the
     other one. Returns the converged plan (or the last failed attempt) and a
@@ -681,6 +717,7 @@ def _refine(
             solver_options=solver_options,
             options=options,
             keep_failed=True,
+            guess=guess,
         )
         sv = plan.solver
         attempts.append(
@@ -688,6 +725,7 @@ def _refine(
                 "foothold_mode": mode,
                 "min_com_height": options.min_com_height,
                 "force_gating": options.force_gating,
+                "guess": guess,
                 "status": sv.get("status"),
                 "success": bool(sv.get("success")),
                 "iterations": sv.get("iterations"),

@@ -222,3 +222,90 @@ def initial_guess(problem) -> np.ndarray:
     return problem.variable_vector(
         dict(h=h, q=q, v=v, com=com, comdot=comdot, H=H, Hdot=Hdot, r=r, f=f)
     )
+
+
+def guess_from_plan(problem, plan) -> np.ndarray:
+    """A full decision vector for `problem` from another plan's trajectory
+    (an MIQP plan, or a solved NLP plan on a coarser grid): q, v, the COM,
+    its velocity, the angular momentum, the feet and the forces of `plan`,
+    interpolated linearly onto the problem's time grid: the plan's own time
+    steps when it has the problem's knot count (a solved plan then gives its
+    own solution back), else uniform steps T/(N-1), with the plan's time
+    stretched onto the problem's duration T.
+
+    Each stance phase's foot stands where `plan` has it then (the mean over
+    the phase), moved inside the phase's terrain segment, so the linear
+    constraints hold; the rest is what `plan` says, so the guess keeps its
+    COM path and body motion instead of the straight line of
+    :func:`initial_guess`. The plan must have the problem's robot and cover
+    its duration (times beyond the plan's end hold its last value).
+    """
+    N, T, nf = problem.N, problem.T, len(problem.robot.feet)
+    span = float(plan.t[-1] - plan.t[0])
+    if plan.knots == N:  # the same grid: keep the plan's own time steps, as
+        # they are (also outside the problem's bounds; the solver moves them in)
+        h = np.diff(plan.t)
+        t = np.asarray(plan.t, dtype=float)
+    else:  # uniform steps; the plan's time is stretched onto the problem's
+        h = np.full(N - 1, T / (N - 1))
+        t = np.linspace(0.0, 1.0, N) * span + plan.t[0]
+
+    def lerp(a):
+        a = np.asarray(a, dtype=float)
+        if a.ndim == 1:
+            return np.interp(t, plan.t, a)
+        return np.stack([np.interp(t, plan.t, a[:, j]) for j in range(a.shape[1])], axis=1)
+
+    q = lerp(plan.q)
+    com = lerp(plan.com)[:, [0, 2]]
+    comdot = lerp(plan.com_velocity)[:, [0, 2]]
+    same = plan.knots == N
+    v = lerp(plan.v) if same else np.zeros_like(q)
+    if not same:  # backward Euler, as the problem has it
+        v[1:] = np.diff(q, axis=0) / h[:, None]
+        comdot[1:] = np.diff(com, axis=0) / h[:, None]
+    if not problem.gait.periodic:
+        v[0] = v[-1] = 0.0
+        comdot[0] = comdot[-1] = 0.0
+    com[0, 0] = problem.start_x
+    com[-1, 0] = problem.start_x + problem.gait.stride
+    kin = problem.kin
+    H, _, _ = kin.eval_angular_momentum(q, v)
+    from footfall.nlp.problem import stance_runs
+
+    S, fh = problem.stance, problem.footholds
+    names = [f.name for f in problem.robot.feet]
+    r = np.zeros((nf, N, 2))
+    f = np.zeros((nf, N - 1, 2))
+    mg = problem.mass * problem.g
+    tm = 0.5 * (t[:-1] + t[1:])  # interval midpoints
+    loaded = problem.loaded
+    for i, name in enumerate(names):
+        foot = plan.foot(name)
+        pos = lerp(foot.position)
+        r[i, :, 0], r[i, :, 1] = pos[:, 0], pos[:, 2]
+        # each stance phase stands where the plan has the foot then (its mean
+        # over the phase), inside the phase's segment, at the segment's height
+        for run in stance_runs(S[i]):
+            x = float(np.mean(pos[run, 0]))
+            lo, hi = fh["x_min"][i, run[0]], fh["x_max"][i, run[0]]
+            r[i, run, 0] = x if problem.flat else min(max(x, lo), hi)
+        r[i, S[i], 1] = fh["z"][i, S[i]]
+        ground, _ = problem.profile(r[i, :, 0])
+        r[i, ~S[i], 1] = np.maximum(r[i, ~S[i], 1], ground[~S[i]] + problem.gait.clearance)
+        # the force is constant over each interval of the plan: take the one
+        # holding each interval's midpoint
+        k = np.clip(np.searchsorted(plan.t, tm) - 1, 0, plan.knots - 2)
+        f[i, :, 0] = foot.force[k, 0] / mg
+        f[i, :, 1] = foot.force[k, 2] / mg
+        f[i, ~loaded[i]] = 0.0
+        f[i, :, 1] = np.clip(f[i, :, 1], 0.0, problem.options.max_force)
+        mu = problem.gait.friction
+        f[i, :, 0] = np.clip(f[i, :, 0], -mu * f[i, :, 1], mu * f[i, :, 1])
+    Hdot = np.zeros(N - 1)
+    for i in range(nf):
+        arm = r[i, :-1] - com[:-1]
+        Hdot += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
+    return problem.variable_vector(
+        dict(h=h, q=q, v=v, com=com, comdot=comdot, H=H, Hdot=Hdot, r=r, f=f)
+    )

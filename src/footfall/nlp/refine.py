@@ -76,15 +76,30 @@ def refine(
     solver_options: dict | None = None,
     options: NlpOptions | None = None,
     keep_failed: bool = False,
+    guess: str | Plan = "default",
 ) -> Plan:
     """Re-plan `reference` with the NLP (same schedule, footholds and terrain).
 
+    guess: where the solver starts: "default" (:func:`footfall.nlp.guess.initial_guess`:
+    the body at constant speed, the feet on arcs), "reference" (the
+    reference plan's own trajectory, see :func:`footfall.nlp.guess.guess_from_plan`)
+    or a Plan (e.g. a solution on a coarser grid) covering the same task.
+
     Raises SolveFailedError if the NLP does not converge (unless keep_failed).
     """
+    from footfall.nlp.guess import guess_from_plan
     from footfall.nlp.solve import require_success
 
     problem = problem_from_plan(reference, foothold_mode=foothold_mode, options=options)
-    result = problem.solve(solver=solver, solver_options=solver_options)
+    if isinstance(guess, Plan):
+        x0 = guess_from_plan(problem, guess)
+    elif guess == "reference":
+        x0 = guess_from_plan(problem, reference)
+    elif guess == "default":
+        x0 = None
+    else:
+        raise ParameterError(f"guess must be 'default', 'reference' or a Plan, got {guess!r}")
+    result = problem.solve(solver=solver, solver_options=solver_options, guess=x0)
     plan = require_success(result, keep_failed=keep_failed)
     plan.extra["refined_from"] = {
         "method": reference.method,

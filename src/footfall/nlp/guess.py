@@ -214,14 +214,7 @@ def initial_guess(problem) -> np.ndarray:
         share = np.where(loaded[i], 1.0 / np.maximum(down, 1), 0.0)
         f[i, :, 1] = share * fz
         f[i, :, 0] = np.clip(share * need[:, 0], -mu * f[i, :, 1], mu * f[i, :, 1])
-    mg = problem.mass * g
-    Hdot = np.zeros(N - 1)
-    for i in range(nf):
-        arm = r[i, :-1] - com[:-1]
-        Hdot += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
-    return problem.variable_vector(
-        dict(h=h, q=q, v=v, com=com, comdot=comdot, H=H, Hdot=Hdot, r=r, f=f)
-    )
+    return _assemble(problem, h, q, v, com, comdot, H, r, f)
 
 
 def guess_from_plan(problem, plan) -> np.ndarray:
@@ -302,8 +295,15 @@ def guess_from_plan(problem, plan) -> np.ndarray:
         f[i, :, 1] = np.clip(f[i, :, 1], 0.0, problem.options.max_force)
         mu = problem.gait.friction
         f[i, :, 0] = np.clip(f[i, :, 0], -mu * f[i, :, 1], mu * f[i, :, 1])
-    Hdot = np.zeros(N - 1)
-    for i in range(nf):
+    return _assemble(problem, h, q, v, com, comdot, H, r, f)
+
+
+def _assemble(problem, h, q, v, com, comdot, H, r, f) -> np.ndarray:
+    """The decision vector, with Hdot the torque of the forces f [m g] at
+    the feet r about the COM over each interval (eq. 12)."""
+    mg = problem.mass * problem.g
+    Hdot = np.zeros(len(h))
+    for i in range(r.shape[0]):
         arm = r[i, :-1] - com[:-1]
         Hdot += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
     return problem.variable_vector(

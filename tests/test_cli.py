@@ -131,3 +131,16 @@ def test_plan_with_wrong_shapes(tmp_path, capsys, walk_plan):
     bad.write_text(json.dumps(data))
     code, _, err = run_cli(capsys, "show", bad, "--out", tmp_path / "o")
     assert code == 2 and "'q' has shape" in err
+
+
+def test_plan_simulate_explains_a_fall_from_a_push_on_a_lifting_foot(tmp_path, capsys):
+    # the walk (paper eq. 8 gating) pushes on a foot that lifts off: the
+    # simulation falls, and the command says why and what to run instead
+    out = tmp_path / "walk"
+    code, stdout, _ = run_cli(
+        capsys, "plan", "walk", "--simulate", "--no-figures", "--no-animation", "--out", out
+    )
+    assert code == 0  # a fall is a result, not an error
+    assert "note, liftoff_impulse" in stdout and "FELL at" in stdout
+    assert "hint:" in stdout and "shuffle" in stdout
+    assert json.loads((out / "sim" / "sim.json").read_text())["metrics"]["fell"] is True

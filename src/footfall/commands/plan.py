@@ -133,7 +133,14 @@ def run(args) -> int:
         strides=args.strides,
     )
     if args.simulate:
-        simulate_and_report(plan, out)
+        result = simulate_and_report(plan, out)
+        if result.fell and any(c.name == "liftoff_impulse" for c in report.warnings()):
+            print(
+                "hint: this plan lets a foot push while it lifts off (the liftoff_impulse note "
+                "above), which rigid contact cannot deliver; the gaits planned for rigid contact "
+                "(amble, shuffle: `footfall plan shuffle --simulate`) are the ones the simulation "
+                "follows"
+            )
     return 0 if plan.succeeded else 1
 
 
@@ -159,3 +166,4 @@ def simulate_and_report(plan, out: Path):
     print(result.summary())
     for f in result.files:
         print(f"wrote {f}")
+    return result

@@ -101,6 +101,9 @@ def check_plan_constraints(plan: Plan) -> None:
     # walking: a foot on the ground at every knot
     if not s["flight"]:
         assert stance.any(axis=0).all()
+    # the spread of the feet, when bounded
+    if s.get("max_foot_spread") is not None:
+        assert np.all(np.abs(feet[0, :, 0] - feet[1, :, 0]) <= s["max_foot_spread"] + TOL)
     # the COM height above every stance foot, when bounded
     if s.get("min_com_height") is not None:
         assert np.all((com[None, :, 1] - feet[..., 1])[stance] >= s["min_com_height"] - TOL)
@@ -350,6 +353,12 @@ def test_an_infeasible_schedule_found_by_the_solver_is_reported():
         miqp.cross("gap", knots=6, duration=0.6, time_limit=60)
 
 
+def test_an_infeasible_request_names_the_bounds_the_user_set():
+    # the standing pose has the feet 0.202 m apart: a 0.2 m spread cannot hold
+    with pytest.raises(miqp.InfeasibleCrossingError, match="loosen max_foot_spread=0.2"):
+        miqp.cross("flat", knots=8, max_foot_spread=0.2, time_limit=60)
+
+
 def test_solver_registry_messages():
     with pytest.raises(UnknownNameError, match="scip"):
         get_solver("cplex")
@@ -459,6 +468,16 @@ def test_com_height_bound_keeps_the_body_up_over_stance_feet(gap_plan):
     assert plan.solver["cost"] >= gap_plan.solver["dual_bound"] - 1e-6  # a restriction costs
     with pytest.raises(ParameterError, match="min_com_height"):
         miqp.build_crossing("gap", knots=8, min_com_height=0.2)
+
+
+def test_foot_spread_bound_shortens_the_steps(flat_plan):
+    wide = np.abs(flat_plan.feet[0].position[:, 0] - flat_plan.feet[1].position[:, 0]).max()
+    bound = round(wide - 0.03, 3)
+    plan = miqp.cross("flat", knots=8, max_foot_spread=bound, time_limit=120, gap=0.01)
+    check_plan_constraints(plan)  # includes: |front x - back x| <= the bound at every knot
+    assert plan.solver["cost"] >= flat_plan.solver["dual_bound"] - 1e-6
+    with pytest.raises(ParameterError, match="max_foot_spread"):
+        miqp.build_crossing("flat", knots=8, max_foot_spread=-0.1)
 
 
 def test_fewest_swing_knots_know_that_a_foot_cannot_land_in_a_gap():

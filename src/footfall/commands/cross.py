@@ -126,6 +126,13 @@ def register(subparsers) -> None:
         help="a foot that lands stays down at least K knots (default: 1)",
     )
     p.add_argument(
+        "--max-foot-spread",
+        type=float,
+        default=None,
+        metavar="D",
+        help="the feet at most D [m] apart in x at every knot: shorter steps (default: no bound)",
+    )
+    p.add_argument(
         "--handover",
         type=int,
         default=0,
@@ -263,6 +270,7 @@ def run(args) -> int:
         min_swing_knots=args.min_swing,
         min_stance_knots=args.min_stance,
         handover_knots=args.handover,
+        max_foot_spread=args.max_foot_spread,
     )
     size = crossing.size()
     task = crossing.task
@@ -378,6 +386,7 @@ def run_pipeline(args) -> int:
         "max_switches": args.max_switches,
         "min_stance_knots": args.min_stance,
         "handover_knots": args.handover,
+        "max_foot_spread": args.max_foot_spread,
     }
 
     def progress(line: str) -> None:

@@ -102,11 +102,23 @@ def solve_crossing(
     status = sol.report.get("status")
     if sol.x is None:
         if status == "infeasible":
+            task = crossing.task
+            tight = [
+                f"{name}={getattr(task, name)}"
+                for name in ("handover_knots", "max_foot_spread", "min_com_height", "max_switches")
+                if getattr(task, name)
+            ]
+            tight += [
+                f"{name}={getattr(task, name)}"
+                for name in ("min_swing_knots", "min_stance_knots")
+                if getattr(task, name) > 1
+            ]
             raise InfeasibleCrossingError(
                 f"the solver proved that no crossing of terrain {crossing.terrain.name!r} from "
                 f"x = {crossing.task.start} to {crossing.task.goal} m exists with "
                 f"{crossing.task.knots} knots over {crossing.task.total_time:.2f} s; try more "
                 "knots, a longer duration, or allow flight phases"
+                + (f", or loosen {', '.join(tight)}" if tight else "")
             )
         raise SolveFailedError(
             f"{backend.name} found no feasible crossing within {time_limit} s (status "

@@ -35,6 +35,7 @@ Constraint families (the ``family`` tags of the rows; see :func:`build`)
                   no slip while in contact, swing speed <= V otherwise; |dz| <= V h.
     walk          at least one foot in contact at every knot (unless flight).
     com_height    optional: cz - r_z >= min_com_height for every stance foot.
+    spread        optional: |r_x,i - r_x,j| <= max_foot_spread.
     timing        optional minimum swing and stance durations in knots.
     handover      optional: a foot lifts off only after some intervals of
                   double support (rigid contact must unload it first).
@@ -153,6 +154,10 @@ class CrossingTask:
         swing_speed: foot speed bound V in swing [m/s].
         max_speed: COM speed bound, forward [m/s].
         max_vertical_speed: COM vertical speed bound [m/s].
+        max_foot_spread: |front foot x - back foot x| at most this at every
+            knot [m], or None. The reach hull allows up to about 0.35 m; a
+            rigid-contact refine needs shorter steps (about 0.15 m), and a
+            bound on the spread is what keeps the steps short.
         min_com_height: the COM at least this high above every stance foot
             [m], or None. The reach hull alone lets it down to about 0.045 m
             on 0.1 m legs, lower than the exact model's NLP allows (0.06-0.07
@@ -199,6 +204,7 @@ class CrossingTask:
     swing_speed: float = 1.0
     max_speed: float = 1.0
     max_vertical_speed: float = 0.5
+    max_foot_spread: float | None = None
     min_com_height: float | None = None
     flight: bool = False
     region_formulation: str = "hull"
@@ -314,6 +320,12 @@ def validate(task: CrossingTask) -> None:
         raise ParameterError(
             f"min_com_height must be in (0, 0.1) m for 0.1 m legs, or None; got "
             f"{task.min_com_height!r}"
+        )
+    if task.max_foot_spread is not None and not (
+        math.isfinite(task.max_foot_spread) and task.max_foot_spread > 0
+    ):
+        raise ParameterError(
+            f"max_foot_spread must be positive [m] or None, got {task.max_foot_spread!r}"
         )
     if task.max_switches is not None and task.max_switches < 1:
         raise ParameterError(f"max_switches must be >= 1 or None, got {task.max_switches}")
@@ -677,6 +689,12 @@ def build(task: CrossingTask) -> Crossing:
     if not task.flight:
         for n in range(N):
             prog.add(lsum(contact_on[:, n]), 1.0, np.inf, "walk")
+    if task.max_foot_spread is not None and nf > 1:
+        for n in range(N):
+            for i in range(nf):
+                for j in range(i + 1, nf):
+                    d = task.max_foot_spread
+                    prog.add(rx[i, n] - rx[j, n], -d, d, "spread")
     if task.min_com_height is not None:
         # cz - rz >= zc when the foot is down; off, the bounds of cz - rz hold
         zc_min = task.min_com_height

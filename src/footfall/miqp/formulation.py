@@ -88,6 +88,7 @@ Cost (all terms dimensionless, weights in :class:`CostWeights`)
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import asdict, dataclass, field, replace
@@ -689,12 +690,11 @@ def build(task: CrossingTask) -> Crossing:
     if not task.flight:
         for n in range(N):
             prog.add(lsum(contact_on[:, n]), 1.0, np.inf, "walk")
-    if task.max_foot_spread is not None and nf > 1:
+    if task.max_foot_spread is not None:
+        d = task.max_foot_spread
         for n in range(N):
-            for i in range(nf):
-                for j in range(i + 1, nf):
-                    d = task.max_foot_spread
-                    prog.add(rx[i, n] - rx[j, n], -d, d, "spread")
+            for i, j in itertools.combinations(range(nf), 2):
+                prog.add(rx[i, n] - rx[j, n], -d, d, "spread")
     if task.min_com_height is not None:
         # cz - rz >= zc when the foot is down; off, the bounds of cz - rz hold
         zc_min = task.min_com_height
@@ -721,16 +721,15 @@ def build(task: CrossingTask) -> Crossing:
     # (then the K intervals before the lift-off have both feet down at both
     # ends); none in the first K knots, which have no such intervals before
     K = task.handover_knots
-    for i in range(nf):
-        for n in range(1, N if K else 0):
+    for i in range(nf if K else 0):
+        for n in range(1, N):
             lift = contact_on[i, n - 1] - contact_on[i, n]
             if n - 1 - K < 0:
                 prog.add(lift, -np.inf, 0.0, "handover")
                 continue
-            for j in range(nf):
+            for j in (j for j in range(nf) if j != i):
                 for k in range(K + 1):
-                    if j != i:
-                        prog.add(lift - contact_on[j, n - 1 - k], -np.inf, 0.0, "handover")
+                    prog.add(lift - contact_on[j, n - 1 - k], -np.inf, 0.0, "handover")
     # each knot in swing lets the foot move at most 2 V h (the intervals on
     # either side), so a foot that must travel D needs ceil(D / (2 V h)) swing
     # knots: a valid cut the LP relaxation only knows as D / (2 V h)
@@ -801,14 +800,11 @@ def build(task: CrossingTask) -> Crossing:
         prog.add_linear_cost(
             W.support * lsum((1.0 - contact_on[i, n]) for i in range(nf) for n in range(N))
         )
-    t_effort = np.empty((nf, N - 1), dtype=object)
     for i in range(nf):
         for n in range(N - 1):
             parts = [lam[i, 0, n], lam[i, 1, n]]
             if task.perspective_effort:
-                t_effort[i, n] = prog.add_perspective(
-                    parts, contact_on[i, n], W.effort, "cost.effort"
-                )
+                prog.add_perspective(parts, contact_on[i, n], W.effort, "cost.effort")
             else:
                 for p in parts:
                     prog.add_square(p, W.effort, "cost.effort")

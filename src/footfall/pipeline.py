@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import FootfallError, ParameterError, SolveFailedError
+from footfall.nlp.refine import FOOTHOLD_MODES, GUESSES
 from footfall.plan import FootTrajectory, Plan, _jsonable, write_json
 from footfall.terrain import Terrain, get_terrain
 
@@ -59,14 +60,13 @@ DEFAULT_GAP = 0.05
 # mm. No mode simulated better (every plan fell). "guess" is the default for
 # its bounded time; the other mode is tried when the first does not converge.
 DEFAULT_FOOTHOLD_MODE = "guess"
-FOOTHOLD_MODES = ("guess", "target")
 # Where the NLP starts (footfall.nlp.refine). Measured on one MIQP plan each of
 # gap, stepping_stones, gaps, step_up and step_down (N = 20, min_com_height
 # 0.06, force gating "start"): both converge on all 5 and pass the check;
 # "reference" (the MIQP's own trajectory) took 45-76 SNOPT iterations, 0.8-1.6
 # s, "default" 62-288 iterations, 0.9-6.3 s; cost lower on 3 of 5 from
 # "reference". Neither simulated (every plan fell at 0.19-0.75 s).
-NLP_GUESSES = ("default", "reference")
+NLP_GUESSES = GUESSES
 # The MIQP has no COM-height bound; its convex hull of each leg's reach lets
 # the body sit lower than the NLP's default 0.07 m, with the feet up to ~0.33
 # m apart. Refining at 0.07 m failed on 3 of 8 MIQP plans of gap and

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from footfall.errors import FootfallError, ParameterError
-from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, FOOTHOLD_MODES
+from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, FOOTHOLD_MODES, NLP_GUESSES
 
 HELP = "plan a terrain crossing with the mixed-integer planner (contacts and footholds)"
 DESCRIPTION = """\
@@ -214,7 +214,7 @@ def register(subparsers) -> None:
     )
     g.add_argument(
         "--nlp-guess",
-        choices=("default", "reference"),
+        choices=NLP_GUESSES,
         default="default",
         help="where the NLP starts: its own guess (default) or the MIQP plan's trajectory "
         "(reference; measured 2-5x fewer iterations on 5 terrains, same success)",
@@ -246,6 +246,7 @@ def run(args) -> int:
             ("--min-com-height", args.min_com_height is not None),
             ("--force-gating", args.force_gating != "start"),
             ("--nlp-solver", args.nlp_solver != "snopt"),
+            ("--nlp-guess", args.nlp_guess != "default"),
             ("--contact", args.contact != "point"),
         )
         if used

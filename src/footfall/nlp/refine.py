@@ -17,6 +17,8 @@ from footfall.nlp.problem import GaitProblem
 from footfall.plan import Plan
 
 FOOTHOLD_MODES = ("guess", "target")
+#: Where :func:`refine` starts the solver (besides a Plan).
+GUESSES = ("default", "reference")
 
 
 def problem_from_plan(
@@ -98,7 +100,7 @@ def refine(
     elif guess == "default":
         x0 = None
     else:
-        raise ParameterError(f"guess must be 'default', 'reference' or a Plan, got {guess!r}")
+        raise ParameterError(f"guess must be one of {', '.join(GUESSES)} or a Plan, got {guess!r}")
     result = problem.solve(solver=solver, solver_options=solver_options, guess=x0)
     plan = require_success(result, keep_failed=keep_failed)
     plan.extra["refined_from"] = {

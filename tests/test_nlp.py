@@ -248,3 +248,22 @@ def test_touchdown_speed_limits_the_landing_foot(tmp_path):
             assert np.abs(v[[0, 2]]).max() <= limit + 1e-6, (foot.name, n, v)
     with pytest.raises(ParameterError, match="touchdown_speed"):
         NlpOptions(touchdown_speed=0.0)
+
+
+def test_wrap_height_is_said_once_and_still_holds(walk_plan):
+    """A foot down at the first and the last knot of a periodic gait: its
+    height at the last knot follows from periodicity, so the problem does not
+    bound it again (a redundant row that made SNOPT's QP subproblems
+    infeasible); the solved foot must still stand on the ground there."""
+    p = GaitProblem("walk")
+    last = p.N - 1
+    wrapped = [i for i in range(len(p.robot.feet)) if p.stance[i, 0] and p.stance[i, last]]
+    assert wrapped, "the walk's schedule has a foot down across the wrap"
+    ids = {p.vars.r[i, last, 1].get_id() for i in wrapped}
+    for b in p.bindings["stance"]:
+        assert not ids & {v.get_id() for v in b.variables()}
+    for i in wrapped:
+        foot = walk_plan.foot(p.robot.feet[i].name)
+        assert abs(foot.position[last, 2] - p.ground) < 1e-6
+        if p.stance[i, last - 1]:  # and it does not slip into the wrap
+            assert np.allclose(foot.position[last - 1], foot.position[last], atol=1e-6)

@@ -722,23 +722,32 @@ class GaitProblem:
         V, eps = self.vars, self.gait.clearance
         fh = self.footholds
         out = []
+        last = self.N - 1
         for i in range(len(self.robot.feet)):
             S = self.stance[i]
+            # A periodic gait's last knot repeats the first, shifted by the stride.
+            # A foot standing at both has its height at the last knot fixed by
+            # periodicity already; saying it again makes the linearized constraints
+            # redundant, and SNOPT's QP subproblems then turn infeasible (elastic
+            # mode at every major iteration, measured: 3188 minors instead of ~1000).
+            implied = self.gait.periodic and S[0] and S[last]
             for n in range(self.N):
                 if S[n]:
                     z = fh["z"][i, n]
-                    out.append(self.prog.AddBoundingBoxConstraint(z, z, V.r[i, n, 1]))
+                    if not (implied and n == last):
+                        out.append(self.prog.AddBoundingBoxConstraint(z, z, V.r[i, n, 1]))
                     if not self.flat:
                         out.append(
                             self.prog.AddBoundingBoxConstraint(
                                 fh["x_min"][i, n], fh["x_max"][i, n], V.r[i, n, 0]
                             )
                         )
-                    if n > 0 and S[n - 1]:
-                        A = np.hstack([np.eye(2), -np.eye(2)])
+                    if n > 0 and S[n - 1]:  # no slip; only x where the height is implied
+                        d = 1 if (implied and n == last) else 2
+                        A = np.hstack([np.eye(d), -np.eye(d)])
                         out.append(
                             self.prog.AddLinearEqualityConstraint(
-                                A, np.zeros(2), np.concatenate([V.r[i, n], V.r[i, n - 1]])
+                                A, np.zeros(d), np.concatenate([V.r[i, n, :d], V.r[i, n - 1, :d]])
                             )
                         )
                 else:

@@ -31,7 +31,8 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   double support at both hand-overs (knots 10-11 and 19-1), so no foot lifts
   off before the other one carries the body. It is the fastest walk of this
   kind found: at 0.4 m/s the schedule is infeasible. The simulation follows it
-  for 5 strides (time-varying LQR, see :mod:`footfall.sim`).
+  for 5 strides (time-varying LQR, see :mod:`footfall.sim`). It keeps the body
+  box 5 mm off the ground (``body_clearance``), as does the shuffle.
 * **shuffle** -- the amble's schedule at 0.4 m/s with a 0.1 m stride
   (period 0.25 s): the walk speed with short steps. The simulation follows
   it for 5 and 10 strides (point and hydroelastic contact, SAP, a 0.5 ms
@@ -275,6 +276,12 @@ def _gait(name, rows, description, **params) -> Gait:
 #: with stance at both ends, and the COM may come down to 0.05 m (measured: at
 #: 0.06 m the rigid walk needs 6 s and the rigid run does not solve).
 RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
+#: The walks with double support at both hand-overs (amble, shuffle) also keep
+#: the body box 5 mm off the ground. Without it their plans graze it (COM at
+#: 0.05 m, pitch 0.16 rad: a lower corner at ~0 mm), and the 0.1 m/s amble
+#: touched down with its body after 7 s of a 20-stride simulation (measured).
+#: rigid-walk and rigid-run do not solve with it (SNOPT info 13).
+RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.005}
 
 GAITS: dict[str, Gait] = {
     g.name: g
@@ -315,7 +322,7 @@ GAITS: dict[str, Gait] = {
             "slow rigid-contact walk, double support at both hand-overs",
             speed=0.3,
             stride=0.15,
-            nlp_options=RIGID_CONTACT,
+            nlp_options=RIGID_WALK,
         ),
         _gait(
             "shuffle",
@@ -323,7 +330,7 @@ GAITS: dict[str, Gait] = {
             "rigid-contact walk at 0.4 m/s with short (0.1 m) strides",
             speed=0.4,
             stride=0.1,
-            nlp_options=RIGID_CONTACT,
+            nlp_options=RIGID_WALK,
         ),
         _gait(
             "bound",

@@ -5,7 +5,7 @@ import pytest
 
 import footfall
 from footfall.kinematics import KnotFeatures, PlanarKinematics
-from footfall.nlp.problem import _KinematicsConstraint
+from footfall.nlp.problem import _KnotKinematicsConstraint
 
 ROBOT = footfall.get_robot("planar_littledog")
 
@@ -66,33 +66,27 @@ def test_batched_equals_single(feats, rng):
     val, jac = feats.features(q, v)
     for k in range(4):
         v1, j1 = feats.features1(q[k], v[k])
-        np.testing.assert_allclose(val[k], v1, rtol=0, atol=1e-14)
-        np.testing.assert_allclose(jac[k], j1, rtol=0, atol=1e-14)
+        np.testing.assert_array_equal(val[k], v1)
+        np.testing.assert_array_equal(jac[k], j1)
 
 
 def test_constraint_autodiff_gradient_matches_finite_differences(feats, rng):
-    """The Drake-facing constraint over 3 knots: AutoDiff Jacobian equals central
-    differences, including a non-identity incoming derivative (the chain rule
-    branch), and every nonzero lies in the block pattern given to Drake."""
+    """The Drake-facing constraint: AutoDiff Jacobian equals central differences,
+    including a non-identity incoming derivative (the chain rule branch)."""
     from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-    c = _KinematicsConstraint(feats, 5, n_knots=3)
-    n_in = 3 * c.n_in
-    z = rng.uniform(-0.5, 0.5, n_in)
-    pattern = np.zeros((3 * c.n_out, n_in), dtype=bool)
-    pattern[tuple(np.array(c.sparsity()).T)] = True
-    for seed in (np.eye(n_in), rng.normal(size=(n_in, 3))):
+    c = _KnotKinematicsConstraint(feats, 5)
+    z = rng.uniform(-0.5, 0.5, c.n_in)
+    for seed in (np.eye(c.n_in), rng.normal(size=(c.n_in, 3))):
         out = c(InitializeAutoDiff(z, seed))
         J = ExtractGradient(out)
         eps = 1e-6
         fd = (
-            np.column_stack([(c(z + eps * e) - c(z - eps * e)) / (2 * eps) for e in np.eye(n_in)])
+            np.column_stack([(c(z + eps * e) - c(z - eps * e)) / (2 * eps) for e in np.eye(c.n_in)])
             @ seed
         )
         np.testing.assert_allclose(ExtractValue(out).ravel(), c(z), atol=1e-14)
         np.testing.assert_allclose(J, fd, atol=1e-8)
-        if seed.shape[1] == n_in:
-            assert not np.any(J[~pattern]) and np.any(J[pattern])
 
 
 def test_self_check_catches_a_wrong_model():

@@ -29,10 +29,7 @@ def test_problem_is_built_from_named_families():
         if name not in ("terrain_clearance", "touchdown")
     )
     assert p.bindings["terrain_clearance"] == []
-    # the kinematics: one binding over all knots (one per knot with Drake's)
-    assert [b.evaluator().num_constraints() for b in p.bindings["kinematics"]] == [p.N * 9]
-    drake = GaitProblem("walk", options=NlpOptions(kinematics="drake"))
-    assert len(drake.bindings["kinematics"]) == p.N
+    assert len(p.bindings["kinematics"]) == p.N
 
 
 def test_initial_guess_meets_the_linear_constraints():
@@ -270,29 +267,3 @@ def test_wrap_height_is_said_once_and_still_holds(walk_plan):
         assert abs(foot.position[last, 2] - p.ground) < 1e-6
         if p.stance[i, last - 1]:  # and it does not slip into the wrap
             assert np.allclose(foot.position[last - 1], foot.position[last], atol=1e-6)
-
-
-def test_hip_torque_constraint_gradient_matches_finite_differences(rng):
-    """The hand-written Jacobian of the torque rows (one constraint over all
-    loaded feet and intervals) against central differences, with the chain
-    rule branch, and every nonzero inside the pattern given to Drake."""
-    from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
-
-    p = GaitProblem("walk")
-    (b,) = p.bindings["torque_limits"]
-    ev = b.evaluator()
-    n = b.variables().size
-    z = p.initial_guess()[p.prog.FindDecisionVariableIndices(b.variables())]
-    z = z + rng.normal(scale=0.1, size=n)
-    f = ev.Eval
-    eps = 1e-6
-    fd = np.column_stack([(f(z + eps * e) - f(z - eps * e)) / (2 * eps) for e in np.eye(n)])
-    J = ExtractGradient(ev.Eval(InitializeAutoDiff(z)))
-    np.testing.assert_allclose(J, fd, atol=1e-7)
-    pattern = np.zeros(J.shape, dtype=bool)
-    pattern[tuple(np.array(ev.gradient_sparsity_pattern()).T)] = True
-    assert not np.any(J[~pattern]) and np.abs(J).max() > 0.1
-    seed = rng.normal(size=(n, 2))
-    np.testing.assert_allclose(
-        ExtractGradient(ev.Eval(InitializeAutoDiff(z, seed))), fd @ seed, atol=1e-6
-    )

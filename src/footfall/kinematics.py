@@ -350,63 +350,10 @@ class KnotFeatures:
         }
 
     def features(self, q, v):
-        """Values (K, size) and Jacobians (K, size, nq + nv) at K knots.
-
-        The same arithmetic as :meth:`features1`, with the knots as a leading
-        axis: one pass of numpy for all knots (the NLP's hot path)."""
+        """Values (K, size) and Jacobians (K, size, nq + nv) at K knots."""
         q, v = np.atleast_2d(q), np.atleast_2d(v)
-        K, nq = q.shape
-        B, nf = self.n_bodies, self.n_feet
-        Sel, At, ta = self.Sel, self.At, self.t_angle
-        alpha = (q @ self.A.T + self.b)[:, ta]  # (K, T)
-        c, s = np.cos(alpha), np.sin(alpha)
-        Rd = np.stack([c * self.dx - s * self.dz, s * self.dx + c * self.dz], axis=2)
-        RJd = Rd[:, :, ::-1] * self._flip  # (K, T, 2)
-        wt = (v @ self.A.T)[:, ta]  # (K, T)
-        P = np.einsum("pt,ktd->kpd", Sel, Rd)  # (K, P, 2)
-        J = np.einsum("pt,ktd,tj->kpdj", Sel, RJd, At)  # (K, P, 2, nq)
-        base = q @ self.E.T + self.c0  # (K, 2)
-        SB = Sel[:B]
-        Vb = np.einsum("bt,ktd->kbd", SB, RJd * wt[:, :, None])  # (K, B, 2)
-        dVb = -np.einsum("bt,ktd,tj->kbdj", SB, Rd * wt[:, :, None], At)  # (K, B, 2, nq)
-        Pb, Jb = P[:, :B], J[:, :B]
-        w, m, M = self.w, self.m, self.M
-        cb = np.einsum("b,kbd->kd", w, Pb)
-        cv = np.einsum("b,kbd->kd", w, Vb)
-        cJ = np.einsum("b,kbdj->kdj", w, Jb)
-        cdv = np.einsum("b,kbdj->kdj", w, dVb)
-        val = np.empty((K, self.size))
-        jac = np.zeros((K, self.size, 2 * nq))
-        val[:, 0:2] = base + cb
-        jac[:, 0:2, :nq] = self.E + cJ
-        x, z, vx, vz = Pb[..., 0], Pb[..., 1], Vb[..., 0], Vb[..., 1]  # (K, B)
-        Jx, Jz, dvx, dvz = Jb[:, :, 0], Jb[:, :, 1], dVb[:, :, 0], dVb[:, :, 1]  # (K, B, nq)
-        Ia = self.I @ self.body_angle
-        L = (x * vz - z * vx) @ m - M * (cb[:, 0] * cv[:, 1] - cb[:, 1] * cv[:, 0]) + v @ Ia
-        dLq = np.einsum(
-            "b,kbj->kj",
-            m,
-            Jx * vz[..., None] + x[..., None] * dvz - Jz * vx[..., None] - z[..., None] * dvx,
-        ) - M * (
-            cJ[:, 0] * cv[:, 1:2]
-            + cb[:, 0:1] * cdv[:, 1]
-            - cJ[:, 1] * cv[:, 0:1]
-            - cb[:, 1:2] * cdv[:, 0]
-        )
-        dLv = (
-            np.einsum("b,kbj->kj", m, x[..., None] * Jz - z[..., None] * Jx)
-            - M * (cb[:, 0:1] * cJ[:, 1] - cb[:, 1:2] * cJ[:, 0])
-            + Ia
-        )
-        val[:, 2] = -L
-        jac[:, 2, :nq] = -dLq
-        jac[:, 2, nq:] = -dLv
-        k = 3 + 2 * nf
-        val[:, 3:k] = (P[:, B : B + nf] + base[:, None, :]).reshape(K, 2 * nf)
-        jac[:, 3:k, :nq] = (J[:, B : B + nf] + self.E).reshape(K, 2 * nf, nq)
-        val[:, k:] = P[:, B + nf :, 1] + base[:, 1:2]
-        jac[:, k:, :nq] = J[:, B + nf :, 1] + self.E[1]
-        return val, jac
+        out = [self.features1(qk, vk) for qk, vk in zip(q, v)]
+        return np.array([o[0] for o in out]), np.array([o[1] for o in out])
 
     def features1(self, q, v):
         """Values (size,) and Jacobian (size, nq + nv) at one knot: the hot path."""

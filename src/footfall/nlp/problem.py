@@ -107,68 +107,51 @@ class Variables:
     f: np.ndarray  # [feet, N-1, 2]
 
 
-class _KinematicsConstraint:
-    """com(q) - com, H(q, v) - H, FK(q) - r, corner_z(q) at every knot, as one
-    constraint over all knots (inputs: the knots' [q, v, com, H, r] in turn).
+class _KnotKinematicsConstraint:
+    """com(q) - com, H(q, v) - H, FK(q) - r, corner_z(q) at one knot.
 
-    Evaluated with the fast planar kinematics in one vectorized pass
-    (:meth:`KnotFeatures.features`), which is about 9x cheaper than one call
-    per knot; its Jacobian is block-diagonal, and the block pattern is given
-    to Drake (:meth:`sparsity`) so that SNOPT sees the same sparse Jacobian
-    as with one constraint per knot. With AutoDiff input the Jacobian is
-    chained onto the incoming derivatives (for the solvers Drake calls this
-    with, they are the identity).
+    Evaluated with the fast planar kinematics; with AutoDiff input the
+    Jacobian is chained onto the incoming derivatives (for the solvers Drake
+    calls this with, they are the identity).
     """
 
-    def __init__(self, feats: KnotFeatures, nq: int, n_knots: int, row_scale=None):
+    def __init__(self, feats: KnotFeatures, nq: int, row_scale=None):
         self.feats = feats
         self.nq = nq
-        self.N = n_knots
         nf = feats.n_feet
-        self.n_in = 2 * nq + 3 + 2 * nf  # per knot
+        self.n_in = 2 * nq + 3 + 2 * nf
         nc = len(feats.corner_models)
-        self.n_out = 3 + 2 * nf + nc  # per knot
-        # d(output)/d(com, H, r) is -I on the first rows of each knot's block.
+        self.n_out = 3 + 2 * nf + nc
+        # d(output)/d(com, H, r) is -I on the first rows.
         self.lin = np.zeros((self.n_out, self.n_in))
         k = 3 + 2 * nf
         self.lin[:k, 2 * nq :] = -np.eye(k)
         self.row_scale = np.ones(self.n_out) if row_scale is None else np.asarray(row_scale)
-        self.calls = 0  # knot evaluations with gradients
-
-    def sparsity(self) -> list[tuple[int, int]]:
-        """(row, input) pairs of the block-diagonal Jacobian."""
-        no, ni = self.n_out, self.n_in
-        return [
-            (n * no + i, n * ni + j) for n in range(self.N) for i in range(no) for j in range(ni)
-        ]
+        self.calls = 0
 
     def __call__(self, z):
         from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
         ad = z.dtype == object
         x = ExtractValue(z).ravel() if ad else np.asarray(z, dtype=float)
-        N, nq, ni, no = self.N, self.nq, self.n_in, self.n_out
-        X = x.reshape(N, ni)
-        val, jac = self.feats.features(X[:, :nq], X[:, nq : 2 * nq])
-        k = no - len(self.feats.corner_models)
+        nq = self.nq
+        val, jac = self.feats.features1(x[:nq], x[nq : 2 * nq])
+        k = self.n_out - len(self.feats.corner_models)
         out = val * self.row_scale
-        out[:, :k] -= X[:, 2 * nq :]
+        out[:k] -= x[2 * nq :]
         if not ad:
-            return out.ravel()
-        self.calls += N
-        blocks = np.broadcast_to(self.lin, (N, no, ni)).copy()
-        blocks[:, :, : 2 * nq] += jac * self.row_scale[:, None]
-        J = np.zeros((N, no, N, ni))
-        J[np.arange(N), :, np.arange(N), :] = blocks
-        J = J.reshape(N * no, N * ni)
+            return out
+        self.calls += 1
+        J = self.lin.copy()
+        J[:, : 2 * nq] += jac * self.row_scale[:, None]
         dz = ExtractGradient(z)
-        if dz.shape[1] != N * ni or not _is_identity(dz):
+        if dz.shape[1] != self.n_in or not _is_identity(dz):
             J = J @ dz
-        return InitializeAutoDiff(out.ravel(), J)
+        return InitializeAutoDiff(out, J)
 
 
 class _DrakeKnotKinematicsConstraint:
-    """The same rows as :class:`_KinematicsConstraint` at one knot, computed the
+    """The same rows as :class:`_KnotKinematicsConstraint`, computed the
     straightforward way: Drake's MultibodyPlant (AutoDiff for gradients) inside
     a Python closure. Works for any robot Drake can load; about 10x slower
     per call. ``NlpOptions(kinematics="drake")`` selects it."""
@@ -211,79 +194,48 @@ class _DrakeKnotKinematicsConstraint:
 
 
 class _HipTorqueConstraint:
-    """tau / effort = m g J[:, hip] . f / effort, for every loaded foot and
-    interval, as one constraint (one row per loaded pair, in ``pairs`` order;
-    f in m g). Inputs: q at each interval in ``intervals``, then each pair's
-    f (x, z). Vectorized per foot over its intervals; the Jacobian's pattern
-    (:meth:`sparsity`) is given to Drake."""
+    """tau_i / effort_i = m g J_i[:, hip_i] . f_i / effort_i for the loaded feet
+    at one interval; inputs [q, f_a (x, z), f_b (x, z), ...] (f in m g)."""
 
-    def __init__(self, problem, pairs: list[tuple[int, int]]):
+    def __init__(self, problem, feet: list[int]):
         kin, robot = problem.kin, problem.robot
-        nq = self.nq = problem.nq
-        self.pairs = pairs
-        self.intervals = sorted({n for _, n in pairs})
-        slot = {n: k for k, n in enumerate(self.intervals)}
+        self.nq, self.feet = problem.nq, feet
         lim = robot.limits()["effort_upper"]
         names = robot.position_names
-        n_q = nq * len(self.intervals)
-        self.n_in = n_q + 2 * len(pairs)
-        self.feet = []  # per foot: (point model, hip column, scale, rows, q slots)
-        for i in sorted({i for i, _ in pairs}):
+        self.models, self.cols, self.scale = [], [], []
+        for i in feet:
             foot = robot.feet[i]
+            self.models.append(kin.point_model(foot.frame, foot.point))
+            col = names.index(f"{foot.hip_joint}_q")
+            self.cols.append(col)
             # actuator order follows the joints in the URDF; look the limit up by joint
             effort = _effort_limit(robot, foot.hip_joint, lim) * problem.options.effort_fraction
-            rows = np.array([r for r, (j, _) in enumerate(pairs) if j == i])
-            slots = np.array([slot[pairs[r][1]] for r in rows])
-            self.feet.append(
-                (
-                    kin.point_model(foot.frame, foot.point),
-                    names.index(f"{foot.hip_joint}_q"),
-                    problem.mass * problem.g / effort,
-                    rows,
-                    slots,
-                )
-            )
-        self.n_q = n_q
-
-    def sparsity(self) -> list[tuple[int, int]]:
-        out = []
-        for _, _, _, rows, slots in self.feet:
-            for r, k in zip(rows, slots):
-                out += [(int(r), int(k) * self.nq + j) for j in range(self.nq)]
-                out += [(int(r), self.n_q + 2 * int(r) + d) for d in range(2)]
-        return out
+            self.scale.append(problem.mass * problem.g / effort)
 
     def __call__(self, z):
         from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
         ad = z.dtype == object
         x = ExtractValue(z).ravel() if ad else np.asarray(z, dtype=float)
-        nq, n_q = self.nq, self.n_q
-        Q = x[:n_q].reshape(-1, nq)
-        F = x[n_q:].reshape(-1, 2)
-        val = np.empty(len(self.pairs))
-        J = np.zeros((len(self.pairs), self.n_in)) if ad else None
-        for pm, j, sc, rows, slots in self.feet:
-            q, f = Q[slots], F[rows]  # (M, nq), (M, 2)
-            alpha = q @ pm.A.T + pm.b  # (M, T)
+        nq, k = self.nq, len(self.feet)
+        q = x[:nq]
+        val = np.empty(k)
+        J = np.zeros((k, nq + 2 * k))
+        for row, (pm, j, sc) in enumerate(zip(self.models, self.cols, self.scale)):
+            f = x[nq + 2 * row : nq + 2 * row + 2]
+            alpha = pm.A @ q + pm.b
             c, s = np.cos(alpha), np.sin(alpha)
             dx, dz = pm.D[:, 0], pm.D[:, 1]
-            Rd = np.stack([c * dx - s * dz, s * dx + c * dz], axis=2)  # (M, T, 2)
-            RJd = np.stack([-Rd[..., 1], Rd[..., 0]], axis=2)
-            col = np.einsum("mtd,t->md", RJd, pm.A[:, j]) + pm.E[:, j]  # (M, 2): d foot / d q_j
-            val[rows] = sc * np.einsum("md,md->m", col, f)
-            if ad:
-                dcol = -np.einsum("mti,t,tk->mik", Rd, pm.A[:, j], pm.A)  # (M, 2, nq)
-                qcols = slots[:, None] * nq + np.arange(nq)
-                J[rows[:, None], qcols] = sc * np.einsum("md,mdk->mk", f, dcol)
-                fcols = n_q + 2 * rows[:, None] + np.arange(2)
-                J[rows[:, None], fcols] = sc * col
+            Rd = np.stack([c * dx - s * dz, s * dx + c * dz], axis=1)  # (T, 2)
+            RJd = np.stack([-Rd[:, 1], Rd[:, 0]], axis=1)
+            col = RJd.T @ pm.A[:, j] + pm.E[:, j]  # d foot / d q_j
+            dcol = -np.einsum("ti,t,tk->ik", Rd, pm.A[:, j], pm.A)  # d col / d q
+            val[row] = sc * col @ f
+            J[row, :nq] = sc * f @ dcol
+            J[row, nq + 2 * row : nq + 2 * row + 2] = sc * col
         if not ad:
             return val
-        dz = ExtractGradient(z)
-        if dz.shape[1] != self.n_in or not _is_identity(dz):
-            J = J @ dz
-        return InitializeAutoDiff(val, J)
+        return InitializeAutoDiff(val, J @ ExtractGradient(z))
 
 
 class _StanceHipSpeedConstraint:
@@ -486,7 +438,7 @@ class GaitProblem:
         self.prog = MathematicalProgram()
         self.vars = self._new_variables()
         self.bindings: dict[str, list] = {}
-        self._kin_evaluators: list = []
+        self._kin_evaluators: list[_KnotKinematicsConstraint] = []
         for name in FAMILIES:
             self.bindings[name] = getattr(self, f"_add_{name}")()
         self.bindings["cost"] = self._add_cost()
@@ -674,34 +626,27 @@ class GaitProblem:
         return [i for i in range(len(self.robot.feet)) if self.loaded[i, n]]
 
     def _add_kinematics(self):
-        V, nf, N = self.vars, len(self.robot.feet), self.N
+        V, nf = self.vars, len(self.robot.feet)
+        if self.options.kinematics == "drake":
+            ev = _DrakeKnotKinematicsConstraint(
+                self.robot, self.nq, nf, self.robot.body_box, h_scale=self.scale["H"]
+            )
+        else:
+            row_scale = np.ones(3 + 2 * nf + len(self.feats.corner_models))
+            row_scale[2] = 1.0 / self.scale["H"]
+            ev = _KnotKinematicsConstraint(self.feats, self.nq, row_scale)
+        self._kin_evaluators.append(ev)
         nc = len(self.feats.corner_models)
         lb = np.concatenate(
             [np.zeros(3 + 2 * nf), np.full(nc, self.ground + self.options.body_clearance)]
         )
         ub = np.concatenate([np.zeros(3 + 2 * nf), np.full(nc, np.inf)])
-        z = [
-            np.concatenate([V.q[n], V.v[n], V.com[n], [V.H[n]], V.r[:, n].ravel()])
-            for n in range(N)
-        ]
-        if self.options.kinematics == "drake":  # the straightforward way: one closure per knot
-            ev = _DrakeKnotKinematicsConstraint(
-                self.robot, self.nq, nf, self.robot.body_box, h_scale=self.scale["H"]
-            )
-            self._kin_evaluators.append(ev)
-            return [
-                self.prog.AddConstraint(ev, lb, ub, z[n], description=f"kinematics[{n}]")
-                for n in range(N)
-            ]
-        row_scale = np.ones(3 + 2 * nf + nc)
-        row_scale[2] = 1.0 / self.scale["H"]
-        ev = _KinematicsConstraint(self.feats, self.nq, N, row_scale)
-        self._kin_evaluators.append(ev)
-        b = self.prog.AddConstraint(
-            ev, np.tile(lb, N), np.tile(ub, N), np.concatenate(z), description="kinematics"
-        )
-        b.evaluator().SetGradientSparsityPattern(ev.sparsity())
-        return [b]
+        out = []
+        for n in range(self.N):
+            z = np.concatenate([V.q[n], V.v[n], V.com[n], [V.H[n]], V.r[:, n].ravel()])
+            b = self.prog.AddConstraint(ev, lb, ub, z, description=f"kinematics[{n}]")
+            out.append(b)
+        return out
 
     def _add_contact_forces(self):
         V, mu, o = self.vars, self.gait.friction, self.options
@@ -719,16 +664,20 @@ class GaitProblem:
         return out
 
     def _add_torque_limits(self):
-        V = self.vars
-        pairs = [(i, n) for n in range(self.N - 1) for i in self._loaded(n)]
-        if not pairs:
-            return []
-        ev = _HipTorqueConstraint(self, pairs)
-        z = np.concatenate([V.q[n] for n in ev.intervals] + [V.f[i, n] for i, n in pairs])
-        k = len(pairs)
-        b = self.prog.AddConstraint(ev, -np.ones(k), np.ones(k), z, description="torque_limits")
-        b.evaluator().SetGradientSparsityPattern(ev.sparsity())
-        return [b]
+        V, out = self.vars, []
+        for n in range(self.N - 1):
+            feet = self._loaded(n)
+            if not feet:
+                continue
+            ev = _HipTorqueConstraint(self, feet)
+            z = np.concatenate([V.q[n]] + [V.f[i, n] for i in feet])
+            k = len(feet)
+            out.append(
+                self.prog.AddConstraint(
+                    ev, -np.ones(k), np.ones(k), z, description=f"torque_limits[{n}]"
+                )
+            )
+        return out
 
     def _plan_footholds(self) -> dict[str, np.ndarray]:
         """Per foot and knot: the stance foothold's x guess, its segment's

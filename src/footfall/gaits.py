@@ -36,7 +36,8 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
 * **shuffle** -- the amble's schedule at 0.4 m/s with a 0.1 m stride
   (period 0.25 s): the walk speed with short steps. The simulation follows
   it for 5 and 10 strides (point and hydroelastic contact, SAP, a 0.5 ms
-  step, +5 % mass, 0.8 x friction; speed ratio 0.95-1.14). Why the walk
+  step, +5 % mass, 0.8 x friction; speed ratio 0.95-1.14, measured before the
+  body-clearance preset). Why the walk
   speed needs short steps: at a 0.2 m stride every rigid-contact walk the
   planner solves (direct mid hand-over; double support there is infeasible
   for strides >= 0.175 m) surges to 1.3 m/s and vaults its hip over a

@@ -354,8 +354,14 @@ def test_an_infeasible_schedule_found_by_the_solver_is_reported():
 
 
 def test_an_infeasible_request_names_the_bounds_the_user_set():
+    # the COM 0.095 m above the feet leaves the 0.1 m legs no room to step
+    with pytest.raises(miqp.InfeasibleCrossingError, match="loosen min_com_height=0.095"):
+        miqp.cross("flat", knots=8, min_com_height=0.095, time_limit=60)
+
+
+def test_a_foot_spread_the_start_pose_breaks_is_refused_before_solving():
     # the standing pose has the feet 0.202 m apart: a 0.2 m spread cannot hold
-    with pytest.raises(miqp.InfeasibleCrossingError, match="loosen max_foot_spread=0.2"):
+    with pytest.raises(miqp.InfeasibleCrossingError, match=r"below the start pose's own foot"):
         miqp.cross("flat", knots=8, max_foot_spread=0.2, time_limit=60)
 
 

@@ -130,7 +130,8 @@ def register(subparsers) -> None:
         type=float,
         default=None,
         metavar="D",
-        help="the feet at most D [m] apart in x at every knot: shorter steps (default: no bound)",
+        help="the feet at most D [m] apart in x at every knot: shorter steps; at least the "
+        "standing pose's 0.202 m (default: no bound)",
     )
     p.add_argument(
         "--handover",

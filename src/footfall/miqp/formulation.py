@@ -466,6 +466,15 @@ def build(task: CrossingTask) -> Crossing:
         fx = x0 + d[0]
         j = stance_region(fx, f"the {f} foot of the start pose")
         start_feet[f] = (fx, contact[j].height, j)
+    if task.max_foot_spread is not None:
+        xs = [start_feet[f][0] for f in feet]
+        spread = max(xs) - min(xs)
+        if task.max_foot_spread < spread - 1e-9:
+            raise InfeasibleCrossingError(
+                f"max_foot_spread {task.max_foot_spread} m is below the start pose's own "
+                f"foot spread ({spread:.3f} m: the feet stand under the hips); give at least "
+                f"{spread:.3f} m (e.g. --max-foot-spread {math.ceil(spread * 100) / 100:.2f})"
+            )
     heights = [start_feet[f][1] for f in feet]
     if max(heights) - min(heights) > 1e-9:
         raise InfeasibleCrossingError(

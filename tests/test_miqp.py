@@ -596,3 +596,35 @@ def test_tangent_cuts_under_estimate_the_square_within_their_tolerance(lo, hi, w
     assert err[near].max() <= 1.5 * tol and err.max() <= 6 * tol
     # a tiny term gets the fewest cuts, a large one the most allowed
     assert tangent_count(lo, hi, 1e-9, 9, tol) == 3 and tangent_count(lo, hi, 1e3, 9, tol) == 9
+
+
+@pytest.mark.parametrize(
+    "wait, message",
+    [(lambda timeout: -6, "exit code -6"), (None, "had not returned after 105 s")],
+)
+def test_a_crashed_or_hung_scip_process_is_a_clear_solve_failure(monkeypatch, wait, message):
+    """SCIP runs in a child process: its death (here SIGABRT, -6) or a hang
+    past the time limit's margin is a SolveFailedError saying so, not a hang
+    or a traceback of the caller."""
+    import subprocess
+
+    from footfall.errors import SolveFailedError
+    from footfall.miqp import solvers
+
+    class FakeProcess:
+        def __init__(self, cmd):
+            self.killed = False
+
+        def wait(self, timeout=None):
+            if self.killed:
+                return -9
+            if wait is None:
+                raise subprocess.TimeoutExpired("scip", timeout)
+            return wait(timeout)
+
+        def kill(self):
+            self.killed = True
+
+    monkeypatch.setattr(subprocess, "Popen", FakeProcess)
+    with pytest.raises(SolveFailedError, match=message):
+        solvers._run_isolated(None, {"time_limit": 30.0})

@@ -146,8 +146,16 @@ def _run_isolated(prog: Program, options: dict) -> Solution:
             raise
         if code == 0 and out.exists():
             kind, payload = pickle.loads(out.read_bytes())
+        elif code == "timeout":
+            # a solver that corrupts its heap can hang instead of aborting
+            wait = limit * 1.5 + 60.0
+            kind = "error"
+            payload = (
+                f"the SCIP process had not returned after {wait:.0f} s (its time limit: "
+                f"{limit:.0f} s) and was killed: a hang, usually after a crash message on stderr"
+            )
         else:
-            kind, payload = "error", f"the SCIP process ended with {code}"
+            kind, payload = "error", f"the SCIP process ended with exit code {code}"
     if kind == "ok":
         return payload
     if kind == "exception":

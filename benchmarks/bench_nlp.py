@@ -4,6 +4,9 @@ Prints, per gait and solver, the median solve time over several runs, and the
 ratio against a baseline measured in the same run: the same formulation with
 the kinematics computed the straightforward way (Drake's AutoDiff
 MultibodyPlant inside a Python closure per knot, ``kinematics="drake"``).
+With SNOPT it also prints the median major and minor iterations, and the
+time SNOPT spent in our functions ("in f"; the rest of the solve time is
+SNOPT's own work), from SNOPT's own timer.
 
     python benchmarks/bench_nlp.py [--runs 5] [--gaits walk run] [--ipopt]
 """
@@ -21,19 +24,34 @@ def measure(gait: str, kinematics: str, solver: str, runs: int) -> dict:
     t0 = time.perf_counter()
     problem = GaitProblem(gait, options=NlpOptions(kinematics=kinematics))
     build = time.perf_counter() - t0
-    times, iters, ok = [], [], []
+    # SNOPT times its calls of our functions (the rest is its own work)
+    options = {"Timing level": 3} if solver == "snopt" else None
+    times, iters, minors, in_functions, ok = [], [], [], [], []
     for _ in range(runs):
-        r = problem.solve(solver=solver)
+        r = problem.solve(solver=solver, solver_options=options)
         times.append(r.report["solve_time"])
         iters.append(r.report["iterations"])
+        minors.append(r.report.get("minor_iterations"))
+        in_functions.append(r.report.get("function_time"))
         ok.append(r.success)
+
+    def median(values):
+        known = [v for v in values if v is not None]
+        return statistics.median(known) if known else None
+
     return {
         "median": statistics.median(times),
         "min": min(times),
         "build": build,
-        "iterations": statistics.median(i for i in iters if i is not None) if any(iters) else None,
+        "iterations": median(iters),
+        "minors": median(minors),
+        "functions": median(in_functions),
         "success": f"{sum(ok)}/{len(ok)}",
     }
+
+
+def _num(x) -> str:
+    return "-" if x is None else f"{x:.3f}"
 
 
 def main() -> None:
@@ -47,7 +65,7 @@ def main() -> None:
     solvers = ["snopt"] + (["ipopt"] if args.ipopt else [])
     print(
         f"{'gait':<6} {'solver':<6} {'kinematics':<10} {'median [s]':>10} {'min [s]':>8} "
-        f"{'build [s]':>9} {'iters':>6} {'ok':>5} {'speed-up':>9}"
+        f"{'build [s]':>9} {'iters':>6} {'minors':>6} {'in f [s]':>8} {'ok':>5} {'speed-up':>9}"
     )
     for gait in args.gaits:
         for solver in solvers:
@@ -58,7 +76,8 @@ def main() -> None:
                 ratio = base["median"] / m["median"]
                 print(
                     f"{gait:<6} {solver:<6} {name:<10} {m['median']:>10.3f} {m['min']:>8.3f} "
-                    f"{m['build']:>9.3f} {m['iterations']!s:>6} {m['success']:>5} {ratio:>8.2f}x",
+                    f"{m['build']:>9.3f} {m['iterations']!s:>6} {m['minors']!s:>6} "
+                    f"{_num(m['functions']):>8} {m['success']:>5} {ratio:>8.2f}x",
                     flush=True,
                 )
 

@@ -109,7 +109,7 @@ def solve(
     result = s.Solve(problem.prog, x0, opts)
     solve_time = time.perf_counter() - t0
     x = result.GetSolution()
-    iterations = _iterations(name, log.name)
+    log_figures = _log_figures(name, log.name)
     try:
         os.unlink(log.name)
     except OSError:
@@ -122,7 +122,12 @@ def solve(
         "solver": name,
         "status": f"{status} ({result.get_solution_result().name})",
         "success": bool(result.is_success()),
-        "iterations": iterations,
+        "iterations": log_figures.get("iterations"),
+        # SNOPT only: minor iterations, and with solver option "Timing level" >= 1
+        # the time spent evaluating the problem's functions [s]; the rest of
+        # solve_time is the solver's own work
+        "minor_iterations": log_figures.get("minor_iterations"),
+        "function_time": log_figures.get("function_time"),
         "evaluations": int(sum(ev.calls for ev in problem._kin_evaluators) / max(problem.N, 1)),
         "build_time": problem.build_time,
         "solve_time": solve_time,
@@ -136,18 +141,32 @@ def solve(
     return SolveResult(problem, x, report)
 
 
-def _iterations(name: str, path: str):
+def _log_figures(name: str, path: str) -> dict:
+    """Iteration counts (and SNOPT's function time, when it timed them) from
+    the solver's print file; missing figures are left out."""
     try:
         text = open(path, errors="replace").read()
     except OSError:
-        return None
-    pattern = (
-        r"No\. of major iterations\s+(\d+)"
-        if name == "snopt"
-        else r"Number of Iterations\.*:\s*(\d+)"
-    )
-    found = re.findall(pattern, text)
-    return int(found[-1]) if found else None
+        return {}
+
+    def last(pattern: str, cast):
+        found = re.findall(pattern, text)
+        return cast(found[-1]) if found else None
+
+    if name != "snopt":
+        out = {"iterations": last(r"Number of Iterations\.*:\s*(\d+)", int)}
+    else:
+        out = {
+            "iterations": last(r"No\. of major iterations\s+(\d+)", int),
+            "minor_iterations": last(r"No\. of iterations\s+(\d+)", int),
+        }
+        times = [
+            last(rf"Time for {what}\s+([0-9.]+) seconds", float)
+            for what in ("constraint functions", "objective function")
+        ]
+        if all(t is not None for t in times):
+            out["function_time"] = sum(times)
+    return {k: v for k, v in out.items() if v is not None}
 
 
 def to_plan(problem, x, report: dict) -> Plan:

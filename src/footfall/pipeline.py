@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import FootfallError, ParameterError, SolveFailedError
-from footfall.nlp.refine import FOOTHOLD_MODES, GUESSES
+from footfall.nlp.problem import FOOTHOLD_MODES
+from footfall.nlp.refine import GUESSES
 from footfall.plan import FootTrajectory, Plan, _jsonable, write_json
 from footfall.terrain import Terrain, get_terrain
 

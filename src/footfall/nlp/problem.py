@@ -346,6 +346,12 @@ def _is_identity(a) -> bool:
     return a.shape == (n, n) and np.array_equal(a, np.eye(n))
 
 
+#: How reference footholds enter a problem (``GaitProblem(foothold_mode=...)``):
+#: "guess" picks each stance phase's segment and seeds the guess; "target"
+#: also pulls the footholds to them with a cost.
+FOOTHOLD_MODES = ("guess", "target")
+
+
 class GaitProblem:
     """The NLP for one gait cycle: build with the constructor, then :meth:`solve`.
 
@@ -383,9 +389,9 @@ class GaitProblem:
         self.gait = get_gait(gait)
         self.robot = get_robot(robot)
         self.options = options or NlpOptions.for_gait(self.gait)
-        if foothold_mode not in ("guess", "target"):
+        if foothold_mode not in FOOTHOLD_MODES:
             raise ParameterError(
-                f"foothold_mode must be 'guess' or 'target', got {foothold_mode!r}"
+                f"foothold_mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
             )
         self.foothold_mode = foothold_mode
         self.start_x = float(start_x)

@@ -16,7 +16,6 @@ from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import GaitProblem
 from footfall.plan import Plan
 
-FOOTHOLD_MODES = ("guess", "target")
 #: Where :func:`refine` starts the solver (besides a Plan).
 GUESSES = ("default", "reference")
 
@@ -31,10 +30,6 @@ def problem_from_plan(
     phase's terrain segment and to seed the guess; "target" also adds a cost
     pulling the footholds to them.
     """
-    if foothold_mode not in FOOTHOLD_MODES:
-        raise ParameterError(
-            f"foothold_mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
-        )
     from footfall.robot import get_robot
 
     robot = get_robot(reference.robot)

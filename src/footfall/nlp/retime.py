@@ -53,7 +53,6 @@ from footfall.errors import ParameterError, ScheduleError
 from footfall.gaits import Gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import GaitProblem, stance_runs
-from footfall.nlp.refine import FOOTHOLD_MODES
 from footfall.plan import Plan
 
 #: NLP options a retimed gait asks for (``Gait.nlp_options``): rigid contact
@@ -150,10 +149,6 @@ class Retimed:
         """The NLP on this schedule; options default to ``gait.nlp_options``
         (rigid contact). foothold_mode as in
         :func:`footfall.nlp.refine.problem_from_plan`."""
-        if foothold_mode not in FOOTHOLD_MODES:
-            raise ParameterError(
-                f"foothold_mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
-            )
         return GaitProblem(
             self.gait,
             robot=self.robot,

@@ -734,13 +734,15 @@ class GaitProblem:
             # A periodic gait's last knot repeats the first, shifted by the stride.
             # A foot standing at both has its height at the last knot fixed by
             # periodicity already; saying it again makes the linearized constraints
-            # redundant, and SNOPT's QP subproblems then turn infeasible (elastic
-            # mode at every major iteration, measured: 3188 minors instead of ~1000).
+            # redundant, and SNOPT's QP subproblems then turn infeasible (measured
+            # on the walk: elastic mode at 44 of 46 major iterations, 3188 minor
+            # iterations; without the repeat, 3 and 2577).
             implied = self.gait.periodic and S[0] and S[last]
             for n in range(self.N):
                 if S[n]:
                     z = fh["z"][i, n]
-                    if not (implied and n == last):
+                    wrap = implied and n == last  # the height here is implied
+                    if not wrap:
                         out.append(self.prog.AddBoundingBoxConstraint(z, z, V.r[i, n, 1]))
                     if not self.flat:
                         out.append(
@@ -749,7 +751,7 @@ class GaitProblem:
                             )
                         )
                     if n > 0 and S[n - 1]:  # no slip; only x where the height is implied
-                        d = 1 if (implied and n == last) else 2
+                        d = 1 if wrap else 2
                         A = np.hstack([np.eye(d), -np.eye(d)])
                         out.append(
                             self.prog.AddLinearEqualityConstraint(

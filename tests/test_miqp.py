@@ -18,6 +18,7 @@ from footfall import miqp
 from footfall.errors import (
     FootfallError,
     ParameterError,
+    SolveFailedError,
     SolverUnavailableError,
     UnknownNameError,
 )
@@ -606,9 +607,6 @@ def test_a_crashed_or_hung_scip_process_is_a_clear_solve_failure(monkeypatch, wa
     """SCIP runs in a child process: its death (here SIGABRT, -6) or a hang
     past the time limit's margin is a SolveFailedError saying so, not a hang
     or a traceback of the caller."""
-    import subprocess
-
-    from footfall.errors import SolveFailedError
     from footfall.miqp import solvers
 
     class FakeProcess:

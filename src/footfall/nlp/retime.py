@@ -152,7 +152,7 @@ class Retimed:
         return GaitProblem(
             self.gait,
             robot=self.robot,
-            options=options or NlpOptions.for_gait(self.gait),
+            options=options,  # None: GaitProblem takes the gait's presets
             terrain=self.terrain,
             footholds=self.footholds,
             foothold_mode=foothold_mode,

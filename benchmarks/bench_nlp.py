@@ -4,6 +4,9 @@ Prints, per gait and solver, the median solve time over several runs, and the
 ratio against a baseline measured in the same run: the same formulation with
 the kinematics computed the straightforward way (Drake's AutoDiff
 MultibodyPlant inside a Python closure per knot, ``kinematics="drake"``).
+The other rows are the planar model in Python closures with hand-written
+Jacobians (``"planar"``) and the same model as symbolic expressions that
+Drake evaluates in C++ (``"symbolic"``, the default).
 With SNOPT it also prints the median major and minor iterations, and the
 time SNOPT spent in our functions ("in f"; the rest of the solve time is
 SNOPT's own work), from SNOPT's own timer.
@@ -17,12 +20,14 @@ import argparse
 import statistics
 import time
 
+from footfall.gaits import get_gait
 from footfall.nlp import GaitProblem, NlpOptions
 
 
 def measure(gait: str, kinematics: str, solver: str, runs: int) -> dict:
     t0 = time.perf_counter()
-    problem = GaitProblem(gait, options=NlpOptions(kinematics=kinematics))
+    options = NlpOptions.for_gait(get_gait(gait), kinematics=kinematics)  # keeps presets
+    problem = GaitProblem(gait, options=options)
     build = time.perf_counter() - t0
     # SNOPT times its calls of our functions (the rest is its own work)
     options = {"Timing level": 3} if solver == "snopt" else None
@@ -70,9 +75,9 @@ def main() -> None:
     for gait in args.gaits:
         for solver in solvers:
             runs = args.runs if solver == "snopt" else 1
-            base = measure(gait, "drake", solver, runs)
-            fast = measure(gait, "planar", solver, runs)
-            for name, m in (("drake", base), ("planar", fast)):
+            results = {k: measure(gait, k, solver, runs) for k in ("drake", "planar", "symbolic")}
+            base = results["drake"]
+            for name, m in results.items():
                 ratio = base["median"] / m["median"]
                 print(
                     f"{gait:<6} {solver:<6} {name:<10} {m['median']:>10.3f} {m['min']:>8.3f} "

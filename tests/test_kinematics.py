@@ -94,3 +94,18 @@ def test_self_check_catches_a_wrong_model():
     kin._body_models[0][2].D[-1] += 0.01  # move the body's COM in the model only
     with pytest.raises(footfall.FootfallError, match="disagrees with Drake"):
         kin.self_check()
+
+
+def test_symbolic_expressions_equal_the_fast_values(feats, rng):
+    """``KnotFeatures.expressions`` (the rows Drake evaluates itself under
+    ``kinematics="symbolic"``) are the same functions as ``features1``."""
+    from pydrake.symbolic import MakeVectorVariable
+
+    q, v = MakeVectorVariable(5, "q"), MakeVectorVariable(5, "v")
+    rows = feats.expressions(q, v)
+    assert rows.shape == (feats.size,)
+    for _ in range(5):
+        qn, vn = rng.uniform(-1.2, 1.2, 5), rng.uniform(-3, 3, 5)
+        env = dict(zip(list(q) + list(v), np.concatenate([qn, vn])))
+        val, _ = feats.features1(qn, vn)
+        np.testing.assert_allclose([e.Evaluate(env) for e in rows], val, atol=1e-12)

@@ -267,3 +267,37 @@ def test_wrap_height_is_said_once_and_still_holds(walk_plan):
         assert abs(foot.position[last, 2] - p.ground) < 1e-6
         if p.stance[i, last - 1]:  # and it does not slip into the wrap
             assert np.allclose(foot.position[last - 1], foot.position[last], atol=1e-6)
+
+
+@pytest.mark.parametrize("gait", ["walk", "shuffle"])
+def test_symbolic_and_python_rows_agree(gait, rng):
+    """The default evaluation (symbolic rows that Drake evaluates in C++) and
+    the Python closures give the same constraint values, family by family,
+    on every nonlinear row (kinematics, hip torques, stance hip speed), and
+    the symbolic problem calls no Python during a solve."""
+    from footfall.gaits import get_gait
+
+    g = get_gait(gait)
+    options = {k: NlpOptions.for_gait(g, kinematics=k) for k in ("symbolic", "planar")}
+    if gait == "shuffle":
+        assert options["symbolic"].stance_hip_speed is not None  # its rows are compared too
+    sym, py = (GaitProblem(gait, options=o) for o in options.values())
+    assert sym._kin_evaluators == [] and py._kin_evaluators
+    x = sym.initial_guess() + 0.01 * rng.standard_normal(sym.prog.num_vars())
+    for name in sym.bindings:
+        assert len(sym.bindings[name]) == len(py.bindings[name]), name
+        for a, b in zip(sym.bindings[name], py.bindings[name]):
+            np.testing.assert_allclose(
+                sym.prog.EvalBinding(a, x), py.prog.EvalBinding(b, x), atol=1e-12, err_msg=name
+            )
+
+
+def test_stance_height_is_fixed_once_per_knot():
+    """A stance foot's height is a bound at each of its knots; the no-slip
+    rows between consecutive stance knots tie x only (a z row as well would
+    repeat the bounds, and dependent rows cost SNOPT minor iterations)."""
+    p = GaitProblem("walk")
+    heights = {p.vars.r[i, n, 1].get_id() for i in range(2) for n in range(p.N)}
+    for b in p.bindings["stance"]:
+        if isinstance(b.evaluator(), type(p.prog.linear_equality_constraints()[0].evaluator())):
+            assert not heights & {v.get_id() for v in b.variables()}

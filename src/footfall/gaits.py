@@ -32,12 +32,11 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   off before the other one carries the body. It is the fastest walk of this
   kind found: at 0.4 m/s the schedule is infeasible. The simulation follows it
   for 5 strides (time-varying LQR, see :mod:`footfall.sim`). It keeps the body
-  box 5 mm off the ground (``body_clearance``), as does the shuffle.
+  box 1 cm off the ground (``body_clearance``), as does the shuffle.
 * **shuffle** -- the amble's schedule at 0.4 m/s with a 0.1 m stride
   (period 0.25 s): the walk speed with short steps. The simulation follows
-  it for 5 and 10 strides (point and hydroelastic contact, SAP, a 0.5 ms
-  step, +5 % mass, 0.8 x friction; speed ratio 0.95-1.14, measured before the
-  body-clearance preset). Why the walk
+  it for 5 strides (speed ratio 1.04) and falls at 2.1 s of 10; an earlier
+  local optimum walked 10 strides under several contact models. Why the walk
   speed needs short steps: at a 0.2 m stride every rigid-contact walk the
   planner solves (direct mid hand-over; double support there is infeasible
   for strides >= 0.175 m) surges to 1.3 m/s and vaults its hip over a
@@ -278,11 +277,18 @@ def _gait(name, rows, description, **params) -> Gait:
 #: 0.06 m the rigid walk needs 6 s and the rigid run does not solve).
 RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
 #: The walks with double support at both hand-overs (amble, shuffle) also keep
-#: the body box 5 mm off the ground. Without it their plans graze it (COM at
+#: the body box 1 cm off the ground. Without it their plans graze it (COM at
 #: 0.05 m, pitch 0.16 rad: a lower corner at ~0 mm), and the 0.1 m/s amble
 #: touched down with its body after 7 s of a 20-stride simulation (measured).
-#: rigid-walk and rigid-run do not solve with it (SNOPT info 13).
-RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.005}
+#: With 5 mm it did so after 2-6 s, depending on the local optimum SNOPT
+#: found. rigid-walk and rigid-run do not solve with it (SNOPT info 13).
+RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01}
+#: The shuffle (0.4 m/s) also keeps its stance hips from being pulled round
+#: the top of their arcs (``stance_hip_speed``). Measured over 11 variants of
+#: its settings: it is the only one whose plan the simulation followed for 5
+#: strides; it survives 4 of the 13 perturbations of
+#: ``scripts/perturbation_table.py``. The shuffle is fragile.
+SHUFFLE = {**RIGID_WALK, "stance_hip_speed": 1.0}
 
 GAITS: dict[str, Gait] = {
     g.name: g
@@ -331,7 +337,7 @@ GAITS: dict[str, Gait] = {
             "rigid-contact walk at 0.4 m/s with short (0.1 m) strides",
             speed=0.4,
             stride=0.1,
-            nlp_options=RIGID_WALK,
+            nlp_options=SHUFFLE,
         ),
         _gait(
             "bound",

@@ -177,6 +177,18 @@ class PlanarKinematics:
         D = np.array([t[2] for t in all_terms])
         return _PointModel(c0.copy(), E.copy(), A, b, D)
 
+    @staticmethod
+    def point_expression(pm: _PointModel, q):
+        """World (x, z) of a point as Drake symbolic expressions of symbolic q."""
+        from pydrake.symbolic import cos, sin
+
+        q = np.asarray(q, dtype=object)
+        angles = pm.A @ q + pm.b
+        c = np.array([cos(a) for a in angles], dtype=object)
+        s = np.array([sin(a) for a in angles], dtype=object)
+        dx, dz = pm.D[:, 0], pm.D[:, 1]
+        return pm.c0 + pm.E @ q + np.array([np.sum(c * dx - s * dz), np.sum(s * dx + c * dz)])
+
     # -------------------------------------------------------------- evaluation
     @staticmethod
     def _terms(pm: _PointModel, q):
@@ -363,45 +375,75 @@ class KnotFeatures:
         alpha = (self.A @ q + self.b)[ta]
         c, s = np.cos(alpha), np.sin(alpha)
         T = ta.shape[0]
-        Rd = np.empty((T, 2))
-        Rd[:, 0] = c * self.dx - s * self.dz
-        Rd[:, 1] = s * self.dx + c * self.dz
-        RJd = Rd[:, ::-1] * self._flip  # R J d = (-Rd_z, Rd_x)
-        wt = (self.A @ v)[ta]
+        Rd, RJd, wt = self._rotated(c, s, v)
         P = Sel @ Rd  # (P, 2) relative positions
         J = (Sel @ (RJd[:, :, None] * At[:, None, :]).reshape(T, 2 * nq)).reshape(-1, 2, nq)
-        base = self.E @ q + self.c0
         # bodies: relative velocities and their q-derivatives
         SB = Sel[:B]
         Vb = SB @ (RJd * wt[:, None])  # (B, 2)
         dVb = (
             -(SB @ ((Rd * wt[:, None])[:, :, None] * At[:, None, :]).reshape(T, 2 * nq))
         ).reshape(B, 2, nq)
+        val = self._assemble(q, v, P, Vb)
         Pb, Jb = P[:B], J[:B]
         w, m, M = self.w, self.m, self.M
         cb, cv = w @ Pb, w @ Vb
         cJ = (w @ Jb.reshape(B, -1)).reshape(2, nq)
         cdv = (w @ dVb.reshape(B, -1)).reshape(2, nq)
-        val = np.empty(self.size)
         jac = np.zeros((self.size, 2 * nq))
-        val[0:2] = base + cb
         jac[0:2, :nq] = self.E + cJ
-        # L (counter-clockwise) = sum m cross2(r, rdot) - M cross2(c, cdot) + sum I alphadot
+        # d/d(q, v) of L; see _assemble for L
         x, z, vx, vz = Pb[:, 0], Pb[:, 1], Vb[:, 0], Vb[:, 1]
         Jx, Jz, dvx, dvz = Jb[:, 0], Jb[:, 1], dVb[:, 0], dVb[:, 1]
         Ia = self.I @ self.body_angle
-        L = m @ (x * vz - z * vx) - M * (cb[0] * cv[1] - cb[1] * cv[0]) + Ia @ v
         dLq = m @ (
             Jx * vz[:, None] + x[:, None] * dvz - Jz * vx[:, None] - z[:, None] * dvx
         ) - M * (cJ[0] * cv[1] + cb[0] * cdv[1] - cJ[1] * cv[0] - cb[1] * cdv[0])
         dLv = m @ (x[:, None] * Jz - z[:, None] * Jx) - M * (cb[0] * cJ[1] - cb[1] * cJ[0]) + Ia
-        val[2] = -L
         jac[2, :nq] = -dLq
         jac[2, nq:] = -dLv
         # feet (x, z) and corners (z)
         k = 3 + 2 * nf
-        val[3:k] = (P[B : B + nf] + base).ravel()
         jac[3:k, :nq] = (J[B : B + nf] + self.E).reshape(2 * nf, nq)
-        val[k:] = P[B + nf :, 1] + base[1]
         jac[k:, :nq] = J[B + nf :, 1] + self.E[1]
         return val, jac
+
+    def expressions(self, q, v):
+        """The values of :meth:`features1` as Drake symbolic expressions of
+        arrays of symbolic variables (or expressions) q and v: for constraints
+        that Drake evaluates and differentiates itself, in C++, with no Python
+        call per evaluation (``NlpOptions(kinematics="symbolic")``)."""
+        from pydrake.symbolic import cos, sin
+
+        q, v = np.asarray(q, dtype=object), np.asarray(v, dtype=object)
+        angles = self.A @ q + self.b
+        cu = np.array([cos(a) for a in angles], dtype=object)
+        su = np.array([sin(a) for a in angles], dtype=object)
+        ta = self.t_angle
+        Rd, RJd, wt = self._rotated(cu[ta], su[ta], v)
+        return self._assemble(q, v, self.Sel @ Rd, self.Sel[: self.n_bodies] @ (RJd * wt[:, None]))
+
+    def _rotated(self, c, s, v):
+        """Per term: R d, R J d (its d/dangle) and the angle's rate."""
+        Rd = np.stack([c * self.dx - s * self.dz, s * self.dx + c * self.dz], axis=1)
+        RJd = Rd[:, ::-1] * self._flip  # R J d = (-Rd_z, Rd_x)
+        return Rd, RJd, (self.A @ v)[self.t_angle]
+
+    def _assemble(self, q, v, P, Vb):
+        """The feature values from the points' positions P relative to the base
+        and the bodies' relative velocities Vb; any scalar type."""
+        B, nf = self.n_bodies, self.n_feet
+        base = self.E @ q + self.c0
+        Pb = P[:B]
+        w, m, M = self.w, self.m, self.M
+        cb, cv = w @ Pb, w @ Vb
+        x, z, vx, vz = Pb[:, 0], Pb[:, 1], Vb[:, 0], Vb[:, 1]
+        # L (counter-clockwise) = sum m cross2(r, rdot) - M cross2(c, cdot) + sum I alphadot
+        L = (
+            m @ (x * vz - z * vx)
+            - M * (cb[0] * cv[1] - cb[1] * cv[0])
+            + (self.I @ self.body_angle) @ v
+        )
+        feet = (P[B : B + nf] + base).ravel()
+        corners = P[B + nf :, 1] + base[1]
+        return np.concatenate([base + cb, [-L], feet, corners])

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from footfall.errors import ParameterError
 
 COSTS = ("shaped", "paper")
-KINEMATICS = ("planar", "drake")
+KINEMATICS = ("symbolic", "planar", "drake")
 FORCE_GATINGS = ("start", "both")
 
 
@@ -30,9 +30,15 @@ class NlpOptions:
         step_bounds: (low, high) multiples of T/(N-1) for each time step h[n].
         duration_bounds: (low, high) multiples of T for sum(h).
         forward_velocity_nonnegative: keep COMdot_x >= 0 (eq. 15).
-        kinematics: "planar" (default: the fast hand-differentiated planar
-            kinematics) or "drake" (Drake's AutoDiff MultibodyPlant in a Python
-            closure per knot: the straightforward way, any robot, slower).
+        kinematics: how the nonlinear rows (kinematics, hip torques, stance
+            hip speed) are evaluated. "symbolic" (default): the planar
+            kinematics model written as Drake symbolic expressions, which Drake
+            evaluates and differentiates in C++ with no Python call during the
+            solve; "planar": the same model in Python closures with
+            hand-written Jacobians; "drake": Drake's AutoDiff MultibodyPlant
+            in a Python closure per knot (the straightforward way, any robot,
+            slowest). All three give the same rows to rounding; SNOPT's path,
+            and so the local optimum it finds, can differ with that rounding.
         force_gating: when a foot may push over interval n (knots n to n+1):
             "start" (default, the paper's eq. (8)): if it is in stance at knot
             n; "both": if it is in stance at knots n and n+1. With "start" the
@@ -65,7 +71,7 @@ class NlpOptions:
     step_bounds: tuple[float, float] = (0.5, 2.0)
     duration_bounds: tuple[float, float] = (0.9, 1.1)
     forward_velocity_nonnegative: bool = True
-    kinematics: str = "planar"
+    kinematics: str = "symbolic"
     force_gating: str = "start"
     touchdown_speed: float | None = None
     stance_hip_speed: float | None = None

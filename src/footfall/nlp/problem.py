@@ -212,6 +212,18 @@ class _HipTorqueConstraint:
             effort = _effort_limit(robot, foot.hip_joint, lim) * problem.options.effort_fraction
             self.scale.append(problem.mass * problem.g / effort)
 
+    def expressions(self, z):
+        """The same rows as symbolic expressions of the symbolic inputs z."""
+        nq = self.nq
+        q = z[:nq]
+        rows = []
+        for row, (pm, j, sc) in enumerate(zip(self.models, self.cols, self.scale)):
+            p = PlanarKinematics.point_expression(pm, q)
+            col = [p[0].Differentiate(q[j]), p[1].Differentiate(q[j])]  # d foot / d q_j
+            fx, fz = z[nq + 2 * row], z[nq + 2 * row + 1]
+            rows.append(sc * (col[0] * fx + col[1] * fz))
+        return np.array(rows, dtype=object)
+
     def __call__(self, z):
         from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
@@ -493,6 +505,23 @@ class GaitProblem:
         return S[:, :-1]
 
     # -------------------------------------------------------------- helpers
+    @property
+    def symbolic(self) -> bool:
+        """Whether the nonlinear rows are symbolic expressions that Drake
+        evaluates in C++ (``kinematics="symbolic"``) or Python callables."""
+        return self.options.kinematics == "symbolic"
+
+    def _add_expressions(self, e, lb, ub, description: str):
+        """lb <= e <= ub for an array of symbolic expressions, as one constraint
+        that Drake evaluates and differentiates itself."""
+        from pydrake.solvers import ExpressionConstraint
+
+        c = ExpressionConstraint(
+            np.asarray(e, dtype=object), np.asarray(lb, float), np.asarray(ub, float)
+        )
+        c.set_description(description)
+        return self.prog.AddConstraint(c, c.vars())
+
     def _bilinear(self, linear: list, products: list, constant: float = 0.0):
         """Add sum(c x) + sum(c x y) + constant == 0 as a native QuadraticConstraint."""
         variables, index = [], {}
@@ -633,15 +662,17 @@ class GaitProblem:
 
     def _add_kinematics(self):
         V, nf = self.vars, len(self.robot.feet)
+        row_scale = np.ones(3 + 2 * nf + len(self.feats.corner_models))
+        row_scale[2] = 1.0 / self.scale["H"]
+        ev = None  # "symbolic": Drake evaluates the expressions itself
         if self.options.kinematics == "drake":
             ev = _DrakeKnotKinematicsConstraint(
                 self.robot, self.nq, nf, self.robot.body_box, h_scale=self.scale["H"]
             )
-        else:
-            row_scale = np.ones(3 + 2 * nf + len(self.feats.corner_models))
-            row_scale[2] = 1.0 / self.scale["H"]
+        elif self.options.kinematics == "planar":
             ev = _KnotKinematicsConstraint(self.feats, self.nq, row_scale)
-        self._kin_evaluators.append(ev)
+        if ev is not None:
+            self._kin_evaluators.append(ev)
         nc = len(self.feats.corner_models)
         lb = np.concatenate(
             [np.zeros(3 + 2 * nf), np.full(nc, self.ground + self.options.body_clearance)]
@@ -650,8 +681,13 @@ class GaitProblem:
         out = []
         for n in range(self.N):
             z = np.concatenate([V.q[n], V.v[n], V.com[n], [V.H[n]], V.r[:, n].ravel()])
-            b = self.prog.AddConstraint(ev, lb, ub, z, description=f"kinematics[{n}]")
-            out.append(b)
+            name = f"kinematics[{n}]"
+            if ev is None:
+                e = self.feats.expressions(V.q[n], V.v[n]) * row_scale
+                e[: z.size - 2 * self.nq] -= z[2 * self.nq :]
+                out.append(self._add_expressions(e, lb, ub, name))
+            else:
+                out.append(self.prog.AddConstraint(ev, lb, ub, z, description=name))
         return out
 
     def _add_contact_forces(self):
@@ -677,12 +713,13 @@ class GaitProblem:
                 continue
             ev = _HipTorqueConstraint(self, feet)
             z = np.concatenate([V.q[n]] + [V.f[i, n] for i in feet])
-            k = len(feet)
-            out.append(
-                self.prog.AddConstraint(
-                    ev, -np.ones(k), np.ones(k), z, description=f"torque_limits[{n}]"
+            k, name = len(feet), f"torque_limits[{n}]"
+            if self.symbolic:
+                out.append(self._add_expressions(ev.expressions(z), -np.ones(k), np.ones(k), name))
+            else:
+                out.append(
+                    self.prog.AddConstraint(ev, -np.ones(k), np.ones(k), z, description=name)
                 )
-            )
         return out
 
     def _plan_footholds(self) -> dict[str, np.ndarray]:
@@ -750,12 +787,10 @@ class GaitProblem:
                                 fh["x_min"][i, n], fh["x_max"][i, n], V.r[i, n, 0]
                             )
                         )
-                    if n > 0 and S[n - 1]:  # no slip; only x where the height is implied
-                        d = 1 if wrap else 2
-                        A = np.hstack([np.eye(d), -np.eye(d)])
+                    if n > 0 and S[n - 1]:  # no slip: x only, the height is fixed already
                         out.append(
                             self.prog.AddLinearEqualityConstraint(
-                                A, np.zeros(d), np.concatenate([V.r[i, n, :d], V.r[i, n - 1, :d]])
+                                np.array([[1.0, -1.0]]), [0.0], [V.r[i, n, 0], V.r[i, n - 1, 0]]
                             )
                         )
                 else:
@@ -771,15 +806,13 @@ class GaitProblem:
                     # constrain it where that interval is a stance interval
                     prev = n - 1 if n > 0 else (self.N - 2 if self.gait.periodic else None)
                     if self.stance[i, n] and prev is not None and self.stance[i, prev]:
-                        out.append(
-                            self.prog.AddConstraint(
-                                ev,
-                                [-np.inf],
-                                [0.0],
-                                np.concatenate([V.q[n], V.v[n]]),
-                                description=f"stance_hip_speed[{i},{n}]",
-                            )
-                        )
+                        z = np.concatenate([V.q[n], V.v[n]])
+                        lb, ub, name = [-np.inf], [0.0], f"stance_hip_speed[{i},{n}]"
+                        if self.symbolic:
+                            b = self._add_expressions(ev(z), lb, ub, name)
+                        else:
+                            b = self.prog.AddConstraint(ev, lb, ub, z, description=name)
+                        out.append(b)
         return out
 
     def _add_terrain_clearance(self):

@@ -128,7 +128,13 @@ def solve(
         # solve_time is the solver's own work
         "minor_iterations": log_figures.get("minor_iterations"),
         "function_time": log_figures.get("function_time"),
-        "evaluations": int(sum(ev.calls for ev in problem._kin_evaluators) / max(problem.N, 1)),
+        # gradient evaluations, counted by the Python kinematics (None when
+        # Drake evaluates symbolic rows itself)
+        "evaluations": (
+            int(sum(ev.calls for ev in problem._kin_evaluators) / max(problem.N, 1))
+            if problem._kin_evaluators
+            else None
+        ),
         "build_time": problem.build_time,
         "solve_time": solve_time,
         "cost": problem.cost(x),

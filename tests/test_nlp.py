@@ -296,8 +296,11 @@ def test_stance_height_is_fixed_once_per_knot():
     """A stance foot's height is a bound at each of its knots; the no-slip
     rows between consecutive stance knots tie x only (a z row as well would
     repeat the bounds, and dependent rows cost SNOPT minor iterations)."""
+    from pydrake.solvers import LinearEqualityConstraint
+
     p = GaitProblem("walk")
     heights = {p.vars.r[i, n, 1].get_id() for i in range(2) for n in range(p.N)}
-    for b in p.bindings["stance"]:
-        if isinstance(b.evaluator(), type(p.prog.linear_equality_constraints()[0].evaluator())):
-            assert not heights & {v.get_id() for v in b.variables()}
+    rows = [b for b in p.bindings["stance"] if isinstance(b.evaluator(), LinearEqualityConstraint)]
+    assert len(rows) == int(np.sum(p.stance[:, 1:] & p.stance[:, :-1]))  # one per stance pair
+    for b in rows:
+        assert not heights & {v.get_id() for v in b.variables()}

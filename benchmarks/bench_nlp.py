@@ -4,9 +4,10 @@ Prints, per gait and solver, the median solve time over several runs, and the
 ratio against a baseline measured in the same run: the same formulation with
 the kinematics computed the straightforward way (Drake's AutoDiff
 MultibodyPlant inside a Python closure per knot, ``kinematics="drake"``).
-The other rows are the planar model in Python closures with hand-written
-Jacobians (``"planar"``) and the same model as symbolic expressions that
-Drake evaluates in C++ (``"symbolic"``, the default).
+The baseline's time steps are unscaled. The other rows scale them for SNOPT
+(``NlpOptions.scale_time_steps``, the default) and evaluate the planar model
+in Python closures with hand-written Jacobians (``"planar"``), or as symbolic
+expressions that Drake evaluates in C++ (``"symbolic"``, the default).
 With SNOPT it also prints the median major and minor iterations, and the
 time SNOPT spent in our functions ("in f"; the rest of the solve time is
 SNOPT's own work), from SNOPT's own timer.
@@ -24,9 +25,18 @@ from footfall.gaits import get_gait
 from footfall.nlp import GaitProblem, NlpOptions
 
 
-def measure(gait: str, kinematics: str, solver: str, runs: int) -> dict:
+#: name -> NlpOptions overrides. The baseline is the straightforward formulation:
+#: Drake's AutoDiff plant in per-knot Python closures, time steps unscaled.
+CONFIGURATIONS = {
+    "baseline": {"kinematics": "drake", "scale_time_steps": False},
+    "planar": {"kinematics": "planar"},
+    "symbolic": {"kinematics": "symbolic"},  # the default
+}
+
+
+def measure(gait: str, overrides: dict, solver: str, runs: int) -> dict:
     t0 = time.perf_counter()
-    options = NlpOptions.for_gait(get_gait(gait), kinematics=kinematics)  # keeps presets
+    options = NlpOptions.for_gait(get_gait(gait), **overrides)  # keeps the gait's presets
     problem = GaitProblem(gait, options=options)
     build = time.perf_counter() - t0
     # SNOPT times its calls of our functions (the rest is its own work)
@@ -69,14 +79,14 @@ def main() -> None:
     args = ap.parse_args()
     solvers = ["snopt"] + (["ipopt"] if args.ipopt else [])
     print(
-        f"{'gait':<6} {'solver':<6} {'kinematics':<10} {'median [s]':>10} {'min [s]':>8} "
+        f"{'gait':<6} {'solver':<6} {'rows':<10} {'median [s]':>10} {'min [s]':>8} "
         f"{'build [s]':>9} {'iters':>6} {'minors':>6} {'in f [s]':>8} {'ok':>5} {'speed-up':>9}"
     )
     for gait in args.gaits:
         for solver in solvers:
             runs = args.runs if solver == "snopt" else 1
-            results = {k: measure(gait, k, solver, runs) for k in ("drake", "planar", "symbolic")}
-            base = results["drake"]
+            results = {k: measure(gait, o, solver, runs) for k, o in CONFIGURATIONS.items()}
+            base = results["baseline"]
             for name, m in results.items():
                 ratio = base["median"] / m["median"]
                 print(

@@ -304,3 +304,26 @@ def test_stance_height_is_fixed_once_per_knot():
     assert len(rows) == int(np.sum(p.stance[:, 1:] & p.stance[:, :-1]))  # one per stance pair
     for b in rows:
         assert not heights & {v.get_id() for v in b.variables()}
+
+
+def test_time_steps_are_scaled_for_snopt_unless_the_preset_says_no():
+    """SNOPT sees h / (T/(N-1)); the rigid walks' presets keep h unscaled."""
+    p = GaitProblem("walk")
+    scaling = p.prog.GetVariableScaling()
+    ids = [p.prog.FindDecisionVariableIndex(h) for h in p.vars.h]
+    assert sorted(scaling) == sorted(ids)
+    assert all(scaling[i] == pytest.approx(p.T / (p.N - 1)) for i in ids)
+    assert not GaitProblem("amble").prog.GetVariableScaling()
+
+
+def test_ipopt_solves_without_the_scaling_and_keeps_it(caplog):
+    """IPOPT does not take Drake's variable scaling: the solve drops it (no
+    warning) and puts it back for the next SNOPT solve."""
+    import logging
+
+    p = GaitProblem("walk", options=NlpOptions(kinematics="symbolic"))
+    before = p.prog.GetVariableScaling()
+    with caplog.at_level(logging.WARNING):
+        p.solve(solver="ipopt", solver_options={"max_iter": 2})
+    assert "variable scaling" not in caplog.text
+    assert p.prog.GetVariableScaling() == before

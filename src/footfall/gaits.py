@@ -282,7 +282,12 @@ RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
 #: touched down with its body after 7 s of a 20-stride simulation (measured).
 #: With 5 mm it did so after 2-6 s, depending on the local optimum SNOPT
 #: found. rigid-walk and rigid-run do not solve with it (SNOPT info 13).
-RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01}
+#: Their plans are solved without time-step scaling
+#: (``NlpOptions.scale_time_steps``): it sends SNOPT to other local optima,
+#: and with it the 0.1 m/s amble fell within 5 strides and the shuffle fell
+#: (measured). Which optimum a rigid walk lands in decides whether the
+#: simulation follows it.
+RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01, "scale_time_steps": False}
 #: The shuffle (0.4 m/s) also keeps its stance hips from being pulled round
 #: the top of their arcs (``stance_hip_speed``). Measured over 11 variants of
 #: its settings: it is the only one whose plan the simulation followed for 5

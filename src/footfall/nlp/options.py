@@ -61,6 +61,13 @@ class NlpOptions:
             fraction of the URDF effort limit [-] (1: the full limit; less
             leaves the tracking controller headroom).
         velocity_fraction: the same for the hip joints' velocity limits [-].
+        scale_time_steps: let SNOPT see each time step as h / (T/(N-1)),
+            O(1) like the other variables, through Drake's variable scaling
+            (values stay in seconds; IPOPT does not take it). Measured on 24
+            variants of walk, run, bound and pronk: the median solve 1.3x
+            faster, faster in 18 of 24. It changes which local optimum SNOPT
+            finds, and the rigid walks' presets turn it off: with it, the
+            0.1 m/s amble and the shuffle fall in simulation (measured).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -77,6 +84,7 @@ class NlpOptions:
     stance_hip_speed: float | None = None
     effort_fraction: float = 1.0
     velocity_fraction: float = 1.0
+    scale_time_steps: bool = True
     weights: dict = field(default_factory=dict)
 
     @classmethod

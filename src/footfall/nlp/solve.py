@@ -105,9 +105,19 @@ def solve(
         )
     for ev in problem._kin_evaluators:
         ev.calls = 0
+    prog = problem.prog
+    scaling = prog.GetVariableScaling()
+    if name != "snopt" and scaling:  # only SNOPT takes Drake's variable scaling
+        prog.ClearVariableScaling()  # (IPOPT would warn that it ignores it)
     t0 = time.perf_counter()
-    result = s.Solve(problem.prog, x0, opts)
-    solve_time = time.perf_counter() - t0
+    try:
+        result = s.Solve(prog, x0, opts)
+    finally:
+        solve_time = time.perf_counter() - t0
+        if name != "snopt" and scaling:
+            variables = prog.decision_variables()
+            for index, factor in scaling.items():
+                prog.SetVariableScaling(variables[index], factor)
     x = result.GetSolution()
     log_figures = _log_figures(name, log.name)
     try:

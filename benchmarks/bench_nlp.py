@@ -24,7 +24,6 @@ import time
 from footfall.gaits import get_gait
 from footfall.nlp import GaitProblem, NlpOptions
 
-
 #: name -> NlpOptions overrides. The baseline is the straightforward formulation:
 #: Drake's AutoDiff plant in per-knot Python closures, time steps unscaled.
 CONFIGURATIONS = {

@@ -180,12 +180,8 @@ class PlanarKinematics:
     @staticmethod
     def point_expression(pm: _PointModel, q):
         """World (x, z) of a point as Drake symbolic expressions of symbolic q."""
-        from pydrake.symbolic import cos, sin
-
         q = np.asarray(q, dtype=object)
-        angles = pm.A @ q + pm.b
-        c = np.array([cos(a) for a in angles], dtype=object)
-        s = np.array([sin(a) for a in angles], dtype=object)
+        c, s = _cos_sin_expressions(pm.A @ q + pm.b)
         dx, dz = pm.D[:, 0], pm.D[:, 1]
         return pm.c0 + pm.E @ q + np.array([np.sum(c * dx - s * dz), np.sum(s * dx + c * dz)])
 
@@ -282,6 +278,16 @@ class PlanarKinematics:
                 "this robot is not a supported planar tree"
             )
         return worst
+
+
+def _cos_sin_expressions(angles):
+    """Elementwise cos and sin of an array of Drake symbolic expressions."""
+    from pydrake.symbolic import cos, sin
+
+    return (
+        np.array([cos(a) for a in angles], dtype=object),
+        np.array([sin(a) for a in angles], dtype=object),
+    )
 
 
 def _cross2(a, b):
@@ -413,12 +419,8 @@ class KnotFeatures:
         arrays of symbolic variables (or expressions) q and v: for constraints
         that Drake evaluates and differentiates itself, in C++, with no Python
         call per evaluation (``NlpOptions(kinematics="symbolic")``)."""
-        from pydrake.symbolic import cos, sin
-
         q, v = np.asarray(q, dtype=object), np.asarray(v, dtype=object)
-        angles = self.A @ q + self.b
-        cu = np.array([cos(a) for a in angles], dtype=object)
-        su = np.array([sin(a) for a in angles], dtype=object)
+        cu, su = _cos_sin_expressions(self.A @ q + self.b)
         ta = self.t_angle
         Rd, RJd, wt = self._rotated(cu[ta], su[ta], v)
         return self._assemble(q, v, self.Sel @ Rd, self.Sel[: self.n_bodies] @ (RJd * wt[:, None]))

@@ -519,11 +519,16 @@ class GaitProblem:
         evaluates in C++ (``kinematics="symbolic"``) or Python callables."""
         return self.options.kinematics == "symbolic"
 
-    def _add_expressions(self, e, lb, ub, description: str):
-        """lb <= e <= ub for an array of symbolic expressions, as one constraint
-        that Drake evaluates and differentiates itself."""
+    def _add_nonlinear(self, ev, z, lb, ub, description: str, expressions=None):
+        """lb <= rows <= ub. With ``kinematics="symbolic"`` the rows are the
+        symbolic `expressions` (default ``ev(z)`` on the symbolic inputs z), one
+        constraint that Drake evaluates and differentiates itself; otherwise
+        the Python callable `ev` evaluated at z."""
+        if not self.symbolic:
+            return self.prog.AddConstraint(ev, lb, ub, z, description=description)
         from pydrake.solvers import ExpressionConstraint
 
+        e = ev(z) if expressions is None else expressions
         c = ExpressionConstraint(
             np.asarray(e, dtype=object), np.asarray(lb, float), np.asarray(ub, float)
         )
@@ -689,13 +694,11 @@ class GaitProblem:
         out = []
         for n in range(self.N):
             z = np.concatenate([V.q[n], V.v[n], V.com[n], [V.H[n]], V.r[:, n].ravel()])
-            name = f"kinematics[{n}]"
-            if ev is None:
+            e = None
+            if self.symbolic:
                 e = self.feats.expressions(V.q[n], V.v[n]) * row_scale
                 e[: z.size - 2 * self.nq] -= z[2 * self.nq :]
-                out.append(self._add_expressions(e, lb, ub, name))
-            else:
-                out.append(self.prog.AddConstraint(ev, lb, ub, z, description=name))
+            out.append(self._add_nonlinear(ev, z, lb, ub, f"kinematics[{n}]", e))
         return out
 
     def _add_contact_forces(self):
@@ -721,13 +724,10 @@ class GaitProblem:
                 continue
             ev = _HipTorqueConstraint(self, feet)
             z = np.concatenate([V.q[n]] + [V.f[i, n] for i in feet])
-            k, name = len(feet), f"torque_limits[{n}]"
-            if self.symbolic:
-                out.append(self._add_expressions(ev.expressions(z), -np.ones(k), np.ones(k), name))
-            else:
-                out.append(
-                    self.prog.AddConstraint(ev, -np.ones(k), np.ones(k), z, description=name)
-                )
+            k, e = len(feet), ev.expressions(z) if self.symbolic else None
+            out.append(
+                self._add_nonlinear(ev, z, -np.ones(k), np.ones(k), f"torque_limits[{n}]", e)
+            )
         return out
 
     def _plan_footholds(self) -> dict[str, np.ndarray]:
@@ -815,12 +815,8 @@ class GaitProblem:
                     prev = n - 1 if n > 0 else (self.N - 2 if self.gait.periodic else None)
                     if self.stance[i, n] and prev is not None and self.stance[i, prev]:
                         z = np.concatenate([V.q[n], V.v[n]])
-                        lb, ub, name = [-np.inf], [0.0], f"stance_hip_speed[{i},{n}]"
-                        if self.symbolic:
-                            b = self._add_expressions(ev(z), lb, ub, name)
-                        else:
-                            b = self.prog.AddConstraint(ev, lb, ub, z, description=name)
-                        out.append(b)
+                        name = f"stance_hip_speed[{i},{n}]"
+                        out.append(self._add_nonlinear(ev, z, [-np.inf], [0.0], name))
         return out
 
     def _add_terrain_clearance(self):

@@ -106,15 +106,16 @@ def solve(
     for ev in problem._kin_evaluators:
         ev.calls = 0
     prog = problem.prog
-    scaling = prog.GetVariableScaling()
-    if name != "snopt" and scaling:  # only SNOPT takes Drake's variable scaling
-        prog.ClearVariableScaling()  # (IPOPT would warn that it ignores it)
+    # only SNOPT takes Drake's variable scaling (IPOPT would warn that it ignores it)
+    scaling = prog.GetVariableScaling() if name != "snopt" else {}
+    if scaling:
+        prog.ClearVariableScaling()
     t0 = time.perf_counter()
     try:
         result = s.Solve(prog, x0, opts)
     finally:
         solve_time = time.perf_counter() - t0
-        if name != "snopt" and scaling:
+        if scaling:  # put it back for the next SNOPT solve
             variables = prog.decision_variables()
             for index, factor in scaling.items():
                 prog.SetVariableScaling(variables[index], factor)

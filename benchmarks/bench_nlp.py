@@ -8,9 +8,10 @@ The baseline's time steps are unscaled. The other rows scale them for SNOPT
 (``NlpOptions.scale_time_steps``, the default) and evaluate the planar model
 in Python closures with hand-written Jacobians (``"planar"``), or as symbolic
 expressions that Drake evaluates in C++ (``"symbolic"``, the default).
-With SNOPT it also prints the median major and minor iterations, and the
+With SNOPT it also prints the median major and minor iterations, the
 time SNOPT spent in our functions ("in f"; the rest of the solve time is
-SNOPT's own work), from SNOPT's own timer.
+SNOPT's own work), from SNOPT's own timer, and that own work per major
+iteration ("own/major").
 
     python benchmarks/bench_nlp.py [--runs 5] [--gaits walk run] [--ipopt]
 """
@@ -79,7 +80,8 @@ def main() -> None:
     solvers = ["snopt"] + (["ipopt"] if args.ipopt else [])
     print(
         f"{'gait':<6} {'solver':<6} {'rows':<10} {'median [s]':>10} {'min [s]':>8} "
-        f"{'build [s]':>9} {'iters':>6} {'minors':>6} {'in f [s]':>8} {'ok':>5} {'speed-up':>9}"
+        f"{'build [s]':>9} {'iters':>6} {'minors':>6} {'in f [s]':>8} {'own/major [ms]':>14} "
+        f"{'ok':>5} {'speed-up':>9}"
     )
     for gait in args.gaits:
         for solver in solvers:
@@ -88,10 +90,14 @@ def main() -> None:
             base = results["baseline"]
             for name, m in results.items():
                 ratio = base["median"] / m["median"]
+                own = None
+                if m["functions"] is not None and m["iterations"]:
+                    own = 1e3 * (m["median"] - m["functions"]) / m["iterations"]
                 print(
                     f"{gait:<6} {solver:<6} {name:<10} {m['median']:>10.3f} {m['min']:>8.3f} "
                     f"{m['build']:>9.3f} {m['iterations']!s:>6} {m['minors']!s:>6} "
-                    f"{_num(m['functions']):>8} {m['success']:>5} {ratio:>8.2f}x",
+                    f"{_num(m['functions']):>8} {'-' if own is None else f'{own:.1f}':>14} "
+                    f"{m['success']:>5} {ratio:>8.2f}x",
                     flush=True,
                 )
 

@@ -76,6 +76,11 @@ def test_gaits_lists_parameters(capsys):
         (["plan", "walk", "--schedule", "front=#...#"], "missing: ['back']"),
         (["plan", "walk", "--knots", "2"], "--knots must be at least 5"),
         (["plan", "walk", "--solver-option", "nonsense"], "KEY=VALUE"),
+        (["plan", "walk", "--solver-option", "Bogus option=1"], "SNOPT refused a solver option"),
+        (
+            ["plan", "walk", "--solver", "ipopt", "--solver-option", "bogus_option=1"],
+            "IPOPT refused a solver option",
+        ),
     ],
 )
 def test_bad_input_is_a_message_not_a_traceback(tmp_path, capsys, argv, message):
@@ -84,6 +89,53 @@ def test_bad_input_is_a_message_not_a_traceback(tmp_path, capsys, argv, message)
     assert code == 2
     assert message in err and "Traceback" not in err
     assert not out.exists(), "no output folder for a refused request"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", "walk"],
+        ["simulate", "PLAN"],
+        ["show", "PLAN"],
+        ["cross", "--terrain", "gap"],
+        ["compare", "--quick"],
+    ],
+)
+def test_unwritable_output_folder_is_refused_before_any_work(tmp_path, capsys, walk_plan, argv):
+    plan_file = walk_plan.save(tmp_path / "plan.json")
+    argv = [plan_file if a == "PLAN" else a for a in argv]
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    for out, message in (
+        (blocker, "exists and is not a folder"),
+        (blocker / "sub", "cannot write there"),  # a folder cannot be made inside a file
+    ):
+        code, stdout, err = run_cli(capsys, *argv, "--out", out)
+        assert code == 2, (argv, out, err)
+        assert message in err and "Traceback" not in err
+        assert "wrote" not in stdout
+    assert blocker.read_text() == "not a folder"
+
+
+def test_output_folder_check_leaves_no_folder_behind(tmp_path, capsys):
+    out = tmp_path / "new" / "deeper"
+    code, _, err = run_cli(capsys, "plan", "hop", "--out", out)
+    assert code == 2
+    limit = ["--solver-option", "Major iterations limit=1", "--no-animation", "--no-figures"]
+    code, _, err = run_cli(capsys, "plan", "walk", *limit, "--out", out)
+    assert code == 2 and "did not converge" in err
+    assert not (tmp_path / "new").exists(), "a refused or failed plan leaves no folder"
+
+
+def test_help_lists_only_meaningful_defaults(capsys):
+    from footfall.cli import build_parser
+
+    for command in ("plan", "simulate"):
+        with pytest.raises(SystemExit):
+            build_parser().parse_args([command, "--help"])
+        text = capsys.readouterr().out
+        assert "(default: None)" not in text and "(default: False)" not in text
+        assert text.count("(default:") >= 3, text
 
 
 def test_failed_solve_writes_nothing_unless_kept(tmp_path, capsys):

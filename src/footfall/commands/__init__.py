@@ -1,0 +1,59 @@
+"""The `footfall` subcommands, one module each (see :mod:`footfall.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Appends "(default: X)" to an option's help only where it says
+    something: not when the help already names its default, and not for
+    defaults of None, False or an empty list (an unset option, a flag off)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (
+            "default" in text
+            or default is None
+            or default is False
+            or default == []
+            or default is argparse.SUPPRESS
+        ):
+            return text
+        return super()._get_help_string(action)
+
+
+def writable_folder(path, option: str = "--out"):
+    """``path`` as a Path, after checking that the output folder can be made
+    and written, so that a command fails before its work, not after it. The
+    check makes the missing folders and a scratch file and removes them again:
+    a command that fails later leaves nothing behind."""
+    import tempfile
+    from pathlib import Path
+
+    from footfall.errors import ParameterError
+
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ParameterError(f"{option} {path}: exists and is not a folder; choose another path")
+    missing = []
+    probe = path
+    while not probe.exists() and probe.parent != probe:
+        missing.append(probe)
+        probe = probe.parent
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as e:
+        raise ParameterError(
+            f"{option} {path}: cannot write there ({e.strerror or e}); choose another path"
+        ) from None
+    finally:
+        for folder in missing:  # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+    return path

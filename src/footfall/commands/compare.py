@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from footfall.commands import writable_folder
 from footfall.errors import ParameterError
 
 DESCRIPTION = """\
@@ -91,6 +92,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from footfall.compare import METHODS, Settings, compare, resolve_tasks
 
+    args.out = writable_folder(args.out)
     settings = Settings.quick() if args.quick else Settings()
     if args.time_limit is not None:
         if not args.time_limit > 0:

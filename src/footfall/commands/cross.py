@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from footfall.commands import writable_folder
 from footfall.errors import FootfallError, ParameterError
 from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, FOOTHOLD_MODES, NLP_GUESSES
 
@@ -238,6 +239,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from footfall import miqp
 
+    args.out = writable_folder(args.out)
     if args.refine or args.simulate:
         return run_pipeline(args)
     stray = [

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
+from footfall.commands import DefaultsHelpFormatter, writable_folder
 from footfall.errors import FootfallError, ParameterError
 
 
@@ -16,7 +16,7 @@ def register(sub) -> None:
             "Optimize one cycle of a gait with the fixed-mode NLP (paper §III.B) and write "
             "DIR/plan.json, figures (PNG) and DIR/animation.html."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=DefaultsHelpFormatter,
     )
     p.add_argument("gait", help="gait name (see `footfall gaits`)")
     p.add_argument("--speed", type=float, help="mean forward speed [m/s] (default: the gait's)")
@@ -25,17 +25,25 @@ def register(sub) -> None:
     )
     p.add_argument("--knots", type=int, help="number of knots N (default: the gait's)")
     p.add_argument(
-        "--friction", "--mu", type=float, dest="friction", help="friction coefficient mu [-]"
+        "--friction",
+        "--mu",
+        type=float,
+        dest="friction",
+        help="friction coefficient mu [-] (default: the gait's)",
     )
     p.add_argument(
         "--clearance",
         "--epsilon",
         type=float,
         dest="clearance",
-        help="swing-foot clearance epsilon [m]",
+        help="swing-foot clearance epsilon [m] (default: the gait's)",
     )
     p.add_argument("--schedule", help="custom contact schedule: 'front=#..##;back=##..#' or a file")
-    p.add_argument("--min-com-height", type=float, help="lower bound on COM height [m]")
+    p.add_argument(
+        "--min-com-height",
+        type=float,
+        help="lower bound on COM height [m] (default: 0.07, or the gait's)",
+    )
     p.add_argument(
         "--force-gating",
         choices=["start", "both"],
@@ -94,7 +102,7 @@ def run(args) -> int:
     if args.strides < 1:
         raise ParameterError(f"--strides must be at least 1, got {args.strides}")
     gait = footfall.get_gait(args.gait)
-    out = args.out or Path("runs") / gait.name
+    out = writable_folder(args.out or Path("runs") / gait.name)
     kwargs = {}
     if args.min_com_height is not None:
         kwargs["min_com_height"] = args.min_com_height

@@ -6,6 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
+from footfall.commands import writable_folder
 from footfall.errors import FootfallError, ParameterError
 
 HELP = "draw figures and an HTML animation of a plan file"
@@ -70,9 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if not 0 < args.fps <= 240:
         raise ParameterError(f"--fps must be in (0, 240] frames per second, got {args.fps}")
     plan = Plan.load(args.plan)  # PlanFileError (a clear message, exit 2) before any output
-    out = args.out if args.out is not None else args.plan.resolve().parent
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"--out {out} exists and is not a folder; pick a folder")
+    out = writable_folder(args.out if args.out is not None else args.plan.resolve().parent)
 
     from footfall import viz
     from footfall.viz.figures import check_drawable

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from footfall.commands import DefaultsHelpFormatter, writable_folder
 from footfall.errors import ParameterError
 
 
@@ -29,7 +30,7 @@ def register(sub) -> None:
             "writes DIR/sim.json (metrics + simulated trajectory), DIR/sim.html (animation with "
             "contact forces; the plan as a green ghost) and DIR/sim_tracking.png."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=DefaultsHelpFormatter,
     )
     p.add_argument("plan", type=Path, help="a plan file written by `footfall plan`")
     p.add_argument(
@@ -102,7 +103,7 @@ def run(args) -> int:
     if args.strides is not None and args.strides < 1:
         raise ParameterError(f"--strides must be at least 1, got {args.strides}")
     plan = Plan.load(args.plan)
-    out = args.out or args.plan.parent / "sim"
+    out = writable_folder(args.out or args.plan.parent / "sim")
     result = run_and_save(
         plan,
         out,

@@ -28,6 +28,8 @@ SNOPT_DEFAULTS = {
     "Iterations limit": 100000,
     "Scale option": 0,
 }
+#: what a solver option looks like, for error messages
+EXAMPLE_OPTION = {"snopt": "Major iterations limit=500", "ipopt": "max_iter=500"}
 IPOPT_DEFAULTS = {
     "tol": 1e-6,
     "constr_viol_tol": 1e-6,
@@ -113,6 +115,15 @@ def solve(
     t0 = time.perf_counter()
     try:
         result = s.Solve(prog, x0, opts)
+    except RuntimeError as e:
+        # SNOPT takes the options only when it starts; an unknown name or a
+        # bad value surfaces here
+        if "Error setting" not in str(e):
+            raise
+        raise ParameterError(
+            f"{name.upper()} refused a solver option ({e}); options are named as in the "
+            f"solver's manual, e.g. {EXAMPLE_OPTION[name]!r}"
+        ) from None
     finally:
         solve_time = time.perf_counter() - t0
         if scaling:  # put it back for the next SNOPT solve

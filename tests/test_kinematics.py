@@ -109,3 +109,26 @@ def test_symbolic_expressions_equal_the_fast_values(feats, rng):
         env = dict(zip(list(q) + list(v), np.concatenate([qn, vn])))
         val, _ = feats.features1(qn, vn)
         np.testing.assert_allclose([e.Evaluate(env) for e in rows], val, atol=1e-12)
+
+
+def test_a_registered_variant_robot_plans_and_checks(tmp_path, monkeypatch):
+    """A user's variant of the robot (its own URDF and registry name, which
+    differs from the URDF's robot name) plans and passes the physics checks;
+    the planner reads its masses from its URDF."""
+    import dataclasses
+
+    from footfall.robot import ROBOTS, get_robot
+
+    base = get_robot("planar_littledog")
+    text = base.urdf_path.read_text()
+    assert text.count('<mass value="1.8"/>') == 1
+    urdf = tmp_path / "heavy.urdf"
+    urdf.write_text(text.replace('<mass value="1.8"/>', '<mass value="2.2"/>'))
+    heavy = dataclasses.replace(base, name="heavy_littledog", urdf=str(urdf))
+    monkeypatch.setitem(ROBOTS, heavy.name, heavy)
+    assert heavy.urdf_robot_name == "planar_littledog"
+    plan = footfall.plan("walk", robot=heavy.name)
+    assert plan.robot == heavy.name
+    assert plan.mass == pytest.approx(base.mass + 0.4)
+    report = plan.check()
+    assert report.ok, report.table()

@@ -71,7 +71,7 @@ class PlanarKinematics:
         # body index -> (E, c0, terms[(a, b, d)], a_body, b_body)
         bodies: dict[int, tuple] = {}
         order = []
-        for idx in plant.GetBodyIndices(plant.GetModelInstanceByName(robot.name)):
+        for idx in plant.GetBodyIndices(robot.model_instance(plant)):
             order.append(idx)
         pending = list(order)
         guard = 0

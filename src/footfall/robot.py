@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from footfall.errors import UnknownNameError
+from footfall.errors import FootfallError, UnknownNameError
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # [m/s^2], world frame
 
@@ -87,6 +87,30 @@ class Robot:
 
         (instance,) = Parser(plant).AddModels(str(self.urdf_path))
         return instance
+
+    @cached_property
+    def urdf_robot_name(self) -> str:
+        """The ``<robot name=...>`` of the URDF: Drake's model instance name."""
+        import xml.etree.ElementTree as ET
+
+        try:
+            name = ET.parse(self.urdf_path).getroot().get("name")
+        except (OSError, ET.ParseError) as e:
+            raise FootfallError(
+                f"robot {self.name!r}: cannot read {self.urdf_path} ({e})"
+            ) from None
+        return name or self.name
+
+    def model_instance(self, plant):
+        """This robot's model instance in a plant that holds it (by the
+        registry name, else by the URDF's robot name, which may differ)."""
+        for name in (self.name, self.urdf_robot_name):
+            if plant.HasModelInstanceNamed(name):
+                return plant.GetModelInstanceByName(name)
+        raise FootfallError(
+            f"robot {self.name!r}: the plant has no model instance named {self.name!r} "
+            f"or {self.urdf_robot_name!r}"
+        )
 
     def make_plant(self, time_step: float = 0.0):
         """A finalized MultibodyPlant holding just this robot (no ground)."""

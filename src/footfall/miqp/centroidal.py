@@ -72,7 +72,7 @@ def _build(robot: Robot) -> CentroidalModel:
     plant = robot.make_plant()
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, robot.nominal_q())
-    instance = plant.GetModelInstanceByName(robot.name)
+    instance = robot.model_instance(plant)
     bodies = plant.GetBodyIndices(instance)
     com = plant.CalcCenterOfMassPositionInWorld(ctx)
     spatial = plant.CalcSpatialInertia(ctx, plant.world_frame(), bodies).Shift(com)

@@ -65,8 +65,8 @@ def measure(gait: str, overrides: dict, solver: str, runs: int) -> dict:
     }
 
 
-def _num(x) -> str:
-    return "-" if x is None else f"{x:.3f}"
+def _num(x, spec: str = ".3f") -> str:
+    return "-" if x is None else format(x, spec)
 
 
 def main() -> None:
@@ -96,7 +96,7 @@ def main() -> None:
                 print(
                     f"{gait:<6} {solver:<6} {name:<10} {m['median']:>10.3f} {m['min']:>8.3f} "
                     f"{m['build']:>9.3f} {m['iterations']!s:>6} {m['minors']!s:>6} "
-                    f"{_num(m['functions']):>8} {'-' if own is None else f'{own:.1f}':>14} "
+                    f"{_num(m['functions']):>8} {_num(own, '.1f'):>14} "
                     f"{m['success']:>5} {ratio:>8.2f}x",
                     flush=True,
                 )

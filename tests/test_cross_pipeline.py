@@ -118,6 +118,19 @@ def test_judge_simulation_names_the_fall_and_its_time():
     assert ok and "0.450 of 0.500 m" in why
 
 
+def test_a_fall_says_how_far_off_the_worst_landing_was():
+    worst = {"foot": "front", "error": 0.022, "delay": 0.029}
+    td = {"planned": 8, "landed": 2, "worst_error": worst, "worst_delay": worst}
+    ok, why = judge_simulation(_metrics(fell=True, fall_time=0.3, fall_reason="x", touchdowns=td))
+    assert not ok
+    assert "landed 2 of 8 planned footfalls" in why
+    assert "22 mm beyond its spot (front foot, +29 ms)" in why
+    short = dict(worst, error=-0.005)
+    td = dict(td, worst_error=short)
+    _, why = judge_simulation(_metrics(fell=True, fall_time=0.3, fall_reason="x", touchdowns=td))
+    assert "5 mm short of its spot" in why
+
+
 def test_nlp_ready_makes_the_last_two_knots_alike():
     from footfall.plan import FootTrajectory
 

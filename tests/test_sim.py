@@ -368,6 +368,13 @@ def test_rigid_contact_walk_walks_five_strides(slow_walk):
     for j in range(2):
         loaded = r.log.foot_force[:, j, 2] > 1.0
         assert np.count_nonzero(np.diff(loaded.astype(int)) == 1) >= 5
+    # and every planned landing happened, near where and when it was planned
+    # (measured: 3-11 mm beyond the planned spot, 1-4 ms late)
+    td = r.metrics["touchdowns"]
+    assert td["planned"] == 10 and td["landed"] == 10  # one per foot per stride
+    for e in td["events"]:
+        assert abs(e["error"]) < 0.02 and abs(e["delay"]) < 0.02, e  # [m], [s]
+    assert "landings: 10 of 10 planned" in r.summary()
 
 
 def test_shipped_amble_walks_five_strides():
@@ -509,3 +516,58 @@ def test_liftoff_deficit_of_the_shipped_gaits(walk_plan, run_plan, slow_walk):
         # down can take over part of that push, here never more than half)
         pushed = sum(np.hypot(*r.planned_lift_impulse) for r in s["intervals"] if r.lifting)
         assert 0.45 * pushed < s["liftoff"] < 1.05 * pushed
+
+
+class _Feet:
+    """A stand-in for RobotModel in the landing tests: one foot whose
+    contact point is at base_x."""
+
+    feet = [("front", None, None)]
+    nv = 1
+
+    def update(self, q, v):
+        return {"p": [np.array([q[0], 0.0, 0.0])]}
+
+
+class _Ref:
+    """A stand-in for Reference: knots every 0.1 s, one foot."""
+
+    def __init__(self, stance):
+        self.stance = np.array([stance], dtype=bool)
+        self.t = 0.1 * np.arange(len(stance))
+        self.q = np.c_[0.05 * np.arange(len(stance))]  # foot x at knot k: 0.05 k
+
+
+def test_landings_skip_bounces_and_the_start():
+    from footfall.sim.metrics import _landings
+
+    t = 0.001 * np.arange(100)
+    loaded = np.ones(100, dtype=bool)
+    loaded[20:25] = False  # 5 ms in the air: a bounce, not a landing
+    loaded[40:60] = False  # 20 ms in the air: lands at index 60
+    assert _landings(t, loaded) == [60]
+    loaded[:10] = False  # starting in the air counts from the start
+    loaded[10:12] = True
+    assert _landings(t, loaded) == [10, 60]
+
+
+def test_touchdowns_match_each_planned_landing_to_the_nearest_contact():
+    from footfall.sim.metrics import touchdowns
+
+    # stance, swing over knots 2-4, lands at knot 5 (t = 0.5 s, x = 0.25 m)
+    ref = _Ref([1, 1, 0, 0, 0, 1, 1, 1])
+    t = 0.001 * np.arange(800)
+    force = np.full((800, 1), 20.0)
+    force[150:320, 0] = 0.0  # lifts at 0.15 s, scuffs down at 0.32 s ...
+    force[340:530, 0] = 0.0  # ... and lands at 0.53 s
+    x = np.c_[np.where(t < 0.53, 0.1, 0.262)]
+    td = touchdowns(ref, t, force, x, _Feet())
+    assert td["planned"] == 1 and td["landed"] == 1
+    e = td["events"][0]
+    assert e["planned_time"] == pytest.approx(0.5) and e["planned_x"] == pytest.approx(0.25)
+    assert e["time"] == pytest.approx(0.53) and e["delay"] == pytest.approx(0.03)
+    assert e["error"] == pytest.approx(0.012)
+    assert td["worst_error"] is e and td["worst_delay"] is e
+    # a run that stops before the landing reports it as not landed
+    td = touchdowns(ref, t[:400], force[:400] * 0, x[:400], _Feet())
+    assert td["landed"] == 0 and td["events"][0]["time"] is None and td["worst_error"] is None

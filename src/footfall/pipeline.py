@@ -566,7 +566,7 @@ def judge_simulation(metrics: dict[str, Any]) -> tuple[bool, str]:
     if m["fell"]:
         return False, (
             f"the robot fell at t = {float(m['fall_time']):.3f} s of {m['planned_time']:.3f} s: "
-            f"{m['fall_reason']} (travelled {d:.3f} of {plan_d:.3f} m)"
+            f"{m['fall_reason']} (travelled {d:.3f} of {plan_d:.3f} m{_landing_note(m)})"
         )
     if not m["finished"]:
         return False, (
@@ -582,6 +582,24 @@ def judge_simulation(metrics: dict[str, Any]) -> tuple[bool, str]:
         f"stayed up for {m['sim_time']:.2f} s, travelled {d:.3f} of {plan_d:.3f} m, "
         f"base tracking RMS {rms:.1f} mm"
     )
+
+
+def _landing_note(metrics: dict[str, Any]) -> str:
+    """ ", landed k of n planned footfalls, the worst 16 mm beyond its spot"
+    (empty without landing metrics): where a crossing goes wrong, that is
+    usually why."""
+    td = metrics.get("touchdowns")
+    if not td or not td.get("planned"):
+        return ""
+    note = f"; landed {td['landed']} of {td['planned']} planned footfalls"
+    worst = td.get("worst_error")
+    if worst is not None:
+        side = "beyond" if worst["error"] >= 0 else "short of"
+        note += (
+            f", the worst {1000 * abs(worst['error']):.0f} mm {side} its spot "
+            f"({worst['foot']} foot, {1000 * worst['delay']:+.0f} ms)"
+        )
+    return note
 
 
 # ------------------------------------------------------------- helpers

@@ -7,6 +7,9 @@ import numpy as np
 from footfall.sim.controller import RobotModel
 
 CONTACT_FORCE_THRESHOLD = 1.0  # [N] a foot carrying more than this normal force is in contact
+#: A contact that follows at least this long without load is a landing; after
+#: a shorter break it is the same landing bouncing [s].
+LANDING_AIR_TIME = 0.01
 
 
 def compute_metrics(ref, log, info, model: RobotModel) -> dict:
@@ -29,6 +32,8 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
         phase_lag: simulated time minus phase at the end [s] (> 0: slower than planned)
         slip: per foot {distance [m], max_speed [m/s]}: horizontal foot motion
             while the foot carries > 1 N
+        touchdowns: where and when each planned landing happened, see
+            :func:`touchdowns`
         torque: per actuator {peak [N m], limit [N m], peak_fraction, saturated_fraction}
         contact_model_asked, contact_model_ran ("hydroelastic" | "point" | "mixed" | "none"),
             hydroelastic_fraction: share of foot-contact steps whose force came
@@ -84,9 +89,11 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
     dt = np.diff(t, prepend=t[0] - info.time_step) if len(t) else np.zeros(0)
     slip = {}
     foot_speed = np.zeros((len(t), len(model.feet)))
+    foot_x = np.zeros((len(t), len(model.feet)))  # contact points (sphere bottoms)
     for k in range(len(t)):
         d = model.update(log.q[k], log.v[k])
         foot_speed[k] = [abs(vf[0]) for vf in d["vfoot"]]
+        foot_x[k] = [p[0] for p in d["p"]]
     for j, (name, _, _) in enumerate(model.feet):
         loaded = log.foot_force[:, j, 2] > CONTACT_FORCE_THRESHOLD
         slip[name] = {
@@ -140,6 +147,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
         "finished": bool(info.finished),
         "phase_lag": lag,
         "slip": slip,
+        "touchdowns": touchdowns(ref, t, log.foot_force[:, :, 2], foot_x, model),
         "torque": torque,
         "contact_model_asked": info.contact,
         "contact_model_ran": ran,
@@ -151,6 +159,82 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
         "plan_dynamics_residual": info.plan_residual,
         "qp": info.qp,
     }
+
+
+def touchdowns(ref, t, normal_force, foot_x, model: RobotModel) -> dict:
+    """Each landing the plan schedules, against the simulation's.
+
+    A planned landing is a knot k at which a foot is in stance after a swing
+    (k >= 1). Planned: the time t_k and the x of the lowest point of the
+    foot's sphere in the planned pose q_k (where the sphere touches the
+    ground if the robot is where the plan says). Simulated: of the contacts
+    that follow at least :data:`LANDING_AIR_TIME` without load, between the
+    swing's planned lift-off and the next one (or the end of the run), the
+    one nearest in time to t_k, and the contact point's x then. Times are simulated time against
+    the plan's time.
+
+    Args:
+        ref: the reference; t [K] log times [s]; normal_force [K, feet] [N];
+        foot_x [K, feet] x of each foot's lowest sphere point [m].
+
+    Returns:
+        {"planned": n, "landed": m, "events": [{foot, planned_time, time,
+        delay [s] (> 0: late), planned_x, x, error [m] (> 0: beyond the
+        planned spot, forward)}], "worst_error", "worst_delay": the events with
+        the largest |error| and |delay| (None if nothing landed)}. A landing
+        that the run did not reach (it fell or stopped first) has time, x,
+        delay and error None.
+    """
+    names = [name for name, _, _ in model.feet]
+    loaded = np.asarray(normal_force) > CONTACT_FORCE_THRESHOLD
+    events = []
+    for j, name in enumerate(names):
+        stance = ref.stance[j]
+        lands = [k for k in range(1, len(stance)) if stance[k] and not stance[k - 1]]
+        lifts = [k for k in range(1, len(stance)) if stance[k - 1] and not stance[k]]
+        onsets = _landings(t, loaded[:, j])
+        for k in lands:
+            q_k = ref.q[k]
+            planned_x = float(model.update(q_k, np.zeros(model.nv))["p"][j][0])
+            start = max([ref.t[i - 1] for i in lifts if i <= k], default=ref.t[0])
+            stop = min([ref.t[i - 1] for i in lifts if i > k], default=np.inf)
+            near = [i for i in onsets if start <= t[i] < stop]
+            hit = min(near, key=lambda i: abs(t[i] - ref.t[k]), default=None)
+            e = {"foot": name, "planned_time": float(ref.t[k]), "planned_x": planned_x}
+            if hit is None:
+                e.update(time=None, x=None, delay=None, error=None)
+            else:
+                x = float(foot_x[hit, j])
+                e.update(
+                    time=float(t[hit]),
+                    x=x,
+                    delay=float(t[hit] - ref.t[k]),
+                    error=x - planned_x,
+                )
+            events.append(e)
+    events.sort(key=lambda e: e["planned_time"])
+    landed = [e for e in events if e["time"] is not None]
+    return {
+        "planned": len(events),
+        "landed": len(landed),
+        "events": events,
+        "worst_error": max(landed, key=lambda e: abs(e["error"]), default=None),
+        "worst_delay": max(landed, key=lambda e: abs(e["delay"]), default=None),
+    }
+
+
+def _landings(t, loaded) -> list[int]:
+    """Log indices at which a foot takes load after at least
+    :data:`LANDING_AIR_TIME` [s] without (the first sample counts if loaded)."""
+    out, free_since = [], None
+    for i in range(len(t)):
+        if loaded[i]:
+            if free_since is not None and t[i] - free_since >= LANDING_AIR_TIME - 1e-12:
+                out.append(i)
+            free_since = None
+        elif free_since is None:
+            free_since = t[i]
+    return out
 
 
 def _rms(x) -> float:

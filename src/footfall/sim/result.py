@@ -82,6 +82,7 @@ class SimResult:
             f"(max {tr['joint_max']:.3f} rad)",
             "slip: "
             + ", ".join(f"{k} {v['distance'] * 1000:.1f} mm" for k, v in m["slip"].items()),
+            landing_line(m.get("touchdowns")),
             "peak torque: "
             + ", ".join(
                 f"{k} {v['peak']:.2f}/{v['limit']:.1f} N m" for k, v in m["torque"].items()
@@ -98,7 +99,7 @@ class SimResult:
                 )
                 + f"; base residual RMS {res['rms']:.1f} (max {res['max']:.1f}) N or N m"
             )
-        return "\n".join(lines)
+        return "\n".join(line for line in lines if line)
 
     def to_dict(self) -> dict:
         ref, log, plan = self.reference, self.log, self.plan
@@ -151,3 +152,19 @@ class SimResult:
         path = Path(path)
         write_json(path, self.to_dict(), indent=None)
         return path
+
+
+def landing_line(td: dict | None) -> str:
+    """One line on the planned landings (``metrics["touchdowns"]``): how many
+    happened, and the worst placement and timing; "" if none was planned."""
+    if not td or not td["planned"]:
+        return ""
+    line = f"landings: {td['landed']} of {td['planned']} planned"
+    e, d = td["worst_error"], td["worst_delay"]
+    if e is not None:
+        line += (
+            f"; worst placement {1000 * e['error']:+.1f} mm ({e['foot']}, planned at "
+            f"{e['planned_time']:.3f} s), worst timing {1000 * d['delay']:+.0f} ms "
+            f"({d['foot']}, planned at {d['planned_time']:.3f} s); + is beyond / late"
+        )
+    return line

@@ -146,7 +146,7 @@ def _table(md: str) -> dict[tuple[str, str], list[str]]:
 
 COLUMNS = [
     "task", "method", "success", "solve", "cost", "torque", "reach", "momentum", "check",
-    "survived", "distance", "tracking", "failed",
+    "survived", "distance", "tracking", "landings", "failed",
 ]  # fmt: skip
 
 
@@ -201,6 +201,11 @@ def test_compare_quick_writes_a_report_of_this_run(quick_run):
         m = sim["metrics"]
         assert cells["survived"] == ("yes" if not m["fell"] else "**no**")
         assert cells["distance"].startswith(f"{m['distance']:.3f} (")
+        td = m["touchdowns"]
+        assert cells["landings"].startswith(f"{td['landed']}/{td['planned']} (")
+        if td["worst_error"] is not None:
+            worst = max(abs(e["error"]) for e in td["events"] if e["error"] is not None)
+            assert cells["landings"].endswith(f"({1000 * worst:.0f})")
         assert sim["plan"]["terrain"] == plan.terrain
 
 

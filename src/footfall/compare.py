@@ -182,6 +182,9 @@ class Row:
         survived, finished: the simulation stayed up / reached the plan's end.
         distance, planned_distance: base travel in the simulation / the plan [m].
         tracking_rms: base position tracking RMS [m].
+        landed, landings_planned: planned footfalls and how many the simulated
+            robot made (before it fell or the run ended).
+        landing_error: the worst |simulated - planned| landing spot [m].
         fall: "t = .. s: reason" if the robot fell.
         files: the plan and simulation files written.
     """
@@ -204,6 +207,9 @@ class Row:
     distance: float = math.nan
     planned_distance: float = math.nan
     tracking_rms: float = math.nan
+    landed: int | None = None
+    landings_planned: int | None = None
+    landing_error: float = math.nan
     fall: str = ""
     schedule: str = ""
     files: dict[str, str] = field(default_factory=dict)
@@ -368,6 +374,10 @@ def measure_sim(row: Row, plan: Plan, folder: Path | None) -> None:
     row.distance = float(m["distance"])
     row.planned_distance = float(m["planned_distance"])
     row.tracking_rms = float(m["tracking"]["base_position_rms"])
+    td = m["touchdowns"]
+    row.landed, row.landings_planned = int(td["landed"]), int(td["planned"])
+    if td["worst_error"] is not None:
+        row.landing_error = abs(float(td["worst_error"]["error"]))
     if m["fell"]:
         row.fall = f"t = {float(m['fall_time']):.3f} s: {m['fall_reason']}"
     ok, why = judge_simulation(m)
@@ -530,8 +540,9 @@ def table_markdown(rows: Sequence[Row]) -> str:
     head = (
         "| task | method | success | solve time [s] | cost | torque relax. err. [N m] "
         "| reach viol. [mm] | momentum resid. [N m s] | physics check | sim: survived "
-        "| sim: distance [m] (plan) | sim: tracking RMS [mm] | first failing stage |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| sim: distance [m] (plan) | sim: tracking RMS [mm] "
+        "| sim: landings (worst off [mm]) | first failing stage |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     lines = [head]
     for r in rows:
@@ -540,11 +551,16 @@ def table_markdown(rows: Sequence[Row]) -> str:
             "-" if not math.isfinite(r.distance) else f"{r.distance:.3f} ({r.planned_distance:.3f})"
         )
         failed = "none" if r.ok else f"{r.failed_stage}: {r.reason}".replace("|", "/")
+        lands = (
+            "-"
+            if r.landings_planned is None
+            else f"{r.landed}/{r.landings_planned} ({_fmt(r.landing_error, '.0f', 1e3)})"
+        )
         lines.append(
             f"| {r.task} | {r.method} | {_yes(r.success)} | {_fmt(r.solve_time)} "
             f"| {_fmt(r.cost, '.4g')} | {_fmt(r.torque_error)} | {_fmt(r.reach_error, '.1f', 1e3)} "
             f"| {_fmt(r.momentum_residual, '.2g')} | {check} | {_yes(r.survived)} | {dist} "
-            f"| {_fmt(r.tracking_rms, '.0f', 1e3)} | {failed} |"
+            f"| {_fmt(r.tracking_rms, '.0f', 1e3)} | {lands} | {failed} |"
         )
     return "\n".join(lines)
 
@@ -882,7 +898,8 @@ def report_markdown(c: Comparison, figure: str | None = "report.png") -> str:
         "multibody model (Drake); *momentum resid.* = worst angular-momentum balance "
         "residual with H from Drake; *physics check* = `footfall.checks`; *sim* = Drake "
         "simulation on the task's terrain (distance of the base, tracking RMS of its "
-        "position).",
+        "position, planned footfalls made and the worst distance of one from its "
+        "planned spot).",
         "",
         "## Tasks",
         "",

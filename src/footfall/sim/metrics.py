@@ -170,8 +170,8 @@ def touchdowns(ref, t, normal_force, foot_x, model: RobotModel) -> dict:
     ground if the robot is where the plan says). Simulated: of the contacts
     that follow at least :data:`LANDING_AIR_TIME` without load, between the
     swing's planned lift-off and the next one (or the end of the run), the
-    one nearest in time to t_k, and the contact point's x then. Times are simulated time against
-    the plan's time.
+    one nearest in time to t_k, and the contact point's x then. Times are
+    simulated time against the plan's time.
 
     Args:
         ref: the reference; t [K] log times [s]; normal_force [K, feet] [N];
@@ -225,7 +225,9 @@ def touchdowns(ref, t, normal_force, foot_x, model: RobotModel) -> dict:
 
 def _landings(t, loaded) -> list[int]:
     """Log indices at which a foot takes load after at least
-    :data:`LANDING_AIR_TIME` [s] without (the first sample counts if loaded)."""
+    :data:`LANDING_AIR_TIME` [s] without. A foot loaded at the first sample
+    is standing, not landing; one in the air at the start lands once it has
+    been in the air that long."""
     out, free_since = [], None
     for i in range(len(t)):
         if loaded[i]:

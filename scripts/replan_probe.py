@@ -5,14 +5,14 @@ The question was whether re-planning (model-predictive control at the knot
 rate) cures the amble's landing errors, which no tracking setting did.
 
 At each nominal knot whose contacts match the measured ones (a foot counts as
-down within 2 mm of the ground), the controller re-solves the NLP over one
-period (21 knots):
+down within the LQR's default touch height, 2 mm), the controller re-solves
+the NLP over one period (N knots):
 
 * the schedule is the amble's, rolled to start at that knot;
 * the start is pulled to the measured state by a stiff quadratic cost. It is
   not fixed, because the planner's foot point and the simulated sphere
-  disagree by up to 4.6 mm, so the measured state breaks the stance
-  constraints;
+  disagree on a tilted leg (3.5 mm of body height at the first re-plan), so
+  the measured state breaks the stance constraints;
 * the end state is the nominal orbit one period on, and the footholds of
   every later landing are fixed to the nominal ones (within 0.5 mm);
 * the cost is the distance to the nominal trajectory (positions, velocities,
@@ -23,8 +23,9 @@ period (21 knots):
 The LQR is then rebuilt on the new plan and swapped in while the simulation
 runs. The last torque is kept, and the reference time restarts at the knot's
 nominal time. ``--nominal`` re-plans from the nominal state instead of the
-measured one: it must reproduce the run without re-planning (it does, to
-0.1 mm).
+measured one: it must reproduce the run without re-planning. It does to
+0.4 mm over the first stride; later strides drift apart, as small
+differences grow in these walks.
 
     python scripts/replan_probe.py --terrain flat --strides 4
     python scripts/replan_probe.py --terrain flat --strides 4 --no-replan
@@ -37,10 +38,9 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from stones_probe import amble_problem  # this folder's sibling probe
 
 import footfall.sim.lqr as lqr
-from footfall.gaits import get_gait
-from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import GaitProblem
 from footfall.nlp.solve import SolveResult
 from footfall.sim import simulate
@@ -52,18 +52,14 @@ from footfall.terrain import get_terrain
 START_WEIGHTS = (1e7, 1e4)  # pull of the re-plan's start to the measured q, v
 TRACK_WEIGHTS = {"q": 1e3, "v": 10.0, "f": 1.0, "h": 1e4}  # pull to the nominal
 RELAXED_KNOTS = 2  # knots on which a swing foot may be below the clearance
-TOUCH = 2e-3  # [m] a foot this close to the ground counts as down
+TOUCH = Gains().lqr_touch_height  # [m] a foot this close to the ground counts as down
 
 
 class Nominal:
     """The periodic amble and its values, rolled to any knot of any stride."""
 
     def __init__(self, start_x: float, knots: int = 21, max_step: float | None = None):
-        gait = get_gait("amble").with_(knots=knots)
-        options = NlpOptions.for_gait(gait)
-        if max_step is not None:
-            options = replace(options, step_bounds=(options.step_bounds[0], max_step))
-        self.problem = GaitProblem(gait, options=options, start_x=start_x)
+        self.problem = amble_problem(knots, max_step, start_x)
         result = self.problem.solve()
         if not result.success:
             raise SystemExit(f"the nominal amble did not solve: {result.report['status']}")
@@ -80,9 +76,13 @@ class Nominal:
         s, k = divmod(knot, self.M)
         return s * self.T + self.t[k]
 
+    def knots(self, k: int) -> list[int]:
+        """The nominal knots k, k+1, ..., k+M, wrapped into one period."""
+        return [(k + j) % self.M for j in range(self.N)]
+
     def rolled(self, k: int, s: int) -> dict[str, np.ndarray]:
         """Values over knots k..k+M of stride s, x shifted to that stride."""
-        knots = [(k + j) % self.M for j in range(self.N)]
+        knots = self.knots(k)
         intervals = knots[:-1]
         shift = np.array([self.stride * (s + (k + j) // self.M) for j in range(self.N)])
         out = {}
@@ -106,7 +106,7 @@ class Nominal:
     def replan(self, k: int, s: int, q: np.ndarray, v: np.ndarray) -> SolveResult:
         """The re-planning NLP from state (q, v) at knot k of stride s."""
         nom, N, M = self.problem, self.N, self.M
-        gait = nom.gait.with_(schedule=nom.stance[:, [(k + j) % M for j in range(N)]])
+        gait = nom.gait.with_(schedule=nom.stance[:, self.knots(k)])
         ref = self.rolled(k, s)
         p = GaitProblem(gait, options=nom.options, start_x=float(ref["com"][0, 0]))
         prog, V, st = p.prog, p.vars, p.stance

@@ -40,11 +40,18 @@ PLANS += [(31, 1.6, 0.0965), (21, 2.0, 0.0965), (25, 1.7, 0.0965)]
 THRESHOLDS = [(2e-3, 5e-3), (0.0, 1e-4), (0.0, 5e-5), (0.0, 2e-4), (-5e-5, 5e-5)]
 
 
-def amble(knots: int, max_step: float, start_x: float):
+def amble_problem(knots: int, max_step: float | None, start_x: float) -> GaitProblem:
+    """The amble's NLP on `knots` knots, its time steps at most `max_step`
+    times T/(N-1) (None: the preset's bound), the COM starting at `start_x`."""
     gait = get_gait("amble").with_(knots=knots)
     options = NlpOptions.for_gait(gait)
-    options = replace(options, step_bounds=(options.step_bounds[0], max_step))
-    result = GaitProblem(gait, options=options, start_x=start_x).solve()
+    if max_step is not None:
+        options = replace(options, step_bounds=(options.step_bounds[0], max_step))
+    return GaitProblem(gait, options=options, start_x=start_x)
+
+
+def amble(knots: int, max_step: float, start_x: float):
+    result = amble_problem(knots, max_step, start_x).solve()
     return result.to_plan() if result.success else None
 
 

@@ -1,6 +1,6 @@
 """Probe: re-plan the amble from the measured state inside a running controller.
 
-An experiment, not a feature; docs/status.md has what it measured (session 8).
+An experiment, not a feature; lab/notebook.md has what it measured (session 8).
 The question was whether re-planning (model-predictive control at the knot
 rate) cures the amble's landing errors, which no tracking setting did.
 

@@ -1,6 +1,6 @@
 """Probe: the periodic amble walked across stepping_stones, and its neighbours.
 
-An experiment, not a feature; docs/status.md has what it measured (session 8).
+An experiment, not a feature; lab/notebook.md has what it measured (session 8).
 The amble is planned on flat ground and started so that every foothold falls
 on a stone (start_x 0.0965 m). It is then simulated on the stepping_stones
 terrain, and on flat ground for comparison. The variants are:

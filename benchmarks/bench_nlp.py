@@ -1,105 +1,158 @@
-"""Solve-time benchmark of the fixed-mode NLP.
+"""Speed of the fixed-mode NLP: build and solve times per gait and solver.
 
-Prints, per gait and solver, the median solve time over several runs, and the
-ratio against a baseline measured in the same run: the same formulation with
-the kinematics computed the straightforward way (Drake's AutoDiff
-MultibodyPlant inside a Python closure per knot, ``kinematics="drake"``).
-The baseline's time steps are unscaled. The other rows scale them for SNOPT
-(``NlpOptions.scale_time_steps``, the default) and evaluate the planar model
-in Python closures with hand-written Jacobians (``"planar"``), or as symbolic
-expressions that Drake evaluates in C++ (``"symbolic"``, the default).
-With SNOPT it also prints the median major and minor iterations, the
-time SNOPT spent in our functions ("in f"; the rest of the solve time is
-SNOPT's own work), from SNOPT's own timer, and that own work per major
-iteration ("own/major").
+For every gait it prints, median over --runs solves from the default guess:
+the build time of the problem (cold: its structure built in this process;
+cached: built before), the solve time, iterations, cost and convergence, for
 
-    python benchmarks/bench_nlp.py [--runs 5] [--gaits walk run] [--ipopt]
+* ``ipopt``  CasADi's IPOPT with exact Hessians (the default solver),
+* ``snopt``  Drake's SNOPT on the same formulation,
+* ``today``  the formulation footfall shipped before its CasADi NLP (Drake
+  symbolic rows, SNOPT), measured in the same run: the baseline of the ratio.
+
+Then the walk on denser grids (21, 41, 81 knots) with IPOPT, and with
+--startup the wall time of ``footfall plan walk`` in a fresh process and
+what its imports cost.
+
+    python benchmarks/bench_nlp.py [--runs 5] [--gaits walk run] [--no-snopt]
+        [--no-today] [--knots 21 41 81] [--startup]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
-from footfall.gaits import get_gait
-from footfall.nlp import GaitProblem, NlpOptions
-
-#: name -> NlpOptions overrides. The baseline is the straightforward formulation:
-#: Drake's AutoDiff plant in per-knot Python closures, time steps unscaled.
-CONFIGURATIONS = {
-    "baseline": {"kinematics": "drake", "scale_time_steps": False},
-    "planar": {"kinematics": "planar"},
-    "symbolic": {"kinematics": "symbolic"},  # the default
-}
+from footfall.gaits import GAITS, get_gait
+from footfall.nlp import GaitProblem
+from footfall.nlp import problem as nlp_problem
 
 
-def measure(gait: str, overrides: dict, solver: str, runs: int) -> dict:
+def measure_new(gait, solver: str, runs: int) -> dict:
+    """Build (cold and cached) and solve with the CasADi formulation."""
+    nlp_problem._STRUCTURES.clear()
     t0 = time.perf_counter()
-    options = NlpOptions.for_gait(get_gait(gait), **overrides)  # keeps the gait's presets
-    problem = GaitProblem(gait, options=options)
-    build = time.perf_counter() - t0
-    # SNOPT times its calls of our functions (the rest is its own work)
-    options = {"Timing level": 3} if solver == "snopt" else None
-    times, iters, minors, in_functions, ok = [], [], [], [], []
-    for _ in range(runs):
-        r = problem.solve(solver=solver, solver_options=options)
-        times.append(r.report["solve_time"])
-        iters.append(r.report["iterations"])
-        minors.append(r.report.get("minor_iterations"))
-        in_functions.append(r.report.get("function_time"))
-        ok.append(r.success)
-
-    def median(values):
-        known = [v for v in values if v is not None]
-        return statistics.median(known) if known else None
-
+    problem = GaitProblem(gait)
+    cold = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    problem = GaitProblem(gait)
+    cached = time.perf_counter() - t0
+    results = [problem.solve(solver=solver) for _ in range(runs)]
     return {
-        "median": statistics.median(times),
-        "min": min(times),
-        "build": build,
-        "iterations": median(iters),
-        "minors": median(minors),
-        "functions": median(in_functions),
-        "success": f"{sum(ok)}/{len(ok)}",
+        "cold": cold,
+        "cached": cached,
+        "solve": statistics.median(r.report.solve_time for r in results),
+        "iterations": statistics.median(r.report.iterations or 0 for r in results),
+        "cost": results[0].report.cost,
+        "ok": f"{sum(r.success for r in results)}/{runs}",
     }
 
 
-def _num(x, spec: str = ".3f") -> str:
-    return "-" if x is None else format(x, spec)
+def measure_today(gait, runs: int) -> dict:
+    """The formulation shipped before (Drake symbolic rows, SNOPT), with the
+    presets it shipped with (the rigid walks solved with unscaled time steps)."""
+    from footfall.nlp.legacy.options import NlpOptions as LegacyOptions
+    from footfall.nlp.legacy.problem import GaitProblem as LegacyProblem
+
+    g = get_gait(gait)
+    rigid_walk = g.nlp_options.get("body_clearance", 0.0) > 0
+    options = LegacyOptions(**{**g.nlp_options, "scale_time_steps": not rigid_walk})
+    t0 = time.perf_counter()
+    problem = LegacyProblem(g, options=options)
+    build = time.perf_counter() - t0
+    results = [problem.solve(solver="snopt") for _ in range(runs)]
+    return {
+        "cold": build,
+        "cached": build,
+        "solve": statistics.median(r.report["solve_time"] for r in results),
+        "iterations": statistics.median(r.report["iterations"] or 0 for r in results),
+        "cost": results[0].report["cost"],
+        "ok": f"{sum(r.success for r in results)}/{runs}",
+    }
+
+
+def startup(out: str) -> None:
+    """Wall time of the main command in a fresh process, and its imports."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "footfall.cli", "plan", "walk", "--out", tmp]
+        env = dict(os.environ, MPLBACKEND="Agg")
+        for label, extra in (
+            ("plan walk (plan only)", ["--no-figures", "--no-animation"]),
+            ("plan walk", []),
+        ):
+            t0 = time.perf_counter()
+            subprocess.run(cmd + extra, check=True, capture_output=True, env=env)
+            print(f"{out}{label:<26} {time.perf_counter() - t0:6.2f} s wall, fresh process")
+        for module in (
+            "footfall",
+            "footfall.nlp",
+            "casadi",
+            "adam.casadi",
+            "pydrake.all",
+            "matplotlib.pyplot",
+        ):
+            code = (
+                f"import time; t = time.perf_counter(); import {module}; "
+                "print(time.perf_counter() - t)"
+            )
+            seconds = float(
+                subprocess.run(
+                    [sys.executable, "-c", code], capture_output=True, text=True, check=True
+                ).stdout
+            )
+            print(f"{out}import {module:<19} {seconds:6.2f} s")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--runs", type=int, default=5, help="solves per configuration")
-    ap.add_argument("--gaits", nargs="+", default=["walk", "run", "bound", "pronk"])
-    ap.add_argument("--ipopt", action="store_true", help="also time IPOPT (slow: tens of seconds)")
+    ap.add_argument("--runs", type=int, default=5, help="solves per measurement (median)")
+    ap.add_argument("--gaits", nargs="+", default=list(GAITS))
+    ap.add_argument("--no-snopt", action="store_true", help="skip SNOPT on the new formulation")
+    ap.add_argument("--no-today", action="store_true", help="skip the formulation shipped before")
+    ap.add_argument("--knots", nargs="+", type=int, default=[21, 41, 81], help="walk grids")
+    ap.add_argument("--startup", action="store_true", help="time `footfall plan walk` end to end")
     args = ap.parse_args()
-    solvers = ["snopt"] + (["ipopt"] if args.ipopt else [])
+
     print(
-        f"{'gait':<6} {'solver':<6} {'rows':<10} {'median [s]':>10} {'min [s]':>8} "
-        f"{'build [s]':>9} {'iters':>6} {'minors':>6} {'in f [s]':>8} {'own/major [ms]':>14} "
-        f"{'ok':>5} {'speed-up':>9}"
+        f"{'gait':<11}{'solver':<7}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"
+        f"{'cost':>9}{'ok':>6}{'today/ipopt':>13}"
     )
     for gait in args.gaits:
-        for solver in solvers:
-            runs = args.runs if solver == "snopt" else 1
-            results = {k: measure(gait, o, solver, runs) for k, o in CONFIGURATIONS.items()}
-            base = results["baseline"]
-            for name, m in results.items():
-                ratio = base["median"] / m["median"]
-                own = None
-                if m["functions"] is not None and m["iterations"]:
-                    own = 1e3 * (m["median"] - m["functions"]) / m["iterations"]
-                print(
-                    f"{gait:<6} {solver:<6} {name:<10} {m['median']:>10.3f} {m['min']:>8.3f} "
-                    f"{m['build']:>9.3f} {m['iterations']!s:>6} {m['minors']!s:>6} "
-                    f"{_num(m['functions']):>8} {_num(own, '.1f'):>14} "
-                    f"{m['success']:>5} {ratio:>8.2f}x",
-                    flush=True,
-                )
+        rows = {"ipopt": measure_new(gait, "ipopt", args.runs)}
+        if not args.no_snopt:
+            rows["snopt"] = measure_new(gait, "snopt", args.runs)
+        if not args.no_today:
+            rows["today"] = measure_today(gait, args.runs)
+        for name, r in rows.items():
+            ratio = ""
+            if name == "ipopt" and "today" in rows:
+                ratio = f"{rows['today']['solve'] / r['solve']:.1f}x"
+            print(
+                f"{gait:<11}{name:<7}{r['cold']:11.3f}{r['cached']:8.3f}{r['solve']:8.3f}"
+                f"{r['iterations']:6.0f}{r['cost']:9.1f}{r['ok']:>6}{ratio:>13}",
+                flush=True,
+            )
+
+    print("\nthe walk on denser grids (IPOPT)")
+    first = None
+    for knots in args.knots:
+        r = measure_new(get_gait("walk").with_(knots=knots), "ipopt", args.runs)
+        first = first or r["solve"]
+        print(
+            f"  {knots:3d} knots: build {r['cold']:.3f} s, solve {r['solve']:.3f} s, "
+            f"{r['iterations']:.0f} iterations, {r['ok']} converged, "
+            f"{r['solve'] / first:.1f}x the first",
+            flush=True,
+        )
+    if args.startup:
+        print()
+        startup("")
 
 
 if __name__ == "__main__":

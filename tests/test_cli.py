@@ -76,7 +76,11 @@ def test_gaits_lists_parameters(capsys):
         (["plan", "walk", "--schedule", "front=#...#"], "missing: ['back']"),
         (["plan", "walk", "--knots", "2"], "--knots must be at least 5"),
         (["plan", "walk", "--solver-option", "nonsense"], "KEY=VALUE"),
-        (["plan", "walk", "--solver-option", "Bogus option=1"], "SNOPT refused a solver option"),
+        (["plan", "walk", "--solver-option", "Bogus option=1"], "IPOPT refused a solver option"),
+        (
+            ["plan", "walk", "--solver", "snopt", "--solver-option", "Bogus option=1"],
+            "SNOPT refused a solver option",
+        ),
         (
             ["plan", "walk", "--solver", "ipopt", "--solver-option", "bogus_option=1"],
             "IPOPT refused a solver option",
@@ -121,7 +125,7 @@ def test_output_folder_check_leaves_no_folder_behind(tmp_path, capsys):
     out = tmp_path / "new" / "deeper"
     code, _, err = run_cli(capsys, "plan", "hop", "--out", out)
     assert code == 2
-    limit = ["--solver-option", "Major iterations limit=1", "--no-animation", "--no-figures"]
+    limit = ["--solver-option", "max_iter=1", "--no-animation", "--no-figures"]
     code, _, err = run_cli(capsys, "plan", "walk", *limit, "--out", out)
     assert code == 2 and "did not converge" in err
     assert not (tmp_path / "new").exists(), "a refused or failed plan leaves no folder"
@@ -140,7 +144,7 @@ def test_help_lists_only_meaningful_defaults(capsys):
 
 def test_failed_solve_writes_nothing_unless_kept(tmp_path, capsys):
     out = tmp_path / "fail"
-    limit = ["--solver-option", "Major iterations limit=1", "--no-animation", "--no-figures"]
+    limit = ["--solver-option", "max_iter=1", "--no-animation", "--no-figures"]
     code, _, err = run_cli(capsys, "plan", "walk", *limit, "--out", out)
     assert code == 2 and "did not converge" in err and "--keep-failed" in err
     assert not (out / "plan.json").exists()

@@ -21,15 +21,16 @@ def saved_and_loaded(plan, tmp_path):
 # ------------------------------------------------------------------ built program
 def test_problem_is_built_from_named_families():
     p = GaitProblem("walk")
-    assert set(FAMILIES) <= set(p.bindings)
+    assert set(FAMILIES) == set(p.families)
     # on flat ground the terrain profile is the linear swing bound, no extra rows
     assert all(
-        len(p.bindings[name]) > 0
+        p.families[name].size > 0
         for name in FAMILIES
         if name not in ("terrain_clearance", "touchdown")
     )
-    assert p.bindings["terrain_clearance"] == []
-    assert len(p.bindings["kinematics"]) == p.N
+    assert p.families["terrain_clearance"].size == 0
+    # kinematics: COM (2), H (1), two feet (2 each) and two body corners per knot
+    assert p.families["kinematics"].size == p.N * (2 + 1 + 4 + 2)
 
 
 def test_initial_guess_meets_the_linear_constraints():
@@ -49,10 +50,9 @@ def test_initial_guess_meets_the_linear_constraints():
 
 def test_time_step_bounds_follow_the_corrected_eq2():
     p = GaitProblem("walk")
-    box = p.bindings["time_steps"][0].evaluator()
     nominal = p.T / (p.N - 1)
-    np.testing.assert_allclose(box.lower_bound(), 0.5 * nominal)
-    np.testing.assert_allclose(box.upper_bound(), 2.0 * nominal)
+    np.testing.assert_allclose(p.lbx[p.vars.h], 0.5 * nominal)
+    np.testing.assert_allclose(p.ubx[p.vars.h], 2.0 * nominal)
 
 
 # ------------------------------------------------------------------ solved gaits
@@ -83,7 +83,8 @@ def test_gait_meets_its_task(fixture, request):
     g = footfall.get_gait(plan.gait["name"])
     assert plan.com[0, 0] == pytest.approx(0.0, abs=1e-6)
     assert plan.stride == pytest.approx(g.stride, abs=1e-6)
-    assert 0.9 * g.period - 1e-9 <= plan.duration <= 1.1 * g.period + 1e-9
+    tol = 1e-7  # [s] IPOPT's constraint tolerance (constr_viol_tol)
+    assert 0.9 * g.period - tol <= plan.duration <= 1.1 * g.period + tol
     assert plan.com[:, 2].min() >= 0.07 - 1e-6
     assert (plan.com_velocity[:, 0] >= -1e-6).all()
     assert plan.com_velocity[0, 2] == pytest.approx(0.0, abs=1e-6)
@@ -107,15 +108,17 @@ def test_periodic_momentum_closes(walk_plan):
 
 
 def test_paper_cost_is_available():
-    p = GaitProblem("walk", options=NlpOptions(cost="paper"))
     from footfall.nlp.costs import PAPER_WEIGHTS, weights_for
 
-    assert weights_for(p) == PAPER_WEIGHTS
+    w = weights_for(NlpOptions(cost="paper"))
+    assert {k: v for k, v in w.items() if v} == PAPER_WEIGHTS
+    plan = footfall.plan("walk", cost="paper")
+    assert plan.succeeded and plan.check().ok
 
 
 def test_failed_solve_is_not_a_plan():
     # A one-iteration limit cannot converge: the API raises, unless asked to keep it.
-    opts = {"Major iterations limit": 1}
+    opts = {"max_iter": 1}
     with pytest.raises(footfall.errors.SolveFailedError, match="did not converge"):
         footfall.plan("walk", solver_options=opts)
     kept = footfall.plan("walk", solver_options=opts, keep_failed=True)
@@ -235,9 +238,9 @@ def test_touchdown_speed_limits_the_landing_foot(tmp_path):
     backward-Euler velocity (from the saved plan) is within the limit."""
     limit = 0.5  # [m/s]
     free = GaitProblem("walk")
-    assert free.bindings["touchdown"] == []
+    assert free.families["touchdown"].size == 0
     p = GaitProblem("walk", options=NlpOptions(touchdown_speed=limit))
-    assert len(p.bindings["touchdown"]) == 2 * 2  # two landings, x and z
+    assert p.families["touchdown"].size == 2 * 2 * 2  # two landings, x and z, both signs
     plan = saved_and_loaded(p.solve().to_plan(), tmp_path)
     assert plan.succeeded, plan.solver["status"]
     h = np.diff(plan.t)
@@ -259,9 +262,9 @@ def test_wrap_height_is_said_once_and_still_holds(walk_plan):
     last = p.N - 1
     wrapped = [i for i in range(len(p.robot.feet)) if p.stance[i, 0] and p.stance[i, last]]
     assert wrapped, "the walk's schedule has a foot down across the wrap"
-    ids = {p.vars.r[i, last, 1].get_id() for i in wrapped}
-    for b in p.bindings["stance"]:
-        assert not ids & {v.get_id() for v in b.variables()}
+    ids = {int(p.vars.r[i, last, 1]) for i in wrapped}
+    for idx, _, _ in p.families["stance"].bounds:
+        assert not ids & set(idx.tolist())
     for i in wrapped:
         foot = walk_plan.foot(p.robot.feet[i].name)
         assert abs(foot.position[last, 2] - p.ground) < 1e-6
@@ -269,61 +272,38 @@ def test_wrap_height_is_said_once_and_still_holds(walk_plan):
             assert np.allclose(foot.position[last - 1], foot.position[last], atol=1e-6)
 
 
-@pytest.mark.parametrize("gait", ["walk", "shuffle"])
-def test_symbolic_and_python_rows_agree(gait, rng):
-    """The default evaluation (symbolic rows that Drake evaluates in C++) and
-    the Python closures give the same constraint values, family by family,
-    on every nonlinear row (kinematics, hip torques, stance hip speed), and
-    the symbolic problem calls no Python during a solve."""
-    from footfall.gaits import get_gait
-
-    g = get_gait(gait)
-    options = {k: NlpOptions.for_gait(g, kinematics=k) for k in ("symbolic", "planar")}
-    if gait == "shuffle":
-        assert options["symbolic"].stance_hip_speed is not None  # its rows are compared too
-    sym, py = (GaitProblem(gait, options=o) for o in options.values())
-    assert sym._kin_evaluators == [] and py._kin_evaluators
-    x = sym.initial_guess() + 0.01 * rng.standard_normal(sym.prog.num_vars())
-    for name in sym.bindings:
-        assert len(sym.bindings[name]) == len(py.bindings[name]), name
-        for a, b in zip(sym.bindings[name], py.bindings[name]):
-            np.testing.assert_allclose(
-                sym.prog.EvalBinding(a, x), py.prog.EvalBinding(b, x), atol=1e-12, err_msg=name
-            )
-
-
 def test_stance_height_is_fixed_once_per_knot():
     """A stance foot's height is a bound at each of its knots; the no-slip
     rows between consecutive stance knots tie x only (a z row as well would
-    repeat the bounds, and dependent rows cost SNOPT minor iterations)."""
-    from pydrake.solvers import LinearEqualityConstraint
+    repeat the bounds)."""
+    p = GaitProblem("walk")
+    rows = p._segments["no_slip"]
+    bounded = np.isfinite(p.lbg[rows]) & np.isfinite(p.ubg[rows])  # [intervals, feet]
+    assert int(bounded.sum()) == int(np.sum(p.stance[:, 1:] & p.stance[:, :-1]))
+    np.testing.assert_array_equal(bounded.T, p.stance[:, 1:] & p.stance[:, :-1])
+
+
+def test_snopt_solves_the_same_formulation(tmp_path):
+    """--solver snopt: the same rows, translated for Drake's SNOPT (time steps
+    scaled for it); the walk converges and passes the physics checks."""
+    from footfall.nlp.snopt import snopt_program
 
     p = GaitProblem("walk")
-    heights = {p.vars.r[i, n, 1].get_id() for i in range(2) for n in range(p.N)}
-    rows = [b for b in p.bindings["stance"] if isinstance(b.evaluator(), LinearEqualityConstraint)]
-    assert len(rows) == int(np.sum(p.stance[:, 1:] & p.stance[:, :-1]))  # one per stance pair
-    for b in rows:
-        assert not heights & {v.get_id() for v in b.variables()}
+    prog, x = snopt_program(p)
+    scaling = prog.GetVariableScaling()
+    assert sorted(scaling) == sorted(int(h) for h in p.vars.h)
+    result = p.solve("snopt")
+    assert result.success, result.report.status
+    plan = saved_and_loaded(result.to_plan(), tmp_path)
+    assert plan.solver["solver"] == "snopt"
+    assert plan.check().ok
 
 
-def test_time_steps_are_scaled_for_snopt_unless_the_preset_says_no():
-    """SNOPT sees h / (T/(N-1)); the rigid walks' presets keep h unscaled."""
+def test_ipopt_warm_start_from_a_solution_converges_at_once():
+    """Re-solving from a solution with its multipliers takes a few iterations."""
     p = GaitProblem("walk")
-    scaling = p.prog.GetVariableScaling()
-    ids = [p.prog.FindDecisionVariableIndex(h) for h in p.vars.h]
-    assert sorted(scaling) == sorted(ids)
-    assert all(scaling[i] == pytest.approx(p.T / (p.N - 1)) for i in ids)
-    assert not GaitProblem("amble").prog.GetVariableScaling()
-
-
-def test_ipopt_solves_without_the_scaling_and_keeps_it(caplog):
-    """IPOPT does not take Drake's variable scaling: the solve drops it (no
-    warning) and puts it back for the next SNOPT solve."""
-    import logging
-
-    p = GaitProblem("walk", options=NlpOptions(kinematics="symbolic"))
-    before = p.prog.GetVariableScaling()
-    with caplog.at_level(logging.WARNING):
-        p.solve(solver="ipopt", solver_options={"max_iter": 2})
-    assert "variable scaling" not in caplog.text
-    assert p.prog.GetVariableScaling() == before
+    first = p.solve()
+    again = p.solve(guess=first.x, duals=(first.lam_g, first.lam_x))
+    assert again.success and again.report.warm_start
+    assert again.report.iterations <= 5 < first.report.iterations
+    assert again.report.cost == pytest.approx(first.report.cost, rel=1e-6)

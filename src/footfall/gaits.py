@@ -287,7 +287,7 @@ RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
 #: and with it the 0.1 m/s amble fell within 5 strides and the shuffle fell
 #: (measured). Which optimum a rigid walk lands in decides whether the
 #: simulation follows it.
-RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01, "scale_time_steps": False}
+RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01}
 #: The shuffle (0.4 m/s) also keeps its stance hips from being pulled round
 #: the top of their arcs (``stance_hip_speed``). Measured over 11 variants of
 #: its settings: it is the only one whose plan the simulation followed for 5

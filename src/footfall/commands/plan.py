@@ -6,6 +6,7 @@ from pathlib import Path
 
 from footfall.commands import DefaultsHelpFormatter, writable_folder
 from footfall.errors import FootfallError, ParameterError
+from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
 
 
 def register(sub) -> None:
@@ -57,13 +58,19 @@ def register(sub) -> None:
         default="shaped",
         help="cost: 'shaped' (default) or 'paper' (eq. 5 exactly)",
     )
-    p.add_argument("--solver", choices=["snopt", "ipopt"], default="snopt", help="NLP solver")
+    p.add_argument(
+        "--solver",
+        choices=SOLVERS,
+        default=DEFAULT_SOLVER,
+        help="NLP solver: ipopt (CasADi, exact Hessians) or snopt (Drake's, as in the paper)",
+    )
     p.add_argument(
         "--solver-option",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="solver option, repeatable (e.g. 'Major iterations limit=500')",
+        help="solver option, repeatable, e.g. 'max_iter=500' (IPOPT) or "
+        "'Major iterations limit=500' (SNOPT)",
     )
     p.add_argument(
         "--keep-failed",

@@ -8,7 +8,7 @@ from __future__ import annotations
 from footfall.gaits import GAITS, Gait, get_gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import FAMILIES, GaitProblem
-from footfall.nlp.solve import SOLVERS, SolveResult, require_success, solve
+from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS, SolveResult, require_success, solve
 from footfall.plan import Plan
 
 __all__ = ["FAMILIES", "GaitProblem", "NlpOptions", "SOLVERS", "SolveResult", "plan_gait", "solve"]
@@ -25,7 +25,7 @@ def plan_gait(
     clearance: float | None = None,
     schedule=None,
     cost: str = "shaped",
-    solver: str = "snopt",
+    solver: str = DEFAULT_SOLVER,
     solver_options: dict | None = None,
     keep_failed: bool = False,
     options: NlpOptions | None = None,
@@ -41,7 +41,8 @@ def plan_gait(
         cost: "shaped" (default) or "paper" (eq. 5 exactly).
         options: the formulation settings (default: the gait's
             ``nlp_options`` with ``cost``).
-        solver: "snopt" (default) or "ipopt"; solver_options: passed through.
+        solver: "ipopt" (default: CasADi's, exact Hessians) or "snopt" (Drake's);
+            solver_options: passed through.
         keep_failed: return the plan of a failed solve instead of raising.
 
     Raises:

@@ -1,8 +1,10 @@
-"""The default initial guess: move the body forward at constant speed, put
-each stance foot on its foothold (the problem's ``footholds``: under the hip
-at mid-stance, or the MIQP's), swing it on an arc to the next foothold, set
-the body height so that the stance legs reach, and solve the leg angles by
-inverse kinematics.
+"""The default initial guess, and a guess from another plan.
+
+The default: move the body forward at constant speed, put each stance foot
+on its foothold (the problem's ``footholds``: under the hip at mid-stance, or
+the MIQP's), swing it on an arc to the next foothold, and solve the body
+height and the joint angles by inverse kinematics on the robot's model, so
+that the stance legs reach their footholds.
 
 A guess close to feasible is what makes the solve fast and reliable: it meets
 every linear constraint and the kinematics nearly.
@@ -83,7 +85,6 @@ def foot_guess(S, hip_x, clearance, stride, height=0.0, lift=0.02, periodic=True
         prev = max(before) if before else None
         nxt = min(after) if after else None
         if prev is None:  # before the first touch-down (non-periodic)
-            prev = (0, hip_x(0.0)) if nxt is None else (nxt[0] - (nxt[0] + 1), hip_x(0.0))
             prev = (-1, hip_x(0.0))
         if nxt is None:
             nxt = (N, hip_x(float(N - 1)))
@@ -96,28 +97,94 @@ def foot_guess(S, hip_x, clearance, stride, height=0.0, lift=0.02, periodic=True
 
 
 def hip_offsets(problem) -> list[np.ndarray]:
-    """(x, z) of each hip relative to the base origin at zero pitch [m]."""
-    kin, robot = problem.kin, problem.robot
-    out = []
-    for f in robot.feet:
-        p, _ = kin.eval_point(kin.point_model(f.frame, (0.0, 0.0, 0.0)), np.zeros(kin.nq))
-        out.append(p[0])
-    return out
+    """(x, z) of each hip relative to the base origin, at the nominal pose with
+    the base at the origin and level [m]."""
+    q = _at_origin(problem)
+    return [np.asarray(problem.model.hip_point(f)(q)).ravel()[[0, 2]] for f in problem.robot.feet]
+
+
+def _at_origin(problem) -> np.ndarray:
+    q = problem.robot.nominal_q()
+    q[[problem.base_x_index, problem.base_z_index, problem.pitch_index]] = 0.0
+    return q
+
+
+def _angular_momentum(problem, q, v) -> np.ndarray:
+    """[N, 1] world-y angular momentum about the COM [kg m^2/s] at each knot."""
+    return np.array(
+        [np.asarray(problem.model.momentum(qn, vn)[1]).ravel()[[1]] for qn, vn in zip(q, v)]
+    )
+
+
+def _ik(problem, base_x, feet_x, feet_z, stance, iterations: int = 30) -> np.ndarray:
+    """Positions q [N, nq] with the base at base_x, level, whose stance feet
+    reach (feet_x, feet_z) [feet, N] and whose swing feet come close, staying
+    near the nominal pose: damped least squares on the body height and the
+    joint angles, all knots at once."""
+    import casadi as ca
+
+    fn = _ik_function(problem)
+    N, nq = problem.N, problem.nq
+    q = np.tile(problem.robot.nominal_q(), (N, 1))
+    q[:, problem.base_x_index] = base_x
+    q[:, problem.pitch_index] = 0.0
+    free = [problem.base_z_index] + problem.model.joint_index.tolist()
+    target = np.stack([feet_x, feet_z], axis=-1).transpose(1, 0, 2).reshape(N, -1)  # [N, 2F]
+    weight = np.repeat(np.where(stance.T, 1.0, 0.3), 2, axis=1)  # swing feet: softly
+    q_nom = problem.robot.nominal_q()[free]
+    reg = 0.03
+    lam = 1e-3
+    for _ in range(iterations):
+        p, J = fn(ca.DM(q.T))
+        p = np.asarray(p).T  # [N, 2F]
+        J = np.asarray(J).T.reshape(N, -1, nq)[:, :, free]  # [N, 2F, k]
+        r = np.concatenate([weight * (p - target), reg * (q[:, free] - q_nom)], axis=1)
+        A = np.concatenate(
+            [
+                weight[:, :, None] * J,
+                np.broadcast_to(reg * np.eye(len(free)), (N, len(free), len(free))),
+            ],
+            axis=1,
+        )
+        H = np.einsum("nri,nrj->nij", A, A) + lam * np.eye(len(free))
+        step = np.linalg.solve(H, -np.einsum("nri,nr->ni", A, r)[..., None])[..., 0]
+        q[:, free] += step
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    lim = problem.robot.limits()
+    return np.clip(q, lim["q_lower"], lim["q_upper"])
+
+
+_IK_FUNCTIONS: dict = {}
+
+
+def _ik_function(problem):
+    """q [nq x N] -> (feet (x, z) [2F x N], their Jacobians [2F nq x N]), mapped over knots."""
+    import casadi as ca
+
+    key = (problem.robot.name, str(problem.robot.urdf_path), problem.N)
+    if key not in _IK_FUNCTIONS:
+        m = problem.model
+        q = ca.SX.sym("q", problem.nq)
+        feet = ca.vertcat(*[m.point(f.frame, f.point)(q)[[0, 2]] for f in problem.robot.feet])
+        J = ca.jacobian(feet, q)
+        fn = ca.Function("ik", [q], [feet, ca.vec(J.T)])
+        _IK_FUNCTIONS[key] = fn.map(problem.N)
+    return _IK_FUNCTIONS[key]
 
 
 def initial_guess(problem) -> np.ndarray:
     """A full decision vector for `problem`."""
-    kin, robot, gait = problem.kin, problem.robot, problem.gait
-    N, nq, T, stride = problem.N, problem.nq, problem.T, gait.stride
+    robot, gait = problem.robot, problem.gait
+    N, T, stride = problem.N, problem.T, gait.stride
     nf = len(robot.feet)
     S = gait.schedule
     fh = problem.footholds
     h = np.full(N - 1, T / (N - 1))
     base_x = problem.start_x + np.linspace(0.0, stride, N)
-    hips = [robot.index(f"{f.hip_joint}_q") for f in robot.feet]
     offsets = hip_offsets(problem)
     # foot x: footholds in stance, linear between them in swing
-    feet = []
+    feet_x, feet_z = np.zeros((nf, N)), np.zeros((nf, N))
     for i in range(nf):
         fx, _ = foot_guess(
             S[i],
@@ -140,45 +207,17 @@ def initial_guess(problem) -> np.ndarray:
             x = fx
         # swing height: clear the terrain under the foot, on an arc
         ground, _ = problem.profile(x)
-        z = np.where(S[i], fh["z"][i], ground + gait.clearance + 0.02)
-        feet.append((x, z))
-    # body height: stance legs reach their footholds (pitch 0)
-    zb = np.full(N, np.nan)
-    for n in range(N):
-        need = []
-        for i, f in enumerate(robot.feet):
-            if S[i, n]:
-                dx = feet[i][0][n] - (base_x[n] + offsets[i][0])
-                need.append(
-                    np.sqrt(max(f.leg_length**2 - dx**2, 0.0)) + feet[i][1][n] - offsets[i][1]
-                )
-        if need:
-            zb[n] = np.mean(need)
-    known = ~np.isnan(zb)
-    if not known.any():
-        zb[:] = problem.ground + 0.1
-    elif gait.periodic:  # flight knots: interpolate cyclically between stance heights
-        idx = np.arange(N)
-        xs = np.concatenate([idx[known] - (N - 1), idx[known], idx[known] + (N - 1)])
-        zb = np.interp(idx, xs, np.tile(zb[known], 3))
-    else:
-        zb = np.interp(np.arange(N), np.flatnonzero(known), zb[known])
-    q = np.tile(robot.nominal_q(), (N, 1))
-    q[:, kin.base_x_index] = base_x
-    q[:, kin.base_z_index] = zb
-    lim = robot.limits()
-    for i in range(nf):
-        dx = feet[i][0] - (base_x + offsets[i][0])
-        dz = feet[i][1] - (zb + offsets[i][1])
-        angle = np.arctan2(dx, -dz)  # CCW from straight down
-        q[:, hips[i]] = np.clip(angle, lim["q_lower"][hips[i]], lim["q_upper"][hips[i]])
-    com, _ = kin.eval_com(q)
+        feet_x[i] = x
+        feet_z[i] = np.where(S[i], fh["z"][i], ground + gait.clearance + 0.02)
+    q = _ik(problem, base_x, feet_x, feet_z, S)
+    model = problem.model
+    com = np.array([np.asarray(model.com(qn)).ravel()[[0, 2]] for qn in q])
     shift = com[0, 0] - problem.start_x
-    q[:, kin.base_x_index] -= shift
+    q[:, problem.base_x_index] -= shift
     com[:, 0] -= shift
     com[-1, 0] = problem.start_x + stride  # exact task value
     com[:, 1] = np.maximum(com[:, 1], problem.ground + problem.options.min_com_height)
-    v = np.zeros((N, nq))
+    v = np.zeros((N, problem.nv))
     v[1:] = np.diff(q, axis=0) / h[:, None]
     v[0] = v[-1] if gait.periodic else 0.0
     comdot = np.zeros((N, 2))
@@ -191,13 +230,13 @@ def initial_guess(problem) -> np.ndarray:
     else:
         v[-1] = 0.0
         comdot[-1] = 0.0
-    H, _, _ = kin.eval_angular_momentum(q, v)
+    H = _angular_momentum(problem, q, v)
     # stance feet at their footholds (linear constraints hold); swing feet
     # where the legs put them (kinematics hold), lifted to the clearance
-    vals, _ = problem.feats.features(q, v)
-    fk = vals[:, 3 : 3 + 2 * nf].reshape(N, nf, 2).transpose(1, 0, 2)
-    r = fk.copy()
-    for i in range(nf):
+    r = np.zeros((nf, N, 2))
+    for i, f in enumerate(robot.feet):
+        point = model.point(f.frame, f.point)
+        r[i] = np.array([np.asarray(point(qn)).ravel()[[0, 2]] for qn in q])
         r[i, S[i], 0] = fh["x"][i, S[i]]
         r[i, S[i], 1] = fh["z"][i, S[i]]
         r[i, ~S[i], 1] = np.maximum(r[i, ~S[i], 1], problem.ground + gait.clearance)
@@ -233,6 +272,8 @@ def guess_from_plan(problem, plan) -> np.ndarray:
     :func:`initial_guess`. The plan must have the problem's robot and cover
     its duration (times beyond the plan's end hold its last value).
     """
+    from footfall.nlp.problem import stance_runs
+
     N, T, nf = problem.N, problem.T, len(problem.robot.feet)
     span = float(plan.t[-1] - plan.t[0])
     if plan.knots == N:  # the same grid: keep the plan's own time steps, as
@@ -262,9 +303,7 @@ def guess_from_plan(problem, plan) -> np.ndarray:
         comdot[0] = comdot[-1] = 0.0
     com[0, 0] = problem.start_x
     com[-1, 0] = problem.start_x + problem.gait.stride
-    kin = problem.kin
-    H, _, _ = kin.eval_angular_momentum(q, v)
-    from footfall.nlp.problem import stance_runs
+    H = _angular_momentum(problem, q, v)
 
     S, fh = problem.stance, problem.footholds
     names = [f.name for f in problem.robot.feet]
@@ -302,10 +341,10 @@ def _assemble(problem, h, q, v, com, comdot, H, r, f) -> np.ndarray:
     """The decision vector, with Hdot the torque of the forces f [m g] at
     the feet r about the COM over each interval (eq. 12)."""
     mg = problem.mass * problem.g
-    Hdot = np.zeros(len(h))
+    Hdot = np.zeros((len(h), 1))
     for i in range(r.shape[0]):
         arm = r[i, :-1] - com[:-1]
-        Hdot += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
+        Hdot[:, 0] += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
     return problem.variable_vector(
         dict(h=h, q=q, v=v, com=com, comdot=comdot, H=H, Hdot=Hdot, r=r, f=f)
     )

@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from footfall.errors import ParameterError
 
 COSTS = ("shaped", "paper")
-KINEMATICS = ("symbolic", "planar", "drake")
 FORCE_GATINGS = ("start", "both")
 
 
@@ -30,15 +29,6 @@ class NlpOptions:
         step_bounds: (low, high) multiples of T/(N-1) for each time step h[n].
         duration_bounds: (low, high) multiples of T for sum(h).
         forward_velocity_nonnegative: keep COMdot_x >= 0 (eq. 15).
-        kinematics: how the nonlinear rows (kinematics, hip torques, stance
-            hip speed) are evaluated. "symbolic" (default): the planar
-            kinematics model written as Drake symbolic expressions, which Drake
-            evaluates and differentiates in C++ with no Python call during the
-            solve; "planar": the same model in Python closures with
-            hand-written Jacobians; "drake": Drake's AutoDiff MultibodyPlant
-            in a Python closure per knot (the straightforward way, any robot,
-            slowest). All three give the same rows to rounding; SNOPT's path,
-            and so the local optimum it finds, can differ with that rounding.
         force_gating: when a foot may push over interval n (knots n to n+1):
             "start" (default, the paper's eq. (8)): if it is in stance at knot
             n; "both": if it is in stance at knots n and n+1. With "start" the
@@ -61,13 +51,6 @@ class NlpOptions:
             fraction of the URDF effort limit [-] (1: the full limit; less
             leaves the tracking controller headroom).
         velocity_fraction: the same for the hip joints' velocity limits [-].
-        scale_time_steps: let SNOPT see each time step as h / (T/(N-1)),
-            O(1) like the other variables, through Drake's variable scaling
-            (values stay in seconds; IPOPT does not take it). Measured on 24
-            variants of walk, run, bound and pronk: the median solve 1.3x
-            faster, faster in 18 of 24. It changes which local optimum SNOPT
-            finds, and the rigid walks' presets turn it off: with it, the
-            0.1 m/s amble and the shuffle fall in simulation (measured).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -78,13 +61,11 @@ class NlpOptions:
     step_bounds: tuple[float, float] = (0.5, 2.0)
     duration_bounds: tuple[float, float] = (0.9, 1.1)
     forward_velocity_nonnegative: bool = True
-    kinematics: str = "symbolic"
     force_gating: str = "start"
     touchdown_speed: float | None = None
     stance_hip_speed: float | None = None
     effort_fraction: float = 1.0
     velocity_fraction: float = 1.0
-    scale_time_steps: bool = True
     weights: dict = field(default_factory=dict)
 
     @classmethod
@@ -95,10 +76,6 @@ class NlpOptions:
     def __post_init__(self):
         if self.cost not in COSTS:
             raise ParameterError(f"unknown cost {self.cost!r}; choose one of {', '.join(COSTS)}")
-        if self.kinematics not in KINEMATICS:
-            raise ParameterError(
-                f"unknown kinematics {self.kinematics!r}; choose one of {', '.join(KINEMATICS)}"
-            )
         if self.force_gating not in FORCE_GATINGS:
             raise ParameterError(
                 f"unknown force_gating {self.force_gating!r}; choose one of "

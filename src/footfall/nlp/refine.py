@@ -14,6 +14,7 @@ from footfall.errors import ParameterError, ScheduleError
 from footfall.gaits import Gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import GaitProblem
+from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.plan import Plan
 
 #: Where :func:`refine` starts the solver (besides a Plan).
@@ -69,7 +70,7 @@ def refine(
     reference: Plan,
     *,
     foothold_mode: str = "guess",
-    solver: str = "snopt",
+    solver: str = DEFAULT_SOLVER,
     solver_options: dict | None = None,
     options: NlpOptions | None = None,
     keep_failed: bool = False,

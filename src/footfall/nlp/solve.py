@@ -1,4 +1,15 @@
-"""Solving a GaitProblem and turning the result into a Plan."""
+"""Solving a GaitProblem, and turning the result into a Plan.
+
+One formulation, two solvers:
+
+* ``ipopt`` (default): CasADi's IPOPT with MUMPS and CasADi's exact Hessian of
+  the Lagrangian. Built once per problem structure and reused.
+* ``snopt``: the same rows and cost handed to the SNOPT inside Drake: the
+  linear rows as one sparse linear constraint, the nonlinear rows as one
+  constraint whose values and sparse Jacobian CasADi evaluates, and the
+  (quadratic) cost as Drake's native quadratic cost. To reproduce the paper,
+  which used SNOPT.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +17,7 @@ import os
 import re
 import tempfile
 import time
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -17,8 +29,17 @@ from footfall.errors import (
 )
 from footfall.plan import FootTrajectory, Plan
 
-SOLVERS = ("snopt", "ipopt")
+SOLVERS = ("ipopt", "snopt")
+DEFAULT_SOLVER = SOLVERS[0]  # CasADi IPOPT with exact Hessians
 
+#: IPOPT settings that suit this problem; user options override them.
+IPOPT_DEFAULTS = {
+    "tol": 1e-6,
+    "constr_viol_tol": 1e-7,
+    "max_iter": 3000,
+    "print_level": 0,
+    "sb": "yes",
+}
 #: SNOPT settings that suit this problem; user options override them.
 SNOPT_DEFAULTS = {
     "Major feasibility tolerance": 1e-7,
@@ -30,28 +51,63 @@ SNOPT_DEFAULTS = {
 }
 #: what a solver option looks like, for error messages
 EXAMPLE_OPTION = {"snopt": "Major iterations limit=500", "ipopt": "max_iter=500"}
-IPOPT_DEFAULTS = {
-    "tol": 1e-6,
-    "constr_viol_tol": 1e-6,
-    "max_iter": 3000,
-    "print_level": 0,
-    "mu_strategy": "adaptive",
-}
 
 
-def make_solver(name: str):
-    from pydrake.solvers import IpoptSolver, SnoptSolver
+@dataclass
+class SolveReport:
+    """What a solver said about one solve.
 
-    name = name.lower()
-    if name not in SOLVERS:
-        raise UnknownNameError("solver", name, list(SOLVERS))
-    solver = SnoptSolver() if name == "snopt" else IpoptSolver()
-    if not (solver.available() and solver.enabled()):
-        raise SolverUnavailableError(
-            f"{name} is not available in this Drake build; `pip install drake` "
-            "(the PyPI wheel) includes SNOPT and IPOPT"
-        )
-    return solver
+    Attributes:
+        solver: "ipopt" or "snopt".
+        status: the solver's own status words.
+        success: True if it converged to a (locally optimal) feasible point.
+        iterations: iterations (IPOPT) or major iterations (SNOPT).
+        build_time: time to build the problem [s] (milliseconds when its
+            structure was cached).
+        solve_time: wall time of the solve [s].
+        cost: objective at the solution [-].
+        max_violation: worst constraint violation, in the problem's scaled units.
+        violations: the same per constraint family.
+        num_variables, num_constraints: the problem's size (rows, not bounds).
+        cached: the problem's structure came from the process cache.
+        warm_start: the solve started from given multipliers too.
+        options: the solver options used.
+    """
+
+    solver: str
+    status: str
+    success: bool
+    iterations: int | None
+    build_time: float
+    solve_time: float
+    cost: float
+    max_violation: float
+    violations: dict[str, float]
+    num_variables: int
+    num_constraints: int
+    cached: bool = False
+    warm_start: bool = False
+    options: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class SolveResult:
+    """What a solve returned: the decision vector, the multipliers and a report."""
+
+    def __init__(self, problem, x, report: SolveReport, lam_g=None, lam_x=None):
+        self.problem = problem
+        self.x = np.asarray(x, dtype=float)
+        self.report = report
+        self.lam_g, self.lam_x = lam_g, lam_x
+
+    @property
+    def success(self) -> bool:
+        return bool(self.report.success)
+
+    def to_plan(self) -> Plan:
+        return to_plan(self.problem, self.x, self.report)
 
 
 def _coerce(value):
@@ -64,140 +120,186 @@ def _coerce(value):
     return value
 
 
-class SolveResult:
-    """What a solve returned: the decision vector and a report."""
-
-    def __init__(self, problem, x, report: dict):
-        self.problem = problem
-        self.x = x
-        self.report = report
-
-    @property
-    def success(self) -> bool:
-        return bool(self.report["success"])
-
-    def to_plan(self) -> Plan:
-        return to_plan(self.problem, self.x, self.report)
+def _settings(name: str, solver_options: dict | None) -> dict:
+    settings = dict(IPOPT_DEFAULTS if name == "ipopt" else SNOPT_DEFAULTS)
+    for key, value in (solver_options or {}).items():
+        settings[key] = _coerce(value)
+    return settings
 
 
 def solve(
-    problem, solver: str = "snopt", solver_options: dict | None = None, guess=None
+    problem,
+    solver: str = DEFAULT_SOLVER,
+    solver_options: dict | None = None,
+    guess=None,
+    duals=None,
 ) -> SolveResult:
-    """Solve `problem`; never raises for a failed solve (see ``SolveResult.success``)."""
-    from pydrake.solvers import CommonSolverOption, SolverOptions
+    """Solve `problem`; never raises for a failed solve (see ``SolveResult.success``).
 
-    s = make_solver(solver)
-    name = solver.lower()
+    Args:
+        guess: the starting point (default: :meth:`GaitProblem.initial_guess`).
+        duals: (lam_g, lam_x) multipliers to warm-start IPOPT from, e.g. a
+            previous SolveResult's; ignored by SNOPT.
+    """
+    name = str(solver).lower()
+    if name not in SOLVERS:
+        raise UnknownNameError("solver", name, list(SOLVERS))
+    x0 = problem.initial_guess() if guess is None else np.asarray(guess, dtype=float)
+    if x0.shape != (problem.n,):
+        raise ParameterError(f"initial guess has {x0.size} entries; the problem has {problem.n}")
+    settings = _settings(name, solver_options)
+    run = _solve_ipopt if name == "ipopt" else _solve_snopt
+    x, status, success, iterations, solve_time, lam_g, lam_x = run(problem, x0, settings, duals)
+    violations = problem.violations(x)
+    report = SolveReport(
+        solver=name,
+        status=status,
+        success=success,
+        iterations=iterations,
+        build_time=problem.build_time,
+        solve_time=solve_time,
+        cost=problem.cost(x),
+        max_violation=max(violations.values()),
+        violations=violations,
+        num_variables=problem.n,
+        num_constraints=problem.num_rows,
+        cached=problem.cached,
+        warm_start=duals is not None and name == "ipopt",
+        options={k: v for k, v in settings.items() if k not in ("print_level", "sb")},
+    )
+    return SolveResult(problem, x, report, lam_g, lam_x)
+
+
+def _ipopt_solver(problem, settings: dict):
+    """The CasADi IPOPT solver of the problem's structure for these settings (cached)."""
+    import casadi as ca
+
+    s = problem.structure
+    key = ("ipopt", repr(sorted(settings.items())))
+    if key not in s.solvers:
+        nlp = {"x": s.x, "p": s.p, "f": s.f, "g": s.g}
+        opts = {
+            "ipopt": dict(settings),
+            "print_time": False,
+            "error_on_fail": False,
+            "grad_f": s.grad_f,
+            "jac_g": s.jac_g,
+            "hess_lag": s.hess_lag,
+        }
+        try:
+            s.solvers[key] = ca.nlpsol("footfall", "ipopt", nlp, opts)
+        except RuntimeError as e:
+            raise ParameterError(
+                f"IPOPT refused a solver option ({_first_line(e)}); options are named as in "
+                f"IPOPT's manual, e.g. {EXAMPLE_OPTION['ipopt']!r}"
+            ) from None
+    return s.solvers[key]
+
+
+def _first_line(e: Exception) -> str:
+    lines = [line.strip() for line in str(e).splitlines() if line.strip()]
+    return lines[-1] if lines else type(e).__name__
+
+
+def _solve_ipopt(problem, x0, settings, duals):
+    solver = _ipopt_solver(problem, settings)
+    args = dict(
+        x0=x0, p=problem.p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg
+    )
+    if duals is not None:
+        # warm start: IPOPT's own multipliers, with its barrier started small
+        lam_g, lam_x = duals
+        args.update(lam_g0=lam_g, lam_x0=lam_x)
+        solver = _ipopt_solver(
+            problem,
+            {
+                **settings,
+                "warm_start_init_point": "yes",
+                "warm_start_bound_push": 1e-9,
+                "warm_start_mult_bound_push": 1e-9,
+                "mu_init": 1e-6,
+            },
+        )
+    t0 = time.perf_counter()
+    out = solver(**args)
+    solve_time = time.perf_counter() - t0
+    stats = solver.stats()
+    status = str(stats.get("return_status", "?"))
+    success = bool(stats.get("success", False))
+    return (
+        np.asarray(out["x"]).ravel(),
+        f"IPOPT {status}",
+        success,
+        int(stats.get("iter_count", 0)),
+        solve_time,
+        np.asarray(out["lam_g"]).ravel(),
+        np.asarray(out["lam_x"]).ravel(),
+    )
+
+
+def _solve_snopt(problem, x0, settings, duals):
+    from pydrake.solvers import CommonSolverOption, SnoptSolver, SolverOptions
+
+    solver = SnoptSolver()
+    if not (solver.available() and solver.enabled()):
+        raise SolverUnavailableError(
+            "snopt is not available in this Drake build; `pip install drake` "
+            "(the PyPI wheel) includes it"
+        )
+    from footfall.nlp.snopt import snopt_program
+
+    prog, x = snopt_program(problem)
     opts = SolverOptions()
-    settings = dict(SNOPT_DEFAULTS if name == "snopt" else IPOPT_DEFAULTS)
-    for key, value in (solver_options or {}).items():
-        settings[key] = _coerce(value)
-    log = tempfile.NamedTemporaryFile(prefix=f"footfall-{name}-", suffix=".out", delete=False)
+    log = tempfile.NamedTemporaryFile(prefix="footfall-snopt-", suffix=".out", delete=False)
     log.close()
     opts.SetOption(CommonSolverOption.kPrintFileName, log.name)
     for key, value in settings.items():
         try:
-            opts.SetOption(s.solver_id(), key, value)
+            opts.SetOption(solver.solver_id(), key, value)
         except Exception as e:  # pydrake raises TypeError / RuntimeError on bad types
             raise ParameterError(f"solver option {key}={value!r} was refused: {e}") from None
-    x0 = problem.initial_guess() if guess is None else np.asarray(guess, dtype=float)
-    if x0.shape != (problem.prog.num_vars(),):
-        raise ParameterError(
-            f"initial guess has {x0.size} entries; the problem has {problem.prog.num_vars()}"
-        )
-    for ev in problem._kin_evaluators:
-        ev.calls = 0
-    prog = problem.prog
-    # only SNOPT takes Drake's variable scaling (IPOPT would warn that it ignores it)
-    scaling = prog.GetVariableScaling() if name != "snopt" else {}
-    if scaling:
-        prog.ClearVariableScaling()
     t0 = time.perf_counter()
     try:
-        result = s.Solve(prog, x0, opts)
+        result = solver.Solve(prog, x0, opts)
     except RuntimeError as e:
-        # SNOPT takes the options only when it starts; an unknown name or a
-        # bad value surfaces here
+        # SNOPT takes the options only when it starts; a bad one surfaces here
         if "Error setting" not in str(e):
             raise
         raise ParameterError(
-            f"{name.upper()} refused a solver option ({e}); options are named as in the "
-            f"solver's manual, e.g. {EXAMPLE_OPTION[name]!r}"
+            f"SNOPT refused a solver option ({e}); options are named as in the solver's "
+            f"manual, e.g. {EXAMPLE_OPTION['snopt']!r}"
         ) from None
     finally:
         solve_time = time.perf_counter() - t0
-        if scaling:  # put it back for the next SNOPT solve
-            variables = prog.decision_variables()
-            for index, factor in scaling.items():
-                prog.SetVariableScaling(variables[index], factor)
-    x = result.GetSolution()
-    log_figures = _log_figures(name, log.name)
+    iterations = _snopt_iterations(log.name)
     try:
         os.unlink(log.name)
     except OSError:
         pass
-    violations = problem.violations(x)
-    worst = max(violations.values())
-    details = result.get_solver_details()
-    status = f"SNOPT info {details.info}" if name == "snopt" else f"IPOPT status {details.status}"
-    report = {
-        "solver": name,
-        "status": f"{status} ({result.get_solution_result().name})",
-        "success": bool(result.is_success()),
-        "iterations": log_figures.get("iterations"),
-        # SNOPT only: minor iterations, and with solver option "Timing level" >= 1
-        # the time spent evaluating the problem's functions [s]; the rest of
-        # solve_time is the solver's own work
-        "minor_iterations": log_figures.get("minor_iterations"),
-        "function_time": log_figures.get("function_time"),
-        # gradient evaluations, counted by the Python kinematics (None when
-        # Drake evaluates symbolic rows itself)
-        "evaluations": (
-            int(sum(ev.calls for ev in problem._kin_evaluators) / max(problem.N, 1))
-            if problem._kin_evaluators
-            else None
-        ),
-        "build_time": problem.build_time,
-        "solve_time": solve_time,
-        "cost": problem.cost(x),
-        "max_violation": worst,
-        "violations": violations,
-        "options": {k: v for k, v in settings.items() if k not in ("Print file", "output_file")},
-        "num_variables": problem.prog.num_vars(),
-        "num_constraints": sum(len(b) for k, b in problem.bindings.items() if k != "cost"),
-    }
-    return SolveResult(problem, x, report)
+    info = result.get_solver_details().info
+    status = f"SNOPT info {info} ({result.get_solution_result().name})"
+    return (
+        result.GetSolution(x),
+        status,
+        bool(result.is_success()),
+        iterations,
+        solve_time,
+        None,
+        None,
+    )
 
 
-def _log_figures(name: str, path: str) -> dict:
-    """Iteration counts (and SNOPT's function time, when it timed them) from
-    the solver's print file; missing figures are left out."""
+def _snopt_iterations(path: str) -> int | None:
+    """Major iterations from SNOPT's print file (None if it has none)."""
     try:
         text = open(path, errors="replace").read()
     except OSError:
-        return {}
-
-    def last(pattern: str, cast):
-        found = re.findall(pattern, text)
-        return cast(found[-1]) if found else None
-
-    if name != "snopt":
-        out = {"iterations": last(r"Number of Iterations\.*:\s*(\d+)", int)}
-    else:
-        out = {
-            "iterations": last(r"No\. of major iterations\s+(\d+)", int),
-            "minor_iterations": last(r"No\. of iterations\s+(\d+)", int),
-        }
-        times = [
-            last(rf"Time for {what}\s+([0-9.]+) seconds", float)
-            for what in ("constraint functions", "objective function")
-        ]
-        if all(t is not None for t in times):
-            out["function_time"] = sum(times)
-    return {k: v for k, v in out.items() if v is not None}
+        return None
+    found = re.findall(r"No\. of major iterations\s+(\d+)", text)
+    return int(found[-1]) if found else None
 
 
-def to_plan(problem, x, report: dict) -> Plan:
+def to_plan(problem, x, report: SolveReport) -> Plan:
     """The solution as a :class:`Plan` (3D world vectors, forces in newtons)."""
     val = problem.values(x)
     N, robot = problem.N, problem.robot
@@ -222,18 +324,19 @@ def to_plan(problem, x, report: dict) -> Plan:
         for i, f in enumerate(robot.feet)
     ]
     H = np.zeros((N, 3))
-    H[:, 1] = val["H"]
+    H[:, 1] = val["H"][:, 0]
+    o = problem.options
     gait = problem.gait.to_dict()
     gait["options"] = {
-        "cost": problem.options.cost,
-        "min_com_height": problem.options.min_com_height,
-        "body_clearance": problem.options.body_clearance,
-        "max_force": problem.options.max_force,
-        "force_gating": problem.options.force_gating,
-        "touchdown_speed": problem.options.touchdown_speed,
-        "step_bounds": list(problem.options.step_bounds),
-        "duration_bounds": list(problem.options.duration_bounds),
-        "weights": dict(problem.options.weights),
+        "cost": o.cost,
+        "min_com_height": o.min_com_height,
+        "body_clearance": o.body_clearance,
+        "max_force": o.max_force,
+        "force_gating": o.force_gating,
+        "touchdown_speed": o.touchdown_speed,
+        "step_bounds": list(o.step_bounds),
+        "duration_bounds": list(o.duration_bounds),
+        "weights": dict(o.weights),
     }
     return Plan.for_robot(
         robot,
@@ -251,7 +354,7 @@ def to_plan(problem, x, report: dict) -> Plan:
         method="nlp",
         terrain=dict(problem.terrain),
         gait=gait,
-        solver=dict(report),
+        solver=report.to_dict(),
     )
 
 
@@ -262,8 +365,8 @@ def require_success(result: SolveResult, keep_failed: bool = False) -> Plan:
         return plan
     r = result.report
     raise SolveFailedError(
-        f"{r['solver']} did not converge: {r['status']}, max constraint violation "
-        f"{r['max_violation']:.2e} after {r['solve_time']:.2f} s. Try another --solver, "
+        f"{r.solver} did not converge: {r.status}, max constraint violation "
+        f"{r.max_violation:.2e} after {r.solve_time:.2f} s. Try another --solver, "
         "more --knots, a lower --speed, or keep the attempt with --keep-failed",
         result=result,
     )

@@ -49,3 +49,12 @@ class SmoothProfile:
         z = self.base + (s * self.steps).sum(axis=-1)
         dz = (s * (1.0 - s) * self.steps).sum(axis=-1) / self.width
         return z, dz
+
+    def key(self) -> tuple:
+        """(base, edges, steps, width): everything that defines the profile."""
+        return (
+            float(self.base),
+            tuple(self.edges.tolist()),
+            tuple(self.steps.tolist()),
+            self.width,
+        )

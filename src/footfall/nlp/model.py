@@ -1,0 +1,275 @@
+"""A robot's kinematics and dynamics as CasADi functions, built from its URDF by ADAM.
+
+The NLP needs, at every knot, the centre of mass, the centroidal momentum,
+points fixed on bodies (feet, body corners) and, for full dynamics, the mass
+matrix and the bias forces, all as symbolic expressions with exact
+derivatives. ADAM (``adam-robotics``) builds them from the URDF; footfall only
+maps its own generalized coordinates onto ADAM's floating base.
+
+footfall's coordinates are Drake's (:attr:`footfall.robot.Robot.position_names`):
+a planar robot has a URDF ``planar`` joint with positions (x, y, angle) in that
+joint's frame F, followed by its revolute joints, and v = q̇. ADAM models a free
+floating base by its pose (a 4x4 transform) and a twist in the *mixed*
+representation (linear velocity of the base origin and angular velocity, both
+in world axes). So a planar robot is handed to ADAM as the same URDF without its
+planar joint, and footfall writes the pose and twist of the base from (x, y,
+angle) with the joint frame read from Drake. Drake then remains the checker's
+independent implementation of the same URDF.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from footfall.errors import FootfallError
+from footfall.robot import GRAVITY, Robot
+
+
+@dataclass(frozen=True)
+class PlanarBase:
+    """The pose of a body on a Drake PlanarJoint, written for ADAM.
+
+    Attributes:
+        R: rotation of the joint frame F in the world (F's z is the plane normal).
+        p: origin of F in the world [m].
+        index: positions of (x, y, angle) in q (and of their rates in v).
+    """
+
+    R: np.ndarray
+    p: np.ndarray
+    index: tuple[int, int, int]
+
+    def transform(self, q):
+        """4x4 world pose of the body as a CasADi expression of q."""
+        import casadi as ca
+
+        ix, iy, ia = self.index
+        c, s = ca.cos(q[ia]), ca.sin(q[ia])
+        Rz = ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0), ca.horzcat(0, 0, 1))
+        R = ca.DM(self.R)
+        pos = ca.DM(self.p) + ca.DM(self.R[:, :2]) @ ca.vertcat(q[ix], q[iy])
+        return ca.vertcat(ca.horzcat(R @ Rz @ R.T, pos), ca.DM([[0, 0, 0, 1]]))
+
+    def velocity_map(self, nv: int) -> np.ndarray:
+        """P with ADAM's mixed base twist (linear, angular; world axes) = P[:6] v."""
+        ix, iy, ia = self.index
+        P = np.zeros((6, nv))
+        P[:3, ix], P[:3, iy] = self.R[:, 0], self.R[:, 1]
+        P[3:, ia] = self.R[:, 2]
+        return P
+
+
+def floating_base_urdf(robot: Robot) -> str:
+    """The robot's URDF as ADAM reads it: the joint that ties the body to the
+    world (a ``planar`` joint) and any ``world`` link removed, and element names
+    that urdfdom does not know (on collision and visual tags) dropped."""
+    try:
+        root = ET.parse(robot.urdf_path).getroot()
+    except (OSError, ET.ParseError) as e:
+        raise FootfallError(f"robot {robot.name!r}: cannot read {robot.urdf_path} ({e})") from None
+    for joint in list(root.findall("joint")):
+        parent = joint.find("parent")
+        if joint.get("name") == robot.base_joint or (
+            parent is not None and parent.get("link") == "world"
+        ):
+            root.remove(joint)
+    for link in list(root.findall("link")):
+        if link.get("name") == "world":
+            root.remove(link)
+        for tag in ("collision", "visual"):
+            for element in link.findall(tag):
+                element.attrib.pop("name", None)
+    return ET.tostring(root, encoding="unicode")
+
+
+class RobotFunctions:
+    """CasADi functions of one robot, in Drake's coordinates q and v.
+
+    All outputs are world-frame 3-vectors (a planar robot's lie in its plane):
+
+    * :meth:`com` (q) -> centre of mass [m]
+    * :meth:`momentum` (q, v) -> (linear [kg m/s], angular about the COM [kg m^2/s])
+    * :meth:`point` (q) of a point fixed on a body [m]
+    * :meth:`mass_matrix` (q) and :meth:`bias` (q, v): M(q) v̇ + bias(q, v) = B u + Σ Jᵀ F,
+      with gravity in the bias [kg, N].
+
+    Built once per robot (:func:`robot_functions` caches them).
+    """
+
+    def __init__(self, robot: Robot):
+        import casadi as ca
+        from adam.casadi import KinDynComputations
+        from pydrake.multibody.tree import PlanarJoint
+
+        self.robot = robot
+        plant = robot.make_plant()
+        self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        base = plant.GetJointByName(robot.base_joint)
+        if not isinstance(base, PlanarJoint):
+            raise FootfallError(
+                f"robot {robot.name!r}: the NLP plans planar robots (a URDF planar base joint); "
+                f"{robot.base_joint!r} is a {base.type_name()}"
+            )
+        X_PF = base.frame_on_parent().GetFixedPoseInBodyFrame()
+        X_CM = base.frame_on_child().GetFixedPoseInBodyFrame()
+        if not np.allclose(X_CM.translation(), 0.0, atol=1e-12):
+            raise FootfallError(f"robot {robot.name!r}: the base joint must sit at the body origin")
+        i0 = base.position_start()
+        self.base = PlanarBase(
+            R=X_PF.rotation().matrix().copy(),
+            p=X_PF.translation().copy(),
+            index=(i0, i0 + 1, i0 + 2),
+        )
+        # The other joints, in the order of their coordinates in q.
+        joints = []
+        for index in plant.GetJointIndices(robot.model_instance(plant)):
+            joint = plant.get_joint(index)
+            if joint.index() == base.index() or joint.num_positions() == 0:
+                continue
+            if joint.num_positions() != 1 or joint.num_velocities() != 1:
+                raise FootfallError(
+                    f"robot {robot.name!r}: joint {joint.name()!r} ({joint.type_name()}) is not "
+                    "1-DoF; the NLP takes a planar base and 1-DoF joints"
+                )
+            joints.append((joint.position_start(), joint.name()))
+        self.joint_index = np.array([k for k, _ in sorted(joints)], dtype=int)
+        self.joint_names = [n for _, n in sorted(joints)]
+        self.mass = robot.mass
+        self.gravity = np.asarray(GRAVITY, dtype=float)
+        kd = KinDynComputations(
+            floating_base_urdf(robot),
+            self.joint_names,
+            gravity=np.concatenate([self.gravity, np.zeros(3)]),
+        )
+        self._kd = kd
+
+        q = ca.SX.sym("q", self.nq)
+        v = ca.SX.sym("v", self.nv)
+        H = self.base.transform(q)
+        s = q[self.joint_index.tolist()]
+        P = np.zeros((6 + len(self.joint_names), self.nv))
+        P[:6] = self.base.velocity_map(self.nv)
+        for row, k in enumerate(self.joint_index):
+            P[6 + row, k] = 1.0
+        self.P = P
+        nu = ca.DM(P) @ v
+        self._q, self._v, self._H, self._s, self._nu = q, v, H, s, nu
+        self._com = ca.Function("com", [q], [kd.CoM_position(H, s)])
+        hG = kd.centroidal_momentum_matrix(H, s) @ nu
+        self._momentum = ca.Function("momentum", [q, v], [hG[:3], hG[3:]])
+        # ADAM's adam.casadi total mass agrees with Drake's; a mismatch means
+        # the two read the URDF differently, which nothing downstream could fix.
+        adam_mass = float(kd.get_total_mass())
+        if abs(adam_mass - self.mass) > 1e-9 * max(1.0, self.mass):
+            raise FootfallError(
+                f"robot {robot.name!r}: ADAM reads a total mass of {adam_mass} kg, Drake "
+                f"{self.mass} kg; check the URDF's inertial tags"
+            )
+        self._points: dict = {}
+        # Per foot: the joints between the body and the foot (q indices), and
+        # per joint coordinate its URDF effort limit [N m] (inf if unactuated).
+        position_of = dict(zip(self.joint_names, self.joint_index))
+        self._legs, self._hips = {}, {}
+        for foot in robot.feet:
+            body, chain = plant.GetBodyByName(foot.frame), []
+            while body.index() != plant.GetBodyByName(robot.body).index():
+                joint = next(
+                    (
+                        plant.get_joint(j)
+                        for j in plant.GetJointIndices(robot.model_instance(plant))
+                        if plant.get_joint(j).child_body().index() == body.index()
+                    ),
+                    None,
+                )
+                if joint is None or joint.index() == base.index():
+                    raise FootfallError(
+                        f"robot {robot.name!r}: foot {foot.name!r} (link {foot.frame!r}) does not "
+                        f"hang from the body {robot.body!r}"
+                    )
+                if joint.name() in position_of:
+                    chain.append(int(position_of[joint.name()]))
+                body = joint.parent_body()
+            self._legs[foot.name] = sorted(chain)
+            hip = plant.GetJointByName(foot.hip_joint)
+            self._hips[foot.name] = (
+                hip.child_body().name(),
+                tuple(hip.frame_on_child().GetFixedPoseInBodyFrame().translation()),
+            )
+        self.effort = np.full(self.nv, np.inf)
+        limits = robot.limits()["effort_upper"]
+        from pydrake.multibody.tree import JointActuatorIndex
+
+        for a in range(plant.num_actuators()):
+            joint = plant.get_joint_actuator(JointActuatorIndex(a)).joint()
+            self.effort[joint.velocity_start()] = float(limits[a])
+
+    # ----------------------------------------------------------- functions
+    @property
+    def com(self):
+        """CasADi Function q -> world COM [m] (3)."""
+        return self._com
+
+    @property
+    def momentum(self):
+        """CasADi Function (q, v) -> (linear momentum [kg m/s], angular momentum
+        about the COM [kg m^2/s]), world axes."""
+        return self._momentum
+
+    def point(self, frame: str, p_frame=(0.0, 0.0, 0.0)):
+        """CasADi Function q -> world position [m] of the point p_frame [m] fixed in `frame`."""
+        import casadi as ca
+
+        key = (frame, tuple(float(c) for c in p_frame))
+        if key not in self._points:
+            try:
+                X = self._kd.forward_kinematics(frame, self._H, self._s)
+            except Exception as e:  # ADAM raises KeyError / ValueError for unknown links
+                raise FootfallError(
+                    f"robot {self.robot.name!r} has no link {frame!r} ({e})"
+                ) from None
+            p = X[:3, :3] @ ca.DM(list(key[1])) + X[:3, 3]
+            self._points[key] = ca.Function(f"point_{frame}", [self._q], [p])
+        return self._points[key]
+
+    def leg(self, foot) -> list[int]:
+        """Coordinates (q and v indices) of the joints that carry `foot` [list]."""
+        return list(self._legs[foot.name])
+
+    def hip_point(self, foot):
+        """CasADi Function q -> world position [m] of the hip (the origin of
+        the foot's ``hip_joint`` child frame)."""
+        return self.point(*self._hips[foot.name])
+
+    @cached_property
+    def mass_matrix(self):
+        """CasADi Function q -> M(q) [nv x nv] in footfall's velocities."""
+        import casadi as ca
+
+        M = self._kd.mass_matrix(self._H, self._s)
+        P = ca.DM(self.P)
+        return ca.Function("mass_matrix", [self._q], [P.T @ M @ P])
+
+    @cached_property
+    def bias(self):
+        """CasADi Function (q, v) -> Coriolis, centrifugal and gravity forces [nv]:
+        M v̇ + bias = B u + Σ Jᵀ F."""
+        import casadi as ca
+
+        nu = self._nu
+        b = self._kd.bias_force(self._H, self._s, nu[:6], nu[6:])
+        return ca.Function("bias", [self._q, self._v], [ca.DM(self.P).T @ b])
+
+
+_CACHE: dict[tuple, RobotFunctions] = {}
+
+
+def robot_functions(robot: Robot) -> RobotFunctions:
+    """The (per process cached) CasADi functions of `robot`."""
+    key = (robot.name, str(robot.urdf_path), robot.base_joint)
+    if key not in _CACHE:
+        _CACHE[key] = RobotFunctions(robot)
+    return _CACHE[key]

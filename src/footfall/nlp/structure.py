@@ -1,0 +1,504 @@
+"""The symbolic side of the fixed-mode NLP: one structure per robot, knot count,
+terrain shape and set of optional families.
+
+Every constraint row and cost term of the NLP belongs to one knot, one
+interval (two consecutive knots) or the whole cycle. So the structure is two
+small CasADi functions, one per knot and one per interval, written once in SX
+and mapped over the knots, plus a few rows of the whole cycle (MX). The
+contact schedule does not enter: a swing foot's force is a variable fixed at
+zero by its bounds, and rows that apply only in stance (no slip, the friction
+cone, touchdown speed) are left unbounded where they do not apply. So one
+structure serves every schedule, speed, stride, friction and terrain height;
+:class:`footfall.nlp.problem.GaitProblem` only sets numbers.
+
+Layout of the decision vector x: the knot variables, one column per knot
+``[q, v, com, comdot, H, r_1 .. r_F]``, then the interval variables, one column
+per interval ``[h, Hdot, f_1 .. f_F]`` (both column-major). Layout of the rows
+g: the knot rows (one column per knot), the interval rows, the cycle rows.
+Each is a list of named *segments* (:attr:`Structure.knot_rows` etc.), and a
+segment belongs to one constraint family.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from footfall.nlp.costs import WEIGHT_NAMES, interval_cost, knot_cost
+from footfall.nlp.model import RobotFunctions
+
+H_SCALE = 0.01  # [kg m^2/s] unit of the angular-momentum variables
+AXES, ROT_AXES, UP = (0, 2), (1,), 1  # planar: world (x, z), momentum about y; UP indexes AXES
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What decides a structure.
+
+    Attributes:
+        N: knots.
+        periodic: the cycle repeats (periodicity rows).
+        profile: (edges, steps, width) of the smooth terrain profile [m], or
+            None on flat ground (no terrain-clearance rows).
+        touchdown: touchdown-speed rows.
+        hip_speed: stance-hip-speed rows.
+        hdot_scale: unit of Hdot [N m].
+    """
+
+    N: int
+    periodic: bool
+    profile: tuple | None
+    touchdown: bool
+    hip_speed: bool
+    hdot_scale: float
+
+
+class _Columns:
+    """Named row segments of one column (knot, interval or cycle) of g."""
+
+    def __init__(self):
+        self.segments: dict[str, tuple[str, slice]] = {}
+        self.size = 0
+
+    def add(self, key: str, family: str, rows: int) -> None:
+        self.segments[key] = (family, slice(self.size, self.size + rows))
+        self.size += rows
+
+
+class Structure:
+    """The NLP's symbols: x, parameters p, rows g(x, p), cost f(x, p).
+
+    Attributes:
+        nz, ni: variables per knot and per interval.
+        knot_rows, interval_rows, cycle_rows: the row segments.
+        solvers: solvers built on this structure, made on first use.
+    """
+
+    def __init__(self, model: RobotFunctions, robot, spec: Spec):
+        import casadi as ca
+
+        self.model, self.robot, self.spec = model, robot, spec
+        N, nq, nv, nf = spec.N, model.nq, model.nv, len(robot.feet)
+        d, a = len(AXES), len(ROT_AXES)
+        self.nq, self.nv, self.nf, self.d, self.a = nq, nv, nf, d, a
+        # knot column: q, v, com, comdot, H, r; interval column: h, Hdot, f
+        self.knot_layout = _offsets(
+            [("q", nq), ("v", nv), ("com", d), ("comdot", d), ("H", a), ("r", nf * d)]
+        )
+        self.interval_layout = _offsets([("h", 1), ("Hdot", a), ("f", nf * d)])
+        self.nz = sum(s.stop - s.start for s in self.knot_layout.values())
+        self.ni = sum(s.stop - s.start for s in self.interval_layout.values())
+        self.n = self.nz * N + self.ni * (N - 1)
+        self.legs = [model.leg(f) for f in robot.feet]
+        # parameters: the cycle's, then one column per knot
+        self.param_layout = _offsets(
+            [
+                ("friction", 1),
+                ("touchdown_speed", 1),
+                ("stance_hip_speed", 1),
+                ("weights", len(WEIGHT_NAMES)),
+                ("q_nominal", nq),
+                ("h_nominal", 1),
+            ]
+        )
+        self.np_cycle = sum(s.stop - s.start for s in self.param_layout.values())
+        self.knot_param_layout = _offsets([("target_x", nf), ("target_weight", nf)])
+        self.np_knot = nf * 2
+
+        self.knot_rows, self.interval_rows, self.cycle_rows = _Columns(), _Columns(), _Columns()
+        knot = self._knot_function()
+        interval = self._interval_function()
+        #: (z, pc, pk) -> (rows, cost) of one knot; (z_n, z_n+1, zi_n, pc) -> (rows,
+        #: cost) of one interval
+        self.knot_function, self.interval_function = knot, interval
+        C, D = self._cycle_matrices()
+
+        x = ca.MX.sym("x", self.n)
+        p = ca.MX.sym("p", self.np_cycle + self.np_knot * N)
+        Zk = ca.reshape(x[: self.nz * N], self.nz, N)
+        Zi = ca.reshape(x[self.nz * N :], self.ni, N - 1)
+        pc = p[: self.np_cycle]
+        PC, PI = ca.repmat(pc, 1, N), ca.repmat(pc, 1, N - 1)
+        Pk = ca.reshape(p[self.np_cycle :], self.np_knot, N)
+        gk, fk = knot.map(N)(Zk, PC, Pk)
+        gi, fi = interval.map(N - 1)(Zk[:, :-1], Zk[:, 1:], Zi, PI)
+        weights = dict(zip(WEIGHT_NAMES, ca.vertsplit(pc[self.param_layout["weights"]])))
+        w_fr = weights["force_rate"]
+        self.x, self.p = x, p
+        self.g = ca.vertcat(ca.vec(gk), ca.vec(gi), ca.mtimes(C, x))
+        self.f = ca.sum2(fk) + ca.sum2(fi) + w_fr * ca.sumsqr(ca.mtimes(D, x))
+        self.g_fun = ca.Function("g", [x, p], [self.g])
+        self.f_fun = ca.Function("f", [x, p], [self.f])
+        # Derivatives, assembled from the knots' and intervals' own (small, SX)
+        # derivatives: CasADi's automatic MX Hessian through the maps is several
+        # times slower per iteration, and expanding the whole problem to SX
+        # takes half a second.
+        self.grad_f = self._gradient(knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr)
+        self.jac_g = self._jacobian(knot, interval, Zk, Zi, PC, PI, Pk, C)
+        self.hess_lag = self._hessian(knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr)
+        self.solvers: dict = {}
+
+    # ---------------------------------------------------------- derivatives
+    def _interval_inputs(self):
+        import casadi as ca
+
+        z0, z1 = ca.SX.sym("z0", self.nz), ca.SX.sym("z1", self.nz)
+        zi = ca.SX.sym("zi", self.ni)
+        return z0, z1, zi, ca.vertcat(z0, z1, zi)
+
+    def interval_columns(self, n: int) -> np.ndarray:
+        """Indices in x of interval n's inputs [z_n, z_n+1, zi_n]."""
+        nz, ni, N = self.nz, self.ni, self.spec.N
+        return np.concatenate(
+            [n * nz + np.arange(nz), (n + 1) * nz + np.arange(nz), nz * N + n * ni + np.arange(ni)]
+        )
+
+    def _gradient(self, knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr):
+        import casadi as ca
+
+        N, nz = self.spec.N, self.nz
+        z = ca.SX.sym("z", self.nz)
+        pc, pk = ca.SX.sym("pc", self.np_cycle), ca.SX.sym("pk", self.np_knot)
+        _, fk = knot(z, pc, pk)
+        gk = ca.Function("knot_grad", [z, pc, pk], [ca.gradient(fk, z)]).map(N)(Zk, PC, Pk)
+        z0, z1, zi, w = self._interval_inputs()
+        _, fi = interval(z0, z1, zi, pc)
+        gi = ca.Function("interval_grad", [z0, z1, zi, pc], [ca.gradient(fi, w)])
+        gi = gi.map(N - 1)(Zk[:, :-1], Zk[:, 1:], Zi, PI)
+        zero = ca.MX.zeros(nz, 1)
+        knots = gk + ca.horzcat(gi[:nz, :], zero) + ca.horzcat(zero, gi[nz : 2 * nz, :])
+        grad = ca.vertcat(ca.vec(knots), ca.vec(gi[2 * nz :, :]))
+        grad += 2 * w_fr * ca.mtimes(ca.mtimes(D.T, D), self.x)
+        return ca.Function(
+            "grad_f", [self.x, self.p], [self.f, grad], ["x", "p"], ["f", "grad_f_x"]
+        )
+
+    def _jacobian(self, knot, interval, Zk, Zi, PC, PI, Pk, C):
+        import casadi as ca
+
+        N, nz = self.spec.N, self.nz
+        K, I = self.knot_rows.size, self.interval_rows.size
+        z = ca.SX.sym("z", self.nz)
+        pc, pk = ca.SX.sym("pc", self.np_cycle), ca.SX.sym("pk", self.np_knot)
+        gk = knot(z, pc, pk)[0]
+        Jk = ca.jacobian(gk, z)
+        z0, z1, zi, w = self._interval_inputs()
+        gi = interval(z0, z1, zi, pc)[0]
+        Ji = ca.jacobian(gi, w)
+        #: (z, pc, pk) -> (rows, d rows / d z) of one knot; and of one interval,
+        #: (w = [z_n, z_n+1, zi_n], pc) -> (rows, d rows / d w)
+        self.knot_jacobian = ca.Function("knot_jacobian", [z, pc, pk], [gk, Jk])
+        self.interval_jacobian = ca.Function("interval_jacobian", [w, pc], [gi, Ji])
+        jk = self.knot_jacobian.map(N)(Zk, PC, Pk)[1]
+        ji = self.interval_jacobian.map(N - 1)(ca.vertcat(Zk[:, :-1], Zk[:, 1:], Zi), PI)[1]
+        rows, cols = [], []
+        r, c = Jk.sparsity().get_triplet()
+        for n in range(N):
+            rows.append(n * K + np.array(r, dtype=int))
+            cols.append(n * nz + np.array(c, dtype=int))
+        r, c = Ji.sparsity().get_triplet()
+        for n in range(N - 1):
+            rows.append(K * N + n * I + np.array(r, dtype=int))
+            cols.append(self.interval_columns(n)[np.array(c, dtype=int)])
+        r, c = C.sparsity().get_triplet()
+        rows.append(K * N + I * (N - 1) + np.array(r, dtype=int))
+        cols.append(np.array(c, dtype=int))
+        values = ca.vertcat(jk.nz[:], ji.nz[:], ca.DM(C.nonzeros()))
+        J = _scatter(self.num_rows, self.n, np.concatenate(rows), np.concatenate(cols), values)
+        return ca.Function("jac_g", [self.x, self.p], [self.g, J], ["x", "p"], ["g", "jac_g_x"])
+
+    def _hessian(self, knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr):
+        import casadi as ca
+
+        N, nz = self.spec.N, self.nz
+        K, I = self.knot_rows.size, self.interval_rows.size
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", self.num_rows)
+        z = ca.SX.sym("z", self.nz)
+        pc, pk = ca.SX.sym("pc", self.np_cycle), ca.SX.sym("pk", self.np_knot)
+        sigma, lk = ca.SX.sym("sigma"), ca.SX.sym("lk", K)
+        g, f = knot(z, pc, pk)
+        Hk = ca.hessian(sigma * f + ca.dot(lk, g), z)[0]
+        z0, z1, zi, w = self._interval_inputs()
+        li = ca.SX.sym("li", I)
+        g, f = interval(z0, z1, zi, pc)
+        Hi = ca.hessian(sigma * f + ca.dot(li, g), w)[0]
+        hk = ca.Function("knot_hess", [z, pc, pk, sigma, lk], [Hk]).map(N)(
+            Zk, PC, Pk, ca.repmat(lam_f, 1, N), ca.reshape(lam_g[: K * N], K, N)
+        )
+        li_all = ca.reshape(lam_g[K * N : K * N + I * (N - 1)], I, N - 1)
+        hi = ca.Function("interval_hess", [z0, z1, zi, pc, sigma, li], [Hi]).map(N - 1)(
+            Zk[:, :-1], Zk[:, 1:], Zi, PI, ca.repmat(lam_f, 1, N - 1), li_all
+        )
+        rows, cols = [], []
+        r, c = (np.array(a, dtype=int) for a in Hk.sparsity().get_triplet())
+        for n in range(N):
+            rows.append(n * nz + r)
+            cols.append(n * nz + c)
+        r, c = (np.array(a, dtype=int) for a in Hi.sparsity().get_triplet())
+        for n in range(N - 1):
+            idx = self.interval_columns(n)
+            rows.append(idx[r])
+            cols.append(idx[c])
+        M = ca.DM(ca.mtimes(D.T, D)) * 2
+        r, c = M.sparsity().get_triplet()
+        rows.append(np.array(r, dtype=int))
+        cols.append(np.array(c, dtype=int))
+        values = ca.vertcat(hk.nz[:], hi.nz[:], lam_f * w_fr * ca.DM(M.nonzeros()))
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        upper = rows <= cols  # IPOPT takes the upper triangle
+        H = _scatter(self.n, self.n, rows, cols, values, keep=upper)
+        return ca.Function(
+            "hess_lag",
+            [self.x, self.p, lam_f, lam_g],
+            [H],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
+
+    # --------------------------------------------------------------- layout
+    def index(self, name: str) -> np.ndarray:
+        """Indices in x of one variable, shaped like the problem's ``Variables``:
+        h (N-1,), q (N, nq), v (N, nv), com, comdot (N, d), H (N, a),
+        Hdot (N-1, a), r (F, N, d), f (F, N-1, d)."""
+        N, nf, d = self.spec.N, self.nf, self.d
+        if name in self.knot_layout:
+            s = self.knot_layout[name]
+            idx = np.arange(N)[:, None] * self.nz + np.arange(s.start, s.stop)[None, :]
+            if name == "r":
+                return idx.reshape(N, nf, d).transpose(1, 0, 2)
+            return idx
+        s = self.interval_layout[name]
+        base = self.nz * N
+        idx = base + np.arange(N - 1)[:, None] * self.ni + np.arange(s.start, s.stop)[None, :]
+        if name == "f":
+            return idx.reshape(N - 1, nf, d).transpose(1, 0, 2)
+        if name == "h":
+            return idx[:, 0]
+        return idx
+
+    @property
+    def num_rows(self) -> int:
+        N = self.spec.N
+        return self.knot_rows.size * N + self.interval_rows.size * (N - 1) + self.cycle_rows.size
+
+    # ------------------------------------------------------------ functions
+    def _split_knot(self, z):
+        L = self.knot_layout
+        r = z[L["r"]]
+        d = self.d
+        return (
+            z[L["q"]],
+            z[L["v"]],
+            z[L["com"]],
+            z[L["comdot"]],
+            z[L["H"]],
+            [r[i * d : (i + 1) * d] for i in range(self.nf)],
+        )
+
+    def _split_params(self, pc):
+        return {k: pc[s] for k, s in self.param_layout.items()}
+
+    def _knot_function(self):
+        """Rows and cost of one knot: kinematics (eq. 11) and the body's lower
+        corners, terrain clearance, stance hip speed; the posture cost."""
+        import casadi as ca
+
+        m, robot, spec = self.model, self.robot, self.spec
+        z = ca.SX.sym("z", self.nz)
+        pc = ca.SX.sym("pc", self.np_cycle)
+        pk = ca.SX.sym("pk", self.np_knot)
+        q, v, com, _, H, r = self._split_knot(z)
+        P = self._split_params(pc)
+        feet = [_axes(m.point(f.frame, f.point)(q)) for f in robot.feet]
+        corners = [m.point(robot.body, c)(q) for c in body_corners(robot)]
+        _, ang = m.momentum(q, v)
+        cols = self.knot_rows
+        rows = [_axes(m.com(q)) - com, ang[list(ROT_AXES)] / H_SCALE - H]
+        rows += [p - ri for p, ri in zip(feet, r)]
+        cols.add("kinematics", "kinematics", self.d + self.a + self.nf * self.d)
+        rows += [c[2] for c in corners]
+        cols.add("corners", "kinematics", len(corners))
+        if spec.profile is not None:
+            rows += [ri[UP] - _profile(spec.profile, ri[0]) for ri in r]
+            rows += [c[2] - _profile(spec.profile, c[0]) for c in corners]
+            cols.add("terrain", "terrain_clearance", self.nf + len(corners))
+        if spec.hip_speed:
+            g = -float(m.gravity[2])
+            for f, foot in zip(robot.feet, feet):
+                hip = _axes(m.hip_point(f)(q))
+                vel = ca.jacobian(hip, q) @ v
+                height = hip[UP] - foot[UP]
+                rows.append(
+                    (ca.dot(vel, vel) - P["stance_hip_speed"] * g * height) / (g * f.leg_length)
+                )
+            cols.add("hip_speed", "stance", self.nf)
+        # posture cost: (q - q0)' C1 (q - q0) + v' C2 v, and footholds against targets
+        w = dict(zip(WEIGHT_NAMES, ca.vertsplit(P["weights"])))
+        c1, c2 = self._posture_weights(w)
+        tx = pk[self.knot_param_layout["target_x"]]
+        tw = pk[self.knot_param_layout["target_weight"]]
+        cost = knot_cost(w, c1, c2, q, P["q_nominal"], v, r, tx, tw)
+        return ca.Function(
+            "knot", [z, pc, pk], [ca.vertcat(*rows), cost], ["z", "pc", "pk"], ["rows", "cost"]
+        )
+
+    def _posture_weights(self, w):
+        import casadi as ca
+
+        m, nq = self.model, self.nq
+        ix, iz, ia = self.base_indices()
+        c1, c2 = [ca.SX(0)] * nq, [ca.SX(0)] * nq
+        c1[iz], c2[iz] = w["z"], w["vz"]
+        c1[ia], c2[ia] = w["pitch"], w["pitch_rate"]
+        for j in m.joint_index:
+            c1[j], c2[j] = w["joint"], w["joint_rate"]
+        return ca.vertcat(*c1), ca.vertcat(*c2)
+
+    def base_indices(self) -> tuple[int, int, int]:
+        """Positions of the base's world x, world z and pitch in q."""
+        ix, iy, ia = self.model.base.index
+        R = self.model.base.R
+        return (ix, iy, ia) if abs(R[0, 0]) > 0.5 else (iy, ix, ia)
+
+    def _interval_function(self):
+        """Rows and cost of one interval (knots n, n+1): velocity consistency
+        (eq. 6), COM dynamics, angular momentum (eqs. 10, 12), friction cone
+        (eq. 7), joint torques, no slip, touchdown speed; accelerations and
+        time-step cost."""
+        import casadi as ca
+
+        m, robot, spec = self.model, self.robot, self.spec
+        z0, z1 = ca.SX.sym("z0", self.nz), ca.SX.sym("z1", self.nz)
+        zi = ca.SX.sym("zi", self.ni)
+        pc = ca.SX.sym("pc", self.np_cycle)
+        q0, v0, com0, cd0, H0, r0 = self._split_knot(z0)
+        q1, v1, com1, cd1, H1, r1 = self._split_knot(z1)
+        L = self.interval_layout
+        h, Hd = zi[L["h"]], zi[L["Hdot"]]
+        fv = zi[L["f"]]
+        f = [fv[i * self.d : (i + 1) * self.d] for i in range(self.nf)]
+        P = self._split_params(pc)
+        g = -float(m.gravity[2])
+        mass = m.mass
+        cols = self.interval_rows
+        rows = [q1 - q0 - h * v1]
+        cols.add("velocity", "velocity_consistency", self.nq)
+        gravity = ca.DM(np.asarray(m.gravity)[list(AXES)] / g)
+        rows += [com1 - com0 - h * cd1, cd1 - cd0 - g * h * (sum(f, ca.SX.zeros(self.d)) + gravity)]
+        cols.add("com", "com_dynamics", 2 * self.d)
+        torque = sum(
+            (mass * g / spec.hdot_scale * _moment(ri - com0, fi) for ri, fi in zip(r0, f)),
+            ca.SX.zeros(self.a),
+        )
+        rows += [H1 - H0 - (spec.hdot_scale / H_SCALE) * h * Hd, Hd - torque]
+        cols.add("angular", "angular_momentum", 2 * self.a)
+        mu = P["friction"]
+        for fi in f:
+            rows += [fi[0] - mu * fi[UP], -fi[0] - mu * fi[UP]]  # |f_x| <= mu f_z
+        cols.add("friction", "contact_forces", 2 * self.nf)
+        count = 0
+        for foot, leg, fi in zip(robot.feet, self.legs, f):
+            J = ca.jacobian(_axes(m.point(foot.frame, foot.point)(q0)), q0)
+            for j in leg:
+                rows.append(mass * g / m.effort[j] * ca.dot(J[:, j], fi))
+                count += 1
+        cols.add("torque", "torque_limits", count)
+        rows += [b[0] - a[0] for a, b in zip(r0, r1)]
+        cols.add("no_slip", "stance", self.nf)
+        if spec.touchdown:
+            s = P["touchdown_speed"]
+            for a, b in zip(r0, r1):
+                rows += [b - a - s * h, a - b - s * h]
+            cols.add("touchdown", "touchdown", 2 * self.d * self.nf)
+        w = dict(zip(WEIGHT_NAMES, ca.vertsplit(P["weights"])))
+        cost = interval_cost(w, v0, v1, h, P["h_nominal"])
+        return ca.Function(
+            "interval",
+            [z0, z1, zi, pc],
+            [ca.vertcat(*rows), cost],
+            ["z0", "z1", "zi", "pc"],
+            ["rows", "cost"],
+        )
+
+    def _cycle_matrices(self):
+        """The rows of the whole cycle as a constant matrix C (g = C x): the
+        duration, and periodicity (eq. 16); and D with D x the change of the
+        forces between consecutive intervals (for the force-rate cost)."""
+        import casadi as ca
+
+        N, nz, ni = self.spec.N, self.nz, self.ni
+        h = self.index("h")
+        rows = [np.zeros(self.n)]
+        rows[0][h] = 1.0
+        self.cycle_rows.add("duration", "time_steps", 1)
+        if self.spec.periodic:
+            L = self.knot_layout
+            ix = self.base_indices()[0]
+            keep = [L["q"].start + i for i in range(self.nq) if i != ix]
+            keep += list(range(L["v"].start, L["v"].stop)) + list(
+                range(L["comdot"].start, L["comdot"].stop)
+            )
+            for k in keep:
+                row = np.zeros(self.n)
+                row[(N - 1) * nz + k], row[k] = 1.0, -1.0
+                rows.append(row)
+            self.cycle_rows.add("periodicity", "periodicity", len(keep))
+        f = self.index("f")  # [feet, N-1, d]
+        diff = []
+        for n in range(N - 2):
+            for k in np.ravel(f[:, n]):
+                row = np.zeros(self.n)
+                row[k + ni], row[k] = 1.0, -1.0
+                diff.append(row)
+        return ca.DM(ca.sparsify(ca.DM(np.array(rows)))), ca.DM(ca.sparsify(ca.DM(np.array(diff))))
+
+
+def _scatter(nrow: int, ncol: int, rows, cols, values, keep=None):
+    """The sparse MX matrix with values[k] added at (rows[k], cols[k]) (entries
+    where `keep` is False dropped; duplicates summed)."""
+    import casadi as ca
+
+    rows, cols = np.asarray(rows, dtype=int), np.asarray(cols, dtype=int)
+    entries = np.arange(len(rows)) if keep is None else np.flatnonzero(keep)
+    sp, mapping = ca.Sparsity.triplet(
+        nrow, ncol, rows[entries].tolist(), cols[entries].tolist(), True
+    )
+    A = ca.DM(ca.Sparsity.triplet(sp.nnz(), len(rows), list(mapping), entries.tolist()), 1.0)
+    return ca.MX(sp, ca.mtimes(A, values))
+
+
+def body_corners(robot) -> list[tuple[float, float, float]]:
+    """The lower corners of the body's collision box, in the body frame [m]."""
+    bx, _, bz = robot.body_box
+    return [(bx, 0.0, -bz), (-bx, 0.0, -bz)]
+
+
+def _offsets(items) -> dict[str, slice]:
+    out, k = {}, 0
+    for name, size in items:
+        out[name] = slice(k, k + size)
+        k += size
+    return out
+
+
+def _axes(p3):
+    """The planar components (world x, z) of a world 3-vector."""
+    return p3[list(AXES)]
+
+
+def _moment(arm, force):
+    """World y of (x, 0, z) x (fx, 0, fz) = z fx - x fz, for planar (x, z) vectors."""
+    return arm[1] * force[0] - arm[0] * force[1]
+
+
+def _profile(profile, x):
+    """The smooth terrain height P(x) [m] (see footfall.nlp.terrain_profile)."""
+    import casadi as ca
+
+    (base, edges, steps, width) = profile
+    z = base
+    for edge, step in zip(edges, steps):
+        z = z + step * 0.5 * (1.0 + ca.tanh(0.5 * (x - edge) / width))
+    return z

@@ -166,6 +166,12 @@ class Robot:
     def index(self, position_name: str) -> int:
         return self.position_names.index(position_name)
 
+    def body_corners(self) -> list[tuple[float, float, float]]:
+        """The lower corners of the body's collision box in the body frame [m]
+        (front, back), which the planners keep above the ground."""
+        bx, _, bz = self.body_box
+        return [(bx, 0.0, -bz), (-bx, 0.0, -bz)]
+
 
 PLANAR_LITTLEDOG = Robot(
     name="planar_littledog",

@@ -19,9 +19,13 @@ independent implementation of the same URDF.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
@@ -86,23 +90,29 @@ def floating_base_urdf(robot: Robot) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+#: bump when what the cached functions mean changes
+MODEL_VERSION = 1
+
+
 class RobotFunctions:
     """CasADi functions of one robot, in Drake's coordinates q and v.
 
     All outputs are world-frame 3-vectors (a planar robot's lie in its plane):
 
-    * :meth:`com` (q) -> centre of mass [m]
-    * :meth:`momentum` (q, v) -> (linear [kg m/s], angular about the COM [kg m^2/s])
-    * :meth:`point` (q) of a point fixed on a body [m]
-    * :meth:`mass_matrix` (q) and :meth:`bias` (q, v): M(q) v̇ + bias(q, v) = B u + Σ Jᵀ F,
+    * :attr:`com` (q) -> centre of mass [m]
+    * :attr:`momentum` (q, v) -> (linear [kg m/s], angular about the COM [kg m^2/s])
+    * :meth:`point` (frame, point) -> (q) -> world position of a point fixed on a body [m]
+    * :attr:`mass_matrix` (q) and :attr:`bias` (q, v): M(q) v̇ + bias(q, v) = B u + Σ Jᵀ F,
       with gravity in the bias [kg, N].
 
-    Built once per robot (:func:`robot_functions` caches them).
+    The facts about the tree (base joint, joint order, legs, effort limits)
+    come from Drake's parse of the URDF. The functions come from ADAM, once
+    per URDF: they are saved in footfall's cache folder (:func:`cache_dir`)
+    and loaded from there afterwards, which spares the next process ADAM's
+    import (most of a second).
     """
 
     def __init__(self, robot: Robot):
-        import casadi as ca
-        from adam.casadi import KinDynComputations
         from pydrake.multibody.tree import PlanarJoint
 
         self.robot = robot
@@ -140,43 +150,28 @@ class RobotFunctions:
         self.joint_names = [n for _, n in sorted(joints)]
         self.mass = robot.mass
         self.gravity = np.asarray(GRAVITY, dtype=float)
-        kd = KinDynComputations(
-            floating_base_urdf(robot),
-            self.joint_names,
-            gravity=np.concatenate([self.gravity, np.zeros(3)]),
-        )
-        self._kd = kd
-
-        q = ca.SX.sym("q", self.nq)
-        v = ca.SX.sym("v", self.nv)
-        H = self.base.transform(q)
-        s = q[self.joint_index.tolist()]
         P = np.zeros((6 + len(self.joint_names), self.nv))
         P[:6] = self.base.velocity_map(self.nv)
         for row, k in enumerate(self.joint_index):
             P[6 + row, k] = 1.0
-        self.P = P
-        nu = ca.DM(P) @ v
-        self._q, self._v, self._H, self._s, self._nu = q, v, H, s, nu
-        self._com = ca.Function("com", [q], [kd.CoM_position(H, s)])
-        hG = kd.centroidal_momentum_matrix(H, s) @ nu
-        self._momentum = ca.Function("momentum", [q, v], [hG[:3], hG[3:]])
-        # ADAM's adam.casadi total mass agrees with Drake's; a mismatch means
-        # the two read the URDF differently, which nothing downstream could fix.
-        adam_mass = float(kd.get_total_mass())
-        if abs(adam_mass - self.mass) > 1e-9 * max(1.0, self.mass):
-            raise FootfallError(
-                f"robot {robot.name!r}: ADAM reads a total mass of {adam_mass} kg, Drake "
-                f"{self.mass} kg; check the URDF's inertial tags"
-            )
+        self.P = P  # ADAM's velocity (mixed base twist, joint rates) = P v
+        self._tree_facts(plant, base)
         self._points: dict = {}
-        # Per foot: the joints between the body and the foot (q indices), and
-        # per joint coordinate its URDF effort limit [N m] (inf if unactuated).
+        self._load_or_build()
+
+    def _tree_facts(self, plant, base) -> None:
+        """Per foot: the joints between the body and the foot (q indices) and
+        its hip point; per coordinate its URDF effort limit [N m] (inf if
+        unactuated)."""
+        from pydrake.multibody.tree import JointActuatorIndex
+
+        robot = self.robot
         position_of = dict(zip(self.joint_names, self.joint_index))
         self._legs, self._hips = {}, {}
+        body_index = plant.GetBodyByName(robot.body).index()
         for foot in robot.feet:
             body, chain = plant.GetBodyByName(foot.frame), []
-            while body.index() != plant.GetBodyByName(robot.body).index():
+            while body.index() != body_index:
                 joint = next(
                     (
                         plant.get_joint(j)
@@ -195,44 +190,106 @@ class RobotFunctions:
                 body = joint.parent_body()
             self._legs[foot.name] = sorted(chain)
             hip = plant.GetJointByName(foot.hip_joint)
-            self._hips[foot.name] = (
-                hip.child_body().name(),
-                tuple(hip.frame_on_child().GetFixedPoseInBodyFrame().translation()),
-            )
+            offset = hip.frame_on_child().GetFixedPoseInBodyFrame().translation()
+            self._hips[foot.name] = (hip.child_body().name(), tuple(float(c) for c in offset))
         self.effort = np.full(self.nv, np.inf)
         limits = robot.limits()["effort_upper"]
-        from pydrake.multibody.tree import JointActuatorIndex
-
         for a in range(plant.num_actuators()):
             joint = plant.get_joint_actuator(JointActuatorIndex(a)).joint()
             self.effort[joint.velocity_start()] = float(limits[a])
 
-    # ----------------------------------------------------------- functions
-    @property
-    def com(self):
-        """CasADi Function q -> world COM [m] (3)."""
-        return self._com
+    # --------------------------------------------------------------- build
+    def _standard_points(self) -> list[tuple[str, tuple]]:
+        """The points every NLP asks for: feet, hips and the body's lower corners."""
+        robot = self.robot
+        points = [(f.frame, tuple(float(c) for c in f.point)) for f in robot.feet]
+        points += list(self._hips.values())
+        points += [(robot.body, c) for c in robot.body_corners()]
+        return list(dict.fromkeys(points))
 
-    @property
-    def momentum(self):
-        """CasADi Function (q, v) -> (linear momentum [kg m/s], angular momentum
-        about the COM [kg m^2/s]), world axes."""
-        return self._momentum
+    def _cache_key(self) -> str:
+        robot = self.robot
+        text = robot.urdf_path.read_bytes()
+        spec = repr((MODEL_VERSION, robot.base_joint, self.joint_names, self._standard_points()))
+        return hashlib.sha256(text + spec.encode()).hexdigest()[:24]
 
-    def point(self, frame: str, p_frame=(0.0, 0.0, 0.0)):
-        """CasADi Function q -> world position [m] of the point p_frame [m] fixed in `frame`."""
+    def _load_or_build(self) -> None:
         import casadi as ca
 
+        path = cache_dir() / f"model-{self._cache_key()}.casadi"
+        names = ["com", "momentum", "mass_matrix", "bias"]
+        points = self._standard_points()
+        functions = None
+        if path.is_file():
+            try:
+                reader = ca.FileDeserializer(str(path))
+                functions = [reader.unpack() for _ in range(len(names) + len(points))]
+            except Exception:  # a stale or broken cache file is rebuilt, never trusted
+                functions = None
+        if functions is None:
+            functions = [self._adam_function(name) for name in names]
+            functions += [self._adam_point(*key) for key in points]
+            _save(path, functions)
+        self.com, self.momentum, self.mass_matrix, self.bias = functions[: len(names)]
+        self._points = dict(zip(points, functions[len(names) :]))
+
+    @cached_property
+    def _adam(self):
+        """ADAM's model of the floating-base URDF, with footfall's symbols."""
+        import casadi as ca
+        from adam.casadi import KinDynComputations
+
+        kd = KinDynComputations(
+            floating_base_urdf(self.robot),
+            self.joint_names,
+            gravity=np.concatenate([self.gravity, np.zeros(3)]),
+        )
+        adam_mass = float(kd.get_total_mass())
+        if abs(adam_mass - self.mass) > 1e-9 * max(1.0, self.mass):
+            # the two read the URDF differently, which nothing downstream could fix
+            raise FootfallError(
+                f"robot {self.robot.name!r}: ADAM reads a total mass of {adam_mass} kg, Drake "
+                f"{self.mass} kg; check the URDF's inertial tags"
+            )
+        q = ca.SX.sym("q", self.nq)
+        v = ca.SX.sym("v", self.nv)
+        H = self.base.transform(q)
+        s = q[self.joint_index.tolist()]
+        nu = ca.DM(self.P) @ v
+        return kd, q, v, H, s, nu
+
+    def _adam_function(self, name: str):
+        import casadi as ca
+
+        kd, q, v, H, s, nu = self._adam
+        P = ca.DM(self.P)
+        if name == "com":
+            return ca.Function("com", [q], [kd.CoM_position(H, s)])
+        if name == "momentum":
+            hG = kd.centroidal_momentum_matrix(H, s) @ nu
+            return ca.Function("momentum", [q, v], [hG[:3], hG[3:]])
+        if name == "mass_matrix":
+            return ca.Function("mass_matrix", [q], [P.T @ kd.mass_matrix(H, s) @ P])
+        b = kd.bias_force(H, s, nu[:6], nu[6:])
+        return ca.Function("bias", [q, v], [P.T @ b])
+
+    def _adam_point(self, frame: str, p_frame: tuple):
+        import casadi as ca
+
+        kd, q, _, H, s, _ = self._adam
+        try:
+            X = kd.forward_kinematics(frame, H, s)
+        except Exception as e:  # ADAM raises KeyError / ValueError for unknown links
+            raise FootfallError(f"robot {self.robot.name!r} has no link {frame!r} ({e})") from None
+        p = X[:3, :3] @ ca.DM(list(p_frame)) + X[:3, 3]
+        return ca.Function(f"point_{frame}", [q], [p])
+
+    # ----------------------------------------------------------- functions
+    def point(self, frame: str, p_frame=(0.0, 0.0, 0.0)):
+        """CasADi Function q -> world position [m] of the point p_frame [m] fixed in `frame`."""
         key = (frame, tuple(float(c) for c in p_frame))
         if key not in self._points:
-            try:
-                X = self._kd.forward_kinematics(frame, self._H, self._s)
-            except Exception as e:  # ADAM raises KeyError / ValueError for unknown links
-                raise FootfallError(
-                    f"robot {self.robot.name!r} has no link {frame!r} ({e})"
-                ) from None
-            p = X[:3, :3] @ ca.DM(list(key[1])) + X[:3, 3]
-            self._points[key] = ca.Function(f"point_{frame}", [self._q], [p])
+            self._points[key] = self._adam_point(*key)
         return self._points[key]
 
     def leg(self, foot) -> list[int]:
@@ -244,24 +301,30 @@ class RobotFunctions:
         the foot's ``hip_joint`` child frame)."""
         return self.point(*self._hips[foot.name])
 
-    @cached_property
-    def mass_matrix(self):
-        """CasADi Function q -> M(q) [nv x nv] in footfall's velocities."""
-        import casadi as ca
 
-        M = self._kd.mass_matrix(self._H, self._s)
-        P = ca.DM(self.P)
-        return ca.Function("mass_matrix", [self._q], [P.T @ M @ P])
+def cache_dir() -> Path:
+    """footfall's cache folder: $FOOTFALL_CACHE_DIR, else $XDG_CACHE_HOME/footfall,
+    else ~/.cache/footfall."""
+    if os.environ.get("FOOTFALL_CACHE_DIR"):
+        return Path(os.environ["FOOTFALL_CACHE_DIR"])
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "footfall"
 
-    @cached_property
-    def bias(self):
-        """CasADi Function (q, v) -> Coriolis, centrifugal and gravity forces [nv]:
-        M v̇ + bias = B u + Σ Jᵀ F."""
-        import casadi as ca
 
-        nu = self._nu
-        b = self._kd.bias_force(self._H, self._s, nu[:6], nu[6:])
-        return ca.Function("bias", [self._q, self._v], [ca.DM(self.P).T @ b])
+def _save(path: Path, functions: list) -> None:
+    """Write the functions to `path` atomically; a cache that cannot be written is skipped."""
+    import casadi as ca
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".model-", suffix=".tmp")
+        os.close(fd)
+        writer = ca.FileSerializer(tmp)
+        for fn in functions:
+            writer.pack(fn)
+        del writer  # flushes and closes the file
+        os.replace(tmp, path)
+    except OSError:
+        return
 
 
 _CACHE: dict[tuple, RobotFunctions] = {}

@@ -312,7 +312,7 @@ class Structure:
         q, v, com, _, H, r = self._split_knot(z)
         P = self._split_params(pc)
         feet = [_axes(m.point(f.frame, f.point)(q)) for f in robot.feet]
-        corners = [m.point(robot.body, c)(q) for c in body_corners(robot)]
+        corners = [m.point(robot.body, c)(q) for c in robot.body_corners()]
         _, ang = m.momentum(q, v)
         cols = self.knot_rows
         rows = [_axes(m.com(q)) - com, ang[list(ROT_AXES)] / H_SCALE - H]
@@ -467,12 +467,6 @@ def _scatter(nrow: int, ncol: int, rows, cols, values, keep=None):
     )
     A = ca.DM(ca.Sparsity.triplet(sp.nnz(), len(rows), list(mapping), entries.tolist()), 1.0)
     return ca.MX(sp, ca.mtimes(A, values))
-
-
-def body_corners(robot) -> list[tuple[float, float, float]]:
-    """The lower corners of the body's collision box, in the body frame [m]."""
-    bx, _, bz = robot.body_box
-    return [(bx, 0.0, -bz), (-bx, 0.0, -bz)]
 
 
 def _offsets(items) -> dict[str, slice]:

@@ -392,7 +392,8 @@ class _Data:
     tol: dict[str, float]
     h: np.ndarray
     state_ok: bool  # the plan's q/v columns are Drake's, in Drake's order
-    fk: dict[str, np.ndarray] = field(default_factory=dict)  # foot -> [N, 3]
+    fk: dict[str, np.ndarray] = field(default_factory=dict)  # foot -> [N, 3] contact
+    angle: dict[str, np.ndarray] = field(default_factory=dict)  # rolling foot -> [N] [rad]
     com: np.ndarray | None = None  # [N, 3]
     H: np.ndarray | None = None  # [N, 3] about Drake's COM
     com_vel: np.ndarray | None = None  # [N, 3] J_com(q) v
@@ -440,6 +441,7 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
     com_vel = np.zeros((n, 3))
     qdot = np.zeros((n, plan.q.shape[1]))
     fk = {foot.name: np.zeros((n, 3)) for foot in plan.feet}
+    angle = {foot.name: np.zeros(n) for foot in plan.feet if foot.rolling}
     points = [np.asarray(foot.point, dtype=float).reshape(3, 1) for foot in plan.feet]
     for k in range(n):
         plant.SetPositions(context, plan.q[k])
@@ -450,12 +452,17 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
         qdot[k] = plant.MapVelocityToQDot(context, plan.v[k])
         for foot, frame, p in zip(plan.feet, frames, points, strict=True):
             fk[foot.name][k] = plant.CalcPointsPositions(context, frame, p, world).ravel()
+            if foot.rolling:  # it touches `radius` below the sphere's centre
+                fk[foot.name][k, 2] -= foot.radius
+                R = frame.CalcPoseInWorld(context).rotation().matrix()
+                angle[foot.name][k] = np.arctan2(R[2, 0], R[0, 0])  # side view, counter-clockwise
         corners = []
         for body, corners_B in model.boxes:
             X = plant.EvalBodyPoseInWorld(context, body)
             corners.append((X.rotation().matrix() @ corners_B.T).T + X.translation())
         data.box_corners.append(corners)
     data.com, data.H, data.com_vel, data.qdot, data.fk = com, H, com_vel, qdot, fk
+    data.angle = angle
     return data
 
 
@@ -573,8 +580,9 @@ def check_gravity(d: _Data) -> Check:
 
 
 def check_foot_points(d: _Data) -> Check:
-    """Each foot's contact point lies on the surface of a collision sphere of its
-    body in the URDF (the foot sphere) [m]."""
+    """Each point foot's contact point lies on the surface of a collision sphere
+    of its body in the URDF (the foot sphere); a rolling foot's point is the
+    centre of a collision sphere of its radius [m]."""
     plant = d.model.plant
     worst, where, tested = 0.0, "", 0
     for foot in d.plan.feet:
@@ -587,13 +595,20 @@ def check_foot_points(d: _Data) -> Check:
         if not spheres:
             continue
         tested += 1
-        err = min(abs(float(np.linalg.norm(p_B - c)) - r) for c, r in spheres)
+        if foot.rolling:
+            err = min(float(np.linalg.norm(p_B - c)) + abs(r - foot.radius) for c, r in spheres)
+        else:
+            err = min(abs(float(np.linalg.norm(p_B - c)) - r) for c, r in spheres)
         if err >= worst:
             worst, where = (
                 err,
                 (
                     f"{foot.name} point {_vec(foot.point)} in {foot.frame} is {err:.3g} m "
-                    "off its collision sphere's surface"
+                    + (
+                        "off its collision sphere's centre"
+                        if foot.rolling
+                        else "off its collision sphere's surface"
+                    )
                 ),
             )
     if not tested:
@@ -656,7 +671,9 @@ def check_stance_on_ground(d: _Data) -> Check:
 
 
 def check_no_slip(d: _Data) -> Check:
-    """A foot in stance at knots n-1 and n does not move between them [m]."""
+    """A foot in stance at knots n-1 and n does not slip between them: a point
+    foot stays put; a rolling foot's contact moves only as its sphere rolls,
+    x + r theta constant, theta its side-view angle [m]."""
     worst, where, knot, count = 0.0, "", None, 0
     for foot in d.plan.feet:
         s = np.asarray(foot.in_stance, dtype=bool)
@@ -665,7 +682,10 @@ def check_no_slip(d: _Data) -> Check:
         if not idx.size:
             continue
         for source, pos in d.foot_positions(foot):
-            value, j = _worst(_inf(pos[idx] - pos[idx - 1]))
+            step = pos[idx] - pos[idx - 1]
+            if foot.rolling and foot.name in d.angle:
+                step[:, 0] += foot.radius * (d.angle[foot.name][idx] - d.angle[foot.name][idx - 1])
+            value, j = _worst(_inf(step))
             if value > worst:
                 worst, knot = value, int(idx[j])
                 where = (

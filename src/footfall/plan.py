@@ -13,9 +13,14 @@ physics with nothing but the file and the shipped URDF. Layout (version 1)::
     t                 [N] knot times [s], t[0] = 0
     q, v              [N][nq], [N][nv] generalized positions / velocities
     feet              list of {name, frame, point [3] (in frame) [m],
+                               radius [m], rolling (bool; optional, default
+                               a point foot: 0, false),
                                in_stance [N] bool,
-                               position [N][3] world [m],
+                               position [N][3] world, where the foot touches [m],
                                force [N-1][3] world, over interval n [N]}
+                      A point foot touches at `point`; a rolling foot is the
+                      sphere of `radius` centred at `point`, touching `radius`
+                      below its centre, and rolls without slipping.
     com               [N][3] centre of mass, world [m]
     com_velocity      [N][3] [m/s]
     angular_momentum  [N][3] about the COM, world axes [kg m^2/s]
@@ -55,14 +60,28 @@ FLAT_TERRAIN = {"name": "flat", "regions": [{"x_min": -100.0, "x_max": 100.0, "h
 
 @dataclass
 class FootTrajectory:
-    """One foot's part of a plan: schedule, positions and forces."""
+    """One foot's part of a plan: schedule, positions and forces.
+
+    Attributes:
+        name, frame: the foot and the body frame it is fixed in.
+        point: [3] in `frame` [m]: the contact point of a point foot, the
+            sphere's centre of a rolling one.
+        in_stance: [N] bool.
+        position: [N, 3] world [m]: where the foot touches (a rolling foot:
+            `radius` below its centre).
+        force: [N-1, 3] world [N], constant over interval n.
+        radius: the foot sphere's radius [m] (0: a point foot).
+        rolling: the sphere rolls on the ground (else `point` is pinned).
+    """
 
     name: str
     frame: str
-    point: np.ndarray  # [3] contact point in `frame` [m]
-    in_stance: np.ndarray  # [N] bool
-    position: np.ndarray  # [N, 3] world [m]
-    force: np.ndarray  # [N-1, 3] world [N], constant over interval n
+    point: np.ndarray
+    in_stance: np.ndarray
+    position: np.ndarray
+    force: np.ndarray
+    radius: float = 0.0
+    rolling: bool = False
 
 
 @dataclass
@@ -178,6 +197,8 @@ class Plan:
                     "name": f.name,
                     "frame": f.frame,
                     "point": arr(f.point),
+                    "radius": float(f.radius),
+                    "rolling": bool(f.rolling),
                     "in_stance": [bool(s) for s in f.in_stance],
                     "position": arr(f.position),
                     "force": arr(f.force),
@@ -234,10 +255,14 @@ class Plan:
                         in_stance=np.asarray(fd["in_stance"], dtype=bool),
                         position=_array(fd, "position", 2, rows=n, cols=3, where=f"feet[{k}]"),
                         force=_array(fd, "force", 2, rows=n - 1, cols=3, where=f"feet[{k}]"),
+                        radius=float(fd.get("radius", 0.0)),
+                        rolling=bool(fd.get("rolling", False)),
                     )
                 )
                 if feet[-1].in_stance.shape != (n,):
                     raise PlanFileError(f"{source}: feet[{k}].in_stance must have {n} entries")
+                if not (np.isfinite(feet[-1].radius) and feet[-1].radius >= 0):
+                    raise PlanFileError(f"{source}: feet[{k}].radius must be >= 0 m")
             plan = cls(
                 robot=str(data["robot"]),
                 urdf=str(data["urdf"]),

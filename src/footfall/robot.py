@@ -21,14 +21,19 @@ GRAVITY = np.array([0.0, 0.0, -9.81])  # [m/s^2], world frame
 
 @dataclass(frozen=True)
 class Foot:
-    """A contact point on the robot.
+    """A foot: a sphere at the end of a leg, and how it touches the ground.
 
     Attributes:
         name: short name used in schedules and plan files ("front").
-        frame: name of the body frame the point is fixed in.
-        point: contact point in that frame [m].
-        hip_joint: the joint that swings this leg.
-        leg_length: hip axis to contact point [m].
+        frame: name of the body frame the foot is fixed in.
+        point: the planned contact point in that frame [m]: the bottom of the
+            foot sphere for a point foot, its centre for a rolling one.
+        hip_joint: the joint at the top of this leg.
+        leg_length: the farthest the foot reaches from the hip axis [m].
+        radius: the foot sphere's radius [m].
+        rolling: True if the sphere rolls on the ground (its centre stays
+            `radius` above the ground and the contact point moves as the
+            sphere turns); False for a point foot, pinned at `point`.
     """
 
     name: str
@@ -36,6 +41,25 @@ class Foot:
     point: tuple[float, float, float]
     hip_joint: str
     leg_length: float
+    radius: float = 0.0
+    rolling: bool = False
+
+    @property
+    def centre(self) -> np.ndarray:
+        """The foot sphere's centre in `frame` [m]."""
+        offset = 0.0 if self.rolling else self.radius
+        return np.asarray(self.point, dtype=float) + [0.0, 0.0, offset]
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "frame": self.frame,
+            "point": [float(c) for c in self.point],
+            "hip_joint": self.hip_joint,
+            "leg_length": float(self.leg_length),
+            "radius": float(self.radius),
+            "rolling": bool(self.rolling),
+        }
 
 
 @dataclass(frozen=True)
@@ -44,15 +68,17 @@ class Robot:
 
     Attributes:
         name: registry name.
-        urdf: path of the URDF inside the ``footfall`` package.
+        description: one line for ``footfall robots``.
+        urdf: the URDF: a path inside the ``footfall`` package, or absolute.
         body: name of the floating base link.
         base_joint: name of the joint that connects the body to the world.
-        feet: contact points, in schedule order.
+        feet: the feet, in schedule order.
         body_box: half extents (x, y, z) of the body's collision box [m],
             used for the body-ground clearance constraint.
-        foot_radius: radius of the foot spheres [m].
         nominal: standing pose by position name; unnamed positions are zero.
         planar: True when the robot moves in the x-z plane only.
+        nlp_options: this robot's defaults for :class:`footfall.nlp.NlpOptions`
+            fields (a gait's preset and explicit options override them).
     """
 
     name: str
@@ -62,13 +88,68 @@ class Robot:
     base_joint: str
     feet: tuple[Foot, ...]
     body_box: tuple[float, float, float]
-    foot_radius: float
     nominal: dict[str, float] = field(default_factory=dict)
     planar: bool = True
+    nlp_options: dict = field(default_factory=dict)
+
+    @property
+    def foot_radius(self) -> float:
+        """The largest foot sphere radius [m]."""
+        return max(f.radius for f in self.feet)
+
+    def to_dict(self) -> dict:
+        """Everything it takes to make this robot again (see :meth:`from_dict`);
+        the URDF as an absolute path unless it ships in the package."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "urdf": self.urdf if not Path(self.urdf).is_absolute() else str(self.urdf_path),
+            "body": self.body,
+            "base_joint": self.base_joint,
+            "feet": [f.to_dict() for f in self.feet],
+            "body_box": [float(c) for c in self.body_box],
+            "nominal": {k: float(v) for k, v in self.nominal.items()},
+            "planar": bool(self.planar),
+            "nlp_options": dict(self.nlp_options),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "robot") -> Robot:
+        """The robot :meth:`to_dict` describes; a bad description raises FootfallError."""
+        try:
+            feet = tuple(
+                Foot(
+                    name=str(f["name"]),
+                    frame=str(f["frame"]),
+                    point=tuple(float(c) for c in f["point"]),
+                    hip_joint=str(f["hip_joint"]),
+                    leg_length=float(f["leg_length"]),
+                    radius=float(f.get("radius", 0.0)),
+                    rolling=bool(f.get("rolling", False)),
+                )
+                for f in data["feet"]
+            )
+            robot = cls(
+                name=str(data["name"]),
+                description=str(data.get("description", "")),
+                urdf=str(data["urdf"]),
+                body=str(data["body"]),
+                base_joint=str(data["base_joint"]),
+                feet=feet,
+                body_box=tuple(float(c) for c in data["body_box"]),
+                nominal={str(k): float(v) for k, v in dict(data.get("nominal", {})).items()},
+                planar=bool(data.get("planar", True)),
+                nlp_options=dict(data.get("nlp_options", {})),
+            )
+        except (KeyError, TypeError, ValueError) as e:
+            raise FootfallError(f"{source}: not a robot description ({e!r})") from None
+        if not robot.urdf_path.is_file():
+            raise FootfallError(f"{source}: robot {robot.name!r} has no URDF at {robot.urdf_path}")
+        return robot
 
     @property
     def urdf_path(self) -> Path:
-        """Absolute path of the shipped URDF."""
+        """Absolute path of the URDF."""
         return Path(str(resources.files("footfall").joinpath(self.urdf)))
 
     @property
@@ -176,22 +257,49 @@ class Robot:
 PLANAR_LITTLEDOG = Robot(
     name="planar_littledog",
     description=(
-        "Planar LittleDog: 1.8 kg body, two straight 0.1 m legs of 0.47 kg with one "
-        "hip actuator each, hips at x = +-0.101 m; moves in the x-z plane."
+        "the paper's model: 1.8 kg body, two straight 0.1 m legs of 0.47 kg with one "
+        "hip actuator each (2 actuated joints), point feet"
     ),
     urdf="models/planar_littledog.urdf",
     body="body",
     base_joint="base",
     feet=(
-        Foot("front", "front_leg", (0.0, 0.0, -0.1), "front_hip", 0.1),
-        Foot("back", "back_leg", (0.0, 0.0, -0.1), "back_hip", 0.1),
+        Foot("front", "front_leg", (0.0, 0.0, -0.1), "front_hip", 0.1, radius=0.01),
+        Foot("back", "back_leg", (0.0, 0.0, -0.1), "back_hip", 0.1, radius=0.01),
     ),
     body_box=(0.165, 0.055, 0.025),
-    foot_radius=0.01,
     nominal={"base_y": 0.1},
 )
 
-ROBOTS: dict[str, Robot] = {PLANAR_LITTLEDOG.name: PLANAR_LITTLEDOG}
+#: LittleDog's home pose (LITTLEDOG.md), in footfall's angle convention
+_HOME = {
+    "base_y": 0.1487,
+    "front_hip_q": -1.0,
+    "front_knee_q": 1.55,
+    "back_hip_q": 1.0,
+    "back_knee_q": -1.55,
+}
+
+SAGITTAL_LITTLEDOG = Robot(
+    name="sagittal_littledog",
+    description=(
+        "LittleDog's real legs in the sagittal plane: 2.75 kg, hip and knee per leg "
+        "(4 actuated joints), rolling 10.3 mm foot spheres"
+    ),
+    urdf="models/sagittal_littledog.urdf",
+    body="body",
+    base_joint="base",
+    feet=(
+        Foot("front", "front_lower_leg", (-0.0265, 0.0, -0.0985), "front_hip", 0.177, 0.0103, True),
+        Foot("back", "back_lower_leg", (0.0265, 0.0, -0.0985), "back_hip", 0.177, 0.0103, True),
+    ),
+    body_box=(0.165, 0.055, 0.025),
+    nominal=_HOME,
+    # rigid contact: no push on a foot over the interval in which it lifts off
+    nlp_options={"force_gating": "both"},
+)
+
+ROBOTS: dict[str, Robot] = {r.name: r for r in (PLANAR_LITTLEDOG, SAGITTAL_LITTLEDOG)}
 
 
 def get_robot(name: str | Robot) -> Robot:

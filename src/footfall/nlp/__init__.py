@@ -10,6 +10,7 @@ from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import FAMILIES, GaitProblem
 from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS, SolveResult, require_success, solve
 from footfall.plan import Plan
+from footfall.robot import get_robot
 
 __all__ = ["FAMILIES", "GaitProblem", "NlpOptions", "SOLVERS", "SolveResult", "plan_gait", "solve"]
 
@@ -71,7 +72,7 @@ def plan_gait(
         changes["knots"] = knots
     if changes:
         g = g.with_(**changes)
-    opts = options or NlpOptions.for_gait(g, cost=cost)
+    opts = options or NlpOptions.for_gait(g, get_robot(robot), cost=cost)
     problem = GaitProblem(g, robot=robot, options=opts)
     result = problem.solve(solver=solver, solver_options=solver_options)
     return require_success(result, keep_failed=keep_failed)

@@ -69,8 +69,9 @@ class PlanarBase:
 
 def floating_base_urdf(robot: Robot) -> str:
     """The robot's URDF as ADAM reads it: the joint that ties the body to the
-    world (a ``planar`` joint) and any ``world`` link removed, and element names
-    that urdfdom does not know (on collision and visual tags) dropped."""
+    world (a ``planar`` joint) and any ``world`` link removed, and the visual
+    and collision geometry, which ADAM does not need (and whose capsules its
+    URDF parser does not know), dropped."""
     try:
         root = ET.parse(robot.urdf_path).getroot()
     except (OSError, ET.ParseError) as e:
@@ -86,7 +87,7 @@ def floating_base_urdf(robot: Robot) -> str:
             root.remove(link)
         for tag in ("collision", "visual"):
             for element in link.findall(tag):
-                element.attrib.pop("name", None)
+                link.remove(element)
     return ET.tostring(root, encoding="unicode")
 
 
@@ -156,7 +157,6 @@ class RobotFunctions:
             P[6 + row, k] = 1.0
         self.P = P  # ADAM's velocity (mixed base twist, joint rates) = P v
         self._tree_facts(plant, base)
-        self._points: dict = {}
         self._load_or_build()
 
     def _tree_facts(self, plant, base) -> None:
@@ -210,28 +210,43 @@ class RobotFunctions:
     def _cache_key(self) -> str:
         robot = self.robot
         text = robot.urdf_path.read_bytes()
-        spec = repr((MODEL_VERSION, robot.base_joint, self.joint_names, self._standard_points()))
+        spec = repr(
+            (
+                MODEL_VERSION,
+                robot.base_joint,
+                self.joint_names,
+                self._standard_points(),
+                self._standard_angles(),
+            )
+        )
         return hashlib.sha256(text + spec.encode()).hexdigest()[:24]
+
+    def _standard_angles(self) -> list[str]:
+        """The frames whose angle every NLP asks for: those of rolling feet."""
+        return list(dict.fromkeys(f.frame for f in self.robot.feet if f.rolling))
 
     def _load_or_build(self) -> None:
         import casadi as ca
 
         path = cache_dir() / f"model-{self._cache_key()}.casadi"
         names = ["com", "momentum", "mass_matrix", "bias"]
-        points = self._standard_points()
+        points, angles = self._standard_points(), self._standard_angles()
+        count = len(names) + len(points) + len(angles)
         functions = None
         if path.is_file():
             try:
                 reader = ca.FileDeserializer(str(path))
-                functions = [reader.unpack() for _ in range(len(names) + len(points))]
+                functions = [reader.unpack() for _ in range(count)]
             except Exception:  # a stale or broken cache file is rebuilt, never trusted
                 functions = None
         if functions is None:
             functions = [self._adam_function(name) for name in names]
             functions += [self._adam_point(*key) for key in points]
+            functions += [self._adam_angle(frame) for frame in angles]
             _save(path, functions)
         self.com, self.momentum, self.mass_matrix, self.bias = functions[: len(names)]
-        self._points = dict(zip(points, functions[len(names) :]))
+        self._points = dict(zip(points, functions[len(names) : len(names) + len(points)]))
+        self._angles = dict(zip(angles, functions[len(names) + len(points) :]))
 
     @cached_property
     def _adam(self):
@@ -284,6 +299,15 @@ class RobotFunctions:
         p = X[:3, :3] @ ca.DM(list(p_frame)) + X[:3, 3]
         return ca.Function(f"point_{frame}", [q], [p])
 
+    def _adam_angle(self, frame: str):
+        import casadi as ca
+
+        kd, q, _, H, s, _ = self._adam
+        R = kd.forward_kinematics(frame, H, s)[:3, :3]
+        e1, n = ca.DM(self.base.R[:, 0]), ca.DM(self.base.R[:, 2])
+        x = R @ e1
+        return ca.Function(f"angle_{frame}", [q], [ca.atan2(ca.dot(n, ca.cross(e1, x)), ca.dot(e1, x))])
+
     # ----------------------------------------------------------- functions
     def point(self, frame: str, p_frame=(0.0, 0.0, 0.0)):
         """CasADi Function q -> world position [m] of the point p_frame [m] fixed in `frame`."""
@@ -291,6 +315,13 @@ class RobotFunctions:
         if key not in self._points:
             self._points[key] = self._adam_point(*key)
         return self._points[key]
+
+    def angle(self, frame: str):
+        """CasADi Function q -> the frame's angle in the side view [rad],
+        counter-clockwise about the plane's normal (the planar joint's axis)."""
+        if frame not in self._angles:
+            self._angles[frame] = self._adam_angle(frame)
+        return self._angles[frame]
 
     def leg(self, foot) -> list[int]:
         """Coordinates (q and v indices) of the joints that carry `foot` [list]."""

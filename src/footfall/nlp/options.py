@@ -69,9 +69,12 @@ class NlpOptions:
     weights: dict = field(default_factory=dict)
 
     @classmethod
-    def for_gait(cls, gait, **overrides) -> NlpOptions:
-        """The options a gait asks for (``Gait.nlp_options``), then ``overrides``."""
-        return cls(**{**getattr(gait, "nlp_options", {}), **overrides})
+    def for_gait(cls, gait, robot=None, **overrides) -> NlpOptions:
+        """The options for planning `gait` on `robot`: the robot's defaults
+        (``Robot.nlp_options``), then the gait's preset (``Gait.nlp_options``),
+        then ``overrides``."""
+        base = dict(getattr(robot, "nlp_options", {}) or {})
+        return cls(**{**base, **getattr(gait, "nlp_options", {}), **overrides})
 
     def __post_init__(self):
         if self.cost not in COSTS:

@@ -187,7 +187,7 @@ class GaitProblem:
         t0 = time.perf_counter()
         self.gait = get_gait(gait)
         self.robot = get_robot(robot)
-        self.options = options or NlpOptions.for_gait(self.gait)
+        self.options = options or NlpOptions.for_gait(self.gait, self.robot)
         if foothold_mode not in FOOTHOLD_MODES:
             raise ParameterError(
                 f"foothold_mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"

@@ -37,6 +37,8 @@ IPOPT_DEFAULTS = {
     "tol": 1e-6,
     "constr_viol_tol": 1e-7,
     "max_iter": 3000,
+    # measured on the 8 shipped gaits: 450 iterations in all, against 548 monotone
+    "mu_strategy": "adaptive",
     "print_level": 0,
     "sb": "yes",
 }
@@ -320,6 +322,8 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
             in_stance=problem.stance[i].copy(),
             position=xz3(val["r"][i]),
             force=xz3(val["f"][i]) * mg,
+            radius=f.radius,
+            rolling=f.rolling,
         )
         for i, f in enumerate(robot.feet)
     ]

@@ -311,7 +311,7 @@ class Structure:
         pk = ca.SX.sym("pk", self.np_knot)
         q, v, com, _, H, r = self._split_knot(z)
         P = self._split_params(pc)
-        feet = [_axes(m.point(f.frame, f.point)(q)) for f in robot.feet]
+        feet = [self._contact(f, q)[0] for f in robot.feet]
         corners = [m.point(robot.body, c)(q) for c in robot.body_corners()]
         _, ang = m.momentum(q, v)
         cols = self.knot_rows
@@ -355,6 +355,16 @@ class Structure:
         for j in m.joint_index:
             c1[j], c2[j] = w["joint"], w["joint_rate"]
         return ca.vertcat(*c1), ca.vertcat(*c2)
+
+    def _contact(self, foot, q):
+        """Where `foot` touches the ground, in the plane [m], and for a rolling
+        foot its sphere's angle in the side view [rad] (None for a point foot)."""
+        point = _axes(self.model.point(foot.frame, foot.point)(q))
+        if not foot.rolling:
+            return point, None
+        down = [0.0] * len(AXES)
+        down[UP] = foot.radius
+        return point - down, self.model.angle(foot.frame)(q)
 
     def base_indices(self) -> tuple[int, int, int]:
         """Positions of the base's world x, world z and pitch in q."""
@@ -400,12 +410,20 @@ class Structure:
         cols.add("friction", "contact_forces", 2 * self.nf)
         count = 0
         for foot, leg, fi in zip(robot.feet, self.legs, f):
-            J = ca.jacobian(_axes(m.point(foot.frame, foot.point)(q0)), q0)
+            contact, angle = self._contact(foot, q0)
+            J = ca.jacobian(contact, q0)
+            if angle is not None:  # a rolling sphere's material contact point: x + r theta
+                J[0, :] += foot.radius * ca.jacobian(angle, q0)
             for j in leg:
                 rows.append(mass * g / m.effort[j] * ca.dot(J[:, j], fi))
                 count += 1
         cols.add("torque", "torque_limits", count)
-        rows += [b[0] - a[0] for a, b in zip(r0, r1)]
+        for foot, a, b in zip(robot.feet, r0, r1):
+            _, angle0 = self._contact(foot, q0)
+            if angle0 is None:  # a point foot stays put
+                rows.append(b[0] - a[0])
+            else:  # a rolling sphere's contact moves by -r d(theta)
+                rows.append(b[0] - a[0] + foot.radius * (self._contact(foot, q1)[1] - angle0))
         cols.add("no_slip", "stance", self.nf)
         if spec.touchdown:
             s = P["touchdown_speed"]

@@ -84,7 +84,9 @@ def test_gait_meets_its_task(fixture, request):
     assert plan.com[0, 0] == pytest.approx(0.0, abs=1e-6)
     assert plan.stride == pytest.approx(g.stride, abs=1e-6)
     tol = 1e-7  # [s] IPOPT's constraint tolerance (constr_viol_tol)
-    assert 0.9 * g.period - tol <= plan.duration <= 1.1 * g.period + tol
+    # the speed asked is the speed planned: the period is fixed unless freed
+    assert plan.duration == pytest.approx(g.period, abs=tol)
+    assert plan.stride / plan.duration == pytest.approx(g.speed, rel=0.02)
     assert plan.com[:, 2].min() >= 0.07 - 1e-6
     assert (plan.com_velocity[:, 0] >= -1e-6).all()
     assert plan.com_velocity[0, 2] == pytest.approx(0.0, abs=1e-6)

@@ -390,7 +390,7 @@ def test_shuffle_walks_five_strides_at_the_walk_speed():
     """`footfall plan shuffle`: 0.4 m/s (the walk's speed) with 0.1 m strides,
     a foot always down, no push on a lifting foot: it walks 5 strides, and
     its simulated mean speed is within 20 % of the gait's 0.4 m/s too (the
-    plan itself may run at 0.9-1.1 x that: its period has 10 % slack)."""
+    plan itself runs at exactly that)."""
     plan = footfall.plan("shuffle")
     assert plan.check().ok
     assert plan.check()["liftoff_impulse"].value < 1e-6  # [N s]

@@ -41,6 +41,17 @@ def register(sub) -> None:
     )
     p.add_argument("--schedule", help="custom contact schedule: 'front=#..##;back=##..#' or a file")
     p.add_argument(
+        "--robot",
+        default="planar_littledog",
+        help="robot to plan for (see `footfall robots`)",
+    )
+    p.add_argument(
+        "--period-slack",
+        type=float,
+        help="let the cycle last T (1 +- SLACK) instead of exactly T = stride / speed "
+        "(the paper: 0.1); the plan then moves faster or slower than asked [-]",
+    )
+    p.add_argument(
         "--min-com-height",
         type=float,
         help="lower bound on COM height [m] (default: 0.07, or the gait's)",
@@ -115,7 +126,10 @@ def run(args) -> int:
         kwargs["min_com_height"] = args.min_com_height
     if args.force_gating is not None:
         kwargs["force_gating"] = args.force_gating
-    options = NlpOptions.for_gait(gait, cost=args.cost, **kwargs)
+    if args.period_slack is not None:
+        kwargs["period_slack"] = args.period_slack
+    robot = footfall.get_robot(args.robot)
+    options = NlpOptions.for_gait(gait, robot, cost=args.cost, **kwargs)
     try:
         plan = footfall.plan(
             gait,
@@ -125,6 +139,7 @@ def run(args) -> int:
             friction=args.friction,
             clearance=args.clearance,
             schedule=args.schedule,
+            robot=robot.name,
             solver=args.solver,
             solver_options=parse_options(args.solver_option),
             keep_failed=args.keep_failed,

@@ -160,14 +160,13 @@ class RobotFunctions:
         self._load_or_build()
 
     def _tree_facts(self, plant, base) -> None:
-        """Per foot: the joints between the body and the foot (q indices) and
-        its hip point; per coordinate its URDF effort limit [N m] (inf if
-        unactuated)."""
+        """Per foot: the links between the body and the foot, its hip point
+        and its collision spheres; per coordinate its URDF effort limit [N m]
+        (inf if unactuated)."""
         from pydrake.multibody.tree import JointActuatorIndex
 
         robot = self.robot
-        position_of = dict(zip(self.joint_names, self.joint_index))
-        self._legs, self._hips = {}, {}
+        self._links, self._hips = {}, {}
         body_index = plant.GetBodyByName(robot.body).index()
         for foot in robot.feet:
             body, chain = plant.GetBodyByName(foot.frame), []
@@ -185,10 +184,9 @@ class RobotFunctions:
                         f"robot {robot.name!r}: foot {foot.name!r} (link {foot.frame!r}) does not "
                         f"hang from the body {robot.body!r}"
                     )
-                if joint.name() in position_of:
-                    chain.append(int(position_of[joint.name()]))
+                chain.append(body.name())
                 body = joint.parent_body()
-            self._legs[foot.name] = sorted(chain)
+            self._links[foot.name] = chain
             hip = plant.GetJointByName(foot.hip_joint)
             offset = hip.frame_on_child().GetFixedPoseInBodyFrame().translation()
             self._hips[foot.name] = (hip.child_body().name(), tuple(float(c) for c in offset))
@@ -197,13 +195,16 @@ class RobotFunctions:
         for a in range(plant.num_actuators()):
             joint = plant.get_joint_actuator(JointActuatorIndex(a)).joint()
             self.effort[joint.velocity_start()] = float(limits[a])
+        self.leg_spheres = _leg_spheres(robot, self._links)
 
     # --------------------------------------------------------------- build
     def _standard_points(self) -> list[tuple[str, tuple]]:
-        """The points every NLP asks for: feet, hips and the body's lower corners."""
+        """The points every NLP asks for: feet, hips, the legs' collision
+        spheres and the body's lower corners."""
         robot = self.robot
         points = [(f.frame, tuple(float(c) for c in f.point)) for f in robot.feet]
         points += list(self._hips.values())
+        points += [(link, centre) for spheres in self.leg_spheres.values() for link, centre, _ in spheres]
         points += [(robot.body, c) for c in robot.body_corners()]
         return list(dict.fromkeys(points))
 
@@ -323,14 +324,42 @@ class RobotFunctions:
             self._angles[frame] = self._adam_angle(frame)
         return self._angles[frame]
 
-    def leg(self, foot) -> list[int]:
-        """Coordinates (q and v indices) of the joints that carry `foot` [list]."""
-        return list(self._legs[foot.name])
-
     def hip_point(self, foot):
         """CasADi Function q -> world position [m] of the hip (the origin of
         the foot's ``hip_joint`` child frame)."""
         return self.point(*self._hips[foot.name])
+
+
+def _leg_spheres(robot: Robot, links: dict[str, list[str]]) -> dict[str, list]:
+    """Per foot, the collision geometry of its leg's links as spheres
+    (link, centre in the link frame [m], radius [m]): a sphere as it is, a
+    capsule or a cylinder as the spheres at its two ends."""
+    from pydrake.geometry import Capsule, Cylinder, SceneGraph, Sphere
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(0.0)
+    scene_graph = SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    robot.add_to(plant)
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+    out = {}
+    for foot, names in links.items():
+        spheres = []
+        for name in names:
+            for gid in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name)):
+                shape, X = inspector.GetShape(gid), inspector.GetPoseInFrame(gid)
+                if isinstance(shape, Sphere):
+                    ends, radius = [0.0], shape.radius()
+                elif isinstance(shape, (Capsule, Cylinder)):
+                    ends, radius = [-0.5 * shape.length(), 0.5 * shape.length()], shape.radius()
+                else:
+                    continue
+                for e in ends:
+                    centre = X.multiply(np.array([0.0, 0.0, e]))
+                    spheres.append((name, tuple(round(float(c), 12) for c in centre), float(radius)))
+        out[foot] = spheres
+    return out
 
 
 def cache_dir() -> Path:

@@ -27,7 +27,9 @@ class NlpOptions:
         body_clearance: margin between the body box and the ground [m].
         max_force: normal-force bound as a multiple of m g (eq. 8 uses 4).
         step_bounds: (low, high) multiples of T/(N-1) for each time step h[n].
-        duration_bounds: (low, high) multiples of T for sum(h).
+        period_slack: the cycle lasts T (1 +- period_slack) [-]; 0 (the
+            default) fixes it to T, so a plan moves at the speed asked; the
+            paper's eq. (2) allows 0.1.
         forward_velocity_nonnegative: keep COMdot_x >= 0 (eq. 15).
         force_gating: when a foot may push over interval n (knots n to n+1):
             "start" (default, the paper's eq. (8)): if it is in stance at knot
@@ -59,7 +61,7 @@ class NlpOptions:
     body_clearance: float = 0.0
     max_force: float = 4.0
     step_bounds: tuple[float, float] = (0.5, 2.0)
-    duration_bounds: tuple[float, float] = (0.9, 1.1)
+    period_slack: float = 0.0
     forward_velocity_nonnegative: bool = True
     force_gating: str = "start"
     touchdown_speed: float | None = None
@@ -102,11 +104,8 @@ class NlpOptions:
             raise ParameterError(
                 f"step_bounds must satisfy 0 < low <= 1 <= high, got {self.step_bounds}"
             )
-        lo, hi = self.duration_bounds
-        if not 0 < lo <= 1 <= hi:
-            raise ParameterError(
-                f"duration_bounds must satisfy 0 < low <= 1 <= high, got {self.duration_bounds}"
-            )
+        if not 0 <= self.period_slack < 1:
+            raise ParameterError(f"period_slack must be in [0, 1), got {self.period_slack}")
         if self.max_force <= 0:
             raise ParameterError(
                 f"max_force must be positive (multiples of m g), got {self.max_force}"

@@ -21,8 +21,8 @@ measured family by family without solving:
   active at a sensible solution; interior-point solvers need them).
 * ``terrain_clearance`` -- on non-flat terrain only: swing feet epsilon above,
   and the body box's lower corners above, a smooth terrain profile.
-* ``time_steps`` -- lo T/(N-1) <= h[n] <= hi T/(N-1) and sum h within
-  ``NlpOptions.duration_bounds`` of T (the paper's eq. (2), typo corrected).
+* ``time_steps`` -- lo T/(N-1) <= h[n] <= hi T/(N-1) and sum h = T, or within
+  ``NlpOptions.period_slack`` of T (the paper's eq. (2), typo corrected).
 * ``joint_limits`` -- eq. (4), limits read from the URDF.
 * ``velocity_consistency`` -- eq. (6), backward Euler: q[n+1] = q[n] + h[n] v[n+1].
 * ``com_dynamics`` -- com[n+1] = com[n] + h[n] comdot[n+1] and
@@ -32,6 +32,9 @@ measured family by family without solving:
 * ``kinematics`` -- eq. (11) on the full multibody model: com[n] = f_com(q[n]),
   H[n] = f_H(q[n], v[n]), r_i[n] = FK_i(q[n]); and the lower corners of the body
   box above the ground.
+* ``leg_clearance`` -- not in the paper: the legs' collision spheres (from the
+  URDF's collision geometry) stay below the body box and apart from each
+  other, so that a knee cannot fold into the body or cross the other leg.
 * ``contact_forces`` -- friction cone eq. (7) and normal-force bounds eq. (8);
   ``NlpOptions.force_gating`` says over which intervals a foot may push.
 * ``torque_limits`` -- the joint torques J_legᵀ F that transmit each stance
@@ -66,6 +69,7 @@ from footfall.nlp.structure import H_SCALE, Spec, Structure
 from footfall.robot import GRAVITY, Robot, get_robot
 
 PITCH_LIMIT = np.pi / 3  # [rad]; keeps the box's lower corners its lowest points
+LEG_GAP = 0.005  # [m] between the collision spheres of two legs
 
 FAMILIES = (
     "variable_bounds",
@@ -76,6 +80,7 @@ FAMILIES = (
     "com_dynamics",
     "angular_momentum",
     "kinematics",
+    "leg_clearance",
     "contact_forces",
     "torque_limits",
     "stance",
@@ -363,8 +368,7 @@ class GaitProblem:
         T, N, o = self.T, self.N, self.options
         nominal = T / (N - 1)
         self._bound(self.vars.h, o.step_bounds[0] * nominal, o.step_bounds[1] * nominal)
-        lo, hi = o.duration_bounds
-        self._rows("duration", lo * T, hi * T)
+        self._rows("duration", (1 - o.period_slack) * T, (1 + o.period_slack) * T)
 
     def _add_joint_limits(self):
         lim = self.robot.limits()
@@ -387,6 +391,12 @@ class GaitProblem:
     def _add_kinematics(self):
         self._rows("kinematics", 0.0, 0.0)
         self._rows("corners", self.ground + self.options.body_clearance, np.inf)
+
+    def _add_leg_clearance(self):
+        """The legs' collision spheres (from the URDF) stay below the body box
+        and clear of each other: legs may not fold into the body or cross."""
+        self._rows("below_body", -np.inf, -self.robot.body_box[2])
+        self._rows("legs_apart", LEG_GAP, np.inf)
 
     def _add_contact_forces(self):
         V, loaded = self.vars, self.loaded

@@ -339,7 +339,7 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
         "force_gating": o.force_gating,
         "touchdown_speed": o.touchdown_speed,
         "step_bounds": list(o.step_bounds),
-        "duration_bounds": list(o.duration_bounds),
+        "period_slack": o.period_slack,
         "weights": dict(o.weights),
     }
     return Plan.for_robot(

@@ -90,7 +90,6 @@ class Structure:
         self.nz = sum(s.stop - s.start for s in self.knot_layout.values())
         self.ni = sum(s.stop - s.start for s in self.interval_layout.values())
         self.n = self.nz * N + self.ni * (N - 1)
-        self.legs = [model.leg(f) for f in robot.feet]
         # parameters: the cycle's, then one column per knot
         self.param_layout = _offsets(
             [
@@ -320,6 +319,11 @@ class Structure:
         cols.add("kinematics", "kinematics", self.d + self.a + self.nf * self.d)
         rows += [c[2] for c in corners]
         cols.add("corners", "kinematics", len(corners))
+        below, apart = self._leg_clearance(q)
+        rows += below
+        cols.add("below_body", "leg_clearance", len(below))
+        rows += apart
+        cols.add("legs_apart", "leg_clearance", len(apart))
         if spec.profile is not None:
             rows += [ri[UP] - _profile(spec.profile, ri[0]) for ri in r]
             rows += [c[2] - _profile(spec.profile, c[0]) for c in corners]
@@ -356,6 +360,32 @@ class Structure:
             c1[j], c2[j] = w["joint"], w["joint_rate"]
         return ca.vertcat(*c1), ca.vertcat(*c2)
 
+    def _leg_clearance(self, q):
+        """The legs' collision spheres in the body frame: each sphere's top
+        (z + r, to stay below the body box), and for each pair of legs next
+        to each other along the body (by their hips) the gaps between their
+        spheres along x (x_a - x_b - r_a - r_b, to stay >= LEG_GAP)."""
+        import casadi as ca
+
+        m, robot = self.model, self.robot
+        T = m.base.transform(q)
+        R, o = T[:3, :3], T[:3, 3]
+
+        def in_body(link, centre):
+            return ca.mtimes(R.T, m.point(link, centre)(q) - o)
+
+        spheres = {f.name: [(in_body(link, c), r) for link, c, r in m.leg_spheres[f.name]] for f in robot.feet}
+        below = [p[2] + r for s in spheres.values() for p, r in s]
+        hip_x = {f.name: float(np.asarray(m.hip_point(f)(robot.nominal_q() * 0)).ravel()[0]) for f in robot.feet}
+        order = sorted(spheres, key=lambda name: -hip_x[name])  # front first
+        apart = [
+            pa[0] - pb[0] - ra - rb
+            for ahead, behind in zip(order, order[1:])
+            for pa, ra in spheres[ahead]
+            for pb, rb in spheres[behind]
+        ]
+        return below, apart
+
     def _contact(self, foot, q):
         """Where `foot` touches the ground, in the plane [m], and for a rolling
         foot its sphere's angle in the side view [rad] (None for a point foot)."""
@@ -365,6 +395,18 @@ class Structure:
         down = [0.0] * len(AXES)
         down[UP] = foot.radius
         return point - down, self.model.angle(foot.frame)(q)
+
+    def _contact_jacobian(self, foot, q):
+        """d (velocity of the foot's material contact point) / d v, in the
+        plane [2 x nv]: a rolling sphere's contact point moves at its centre's
+        velocity plus r dtheta/dt along x."""
+        import casadi as ca
+
+        contact, angle = self._contact(foot, q)
+        J = ca.jacobian(contact, q)
+        if angle is not None:
+            J[0, :] += foot.radius * ca.jacobian(angle, q)
+        return J
 
     def base_indices(self) -> tuple[int, int, int]:
         """Positions of the base's world x, world z and pitch in q."""
@@ -408,15 +450,14 @@ class Structure:
         for fi in f:
             rows += [fi[0] - mu * fi[UP], -fi[0] - mu * fi[UP]]  # |f_x| <= mu f_z
         cols.add("friction", "contact_forces", 2 * self.nf)
-        count = 0
-        for foot, leg, fi in zip(robot.feet, self.legs, f):
-            contact, angle = self._contact(foot, q0)
-            J = ca.jacobian(contact, q0)
-            if angle is not None:  # a rolling sphere's material contact point: x + r theta
-                J[0, :] += foot.radius * ca.jacobian(angle, q0)
-            for j in leg:
-                rows.append(mass * g / m.effort[j] * ca.dot(J[:, j], fi))
-                count += 1
+        # joint torques by inverse dynamics at the interval's end (backward
+        # Euler): M(q1) (v1 - v0) / h + bias(q1, v1) - sum_i J_i(q1)' F_i
+        tau = ca.mtimes(m.mass_matrix(q1), (v1 - v0) / h) + m.bias(q1, v1)
+        for foot, fi in zip(robot.feet, f):
+            tau -= ca.mtimes(self._contact_jacobian(foot, q1).T, mass * g * fi)
+        actuated = [j for j in range(self.nv) if np.isfinite(m.effort[j])]
+        rows += [tau[j] / m.effort[j] for j in actuated]
+        count = len(actuated)
         cols.add("torque", "torque_limits", count)
         for foot, a, b in zip(robot.feet, r0, r1):
             _, angle0 = self._contact(foot, q0)

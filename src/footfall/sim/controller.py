@@ -236,14 +236,7 @@ class RobotModel:
         # With the leg tilted, the ground touches the sphere's lowest point,
         # not the foot point (which is then up to r (1 - cos(tilt)) higher).
         self.foot_radius = float(robot.foot_radius)
-        self.feet = [
-            (
-                f.name,
-                self.plant.GetFrameByName(f.frame),
-                np.array(f.point) + [0.0, 0.0, self.foot_radius],
-            )
-            for f in robot.feet
-        ]
+        self.feet = [(f.name, self.plant.GetFrameByName(f.frame), f.centre) for f in robot.feet]
         self.effort = self.plant.GetEffortUpperLimits()
         self.q_lower = self.plant.GetPositionLowerLimits()
         self.q_upper = self.plant.GetPositionUpperLimits()

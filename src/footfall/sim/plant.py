@@ -193,7 +193,7 @@ def build_world(
             props = ProximityProperties(inspector.GetProximityProperties(gid))
             _set(props, "material", "coulomb_friction", mu)
             _set(props, "material", "hunt_crossley_dissipation", HUNT_CROSSLEY_DISSIPATION)
-            if body.name() in foot_frames:
+            if body.name() in foot_frames and _is_foot_sphere(inspector, gid, robot.foot(foot_frames[body.name()])):
                 foot_geoms[foot_frames[body.name()]] = gid
                 if contact == "hydroelastic":
                     AddCompliantHydroelasticProperties(
@@ -305,3 +305,13 @@ def _replace():
     from pydrake.geometry import RoleAssign
 
     return RoleAssign.kReplace
+
+
+def _is_foot_sphere(inspector, gid, foot) -> bool:
+    """Whether collision geometry `gid` is `foot`'s sphere (the shank on the
+    same link is not a foot)."""
+    from pydrake.geometry import Sphere
+
+    shape = inspector.GetShape(gid)
+    centre = inspector.GetPoseInFrame(gid).translation()
+    return isinstance(shape, Sphere) and np.allclose(centre, foot.centre, atol=1e-6)

@@ -295,8 +295,15 @@ SAGITTAL_LITTLEDOG = Robot(
     ),
     body_box=(0.165, 0.055, 0.025),
     nominal=_HOME,
-    # rigid contact: no push on a foot over the interval in which it lifts off
-    nlp_options={"force_gating": "both"},
+    # rigid contact (no push on a foot over the interval in which it lifts
+    # off), landings at most 0.3 m/s, the body at least 0.11 m up and 20% of
+    # each motor's torque left to the tracking controller
+    nlp_options={
+        "force_gating": "both",
+        "touchdown_speed": 0.3,
+        "min_com_height": 0.11,
+        "effort_fraction": 0.8,
+    },
 )
 
 ROBOTS: dict[str, Robot] = {r.name: r for r in (PLANAR_LITTLEDOG, SAGITTAL_LITTLEDOG)}

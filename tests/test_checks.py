@@ -51,6 +51,8 @@ ALL_CHECKS = {
     "liftoff_impulse",
     "periodicity",
     "joint_limits",
+    "joint_torques",
+    "base_wrench",
     "body_clearance",
 }
 

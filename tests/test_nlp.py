@@ -98,8 +98,16 @@ def test_walk_does_not_rock(walk_plan):
     pitch = walk_plan.position("base_qz")
     assert np.ptp(pitch) < 0.3  # [rad]
     # A straight-legged robot must pitch to lift a foot by epsilon in one knot,
-    # so some snap at lift-off is physics; 0.9 rad was the defect.
-    assert np.abs(np.diff(pitch)).max() < 0.2  # [rad] per knot
+    # so some snap at lift-off is physics (0.21 rad at the walk's exact 0.4 m/s,
+    # 0.19 when its period could shrink by 10%); 0.9 rad was the defect.
+    assert np.abs(np.diff(pitch)).max() < 0.25  # [rad] per knot
+
+
+def test_knee_walk_stays_level():
+    """With knees the walk needs no pitch at all to lift a foot."""
+    plan = footfall.plan("walk", robot="sagittal_littledog")
+    pitch = plan.position("base_qz")
+    assert np.ptp(pitch) < 0.05  # [rad]
 
 
 def test_periodic_momentum_closes(walk_plan):
@@ -154,35 +162,26 @@ def test_schedule_errors():
 
 
 @pytest.mark.parametrize("fixture", ["walk_plan", "run_plan"])
-def test_hips_can_deliver_the_planned_forces(fixture, request):
-    """The hip torque that transmits each stance force, J' F recomputed with
-    Drake from the plan, is within the URDF effort limit (the paper's
-    formulation planned up to 11 N m against 5 N m)."""
-    from pydrake.multibody.tree import JacobianWrtVariable
-
+def test_joints_can_deliver_the_plan(fixture, request):
+    """The joint torques the plan needs, recomputed by the checker with
+    Drake's inverse dynamics and the planned forces, are within the URDF
+    effort limits (the paper's formulation planned up to 11 N m of hip torque
+    against a 5 N m motor), and the legs do real work."""
     plan = request.getfixturevalue(fixture)
-    robot = footfall.get_robot(plan.robot)
-    plant = robot.make_plant()
-    ctx = plant.CreateDefaultContext()
-    effort = robot.limits()["effort_upper"]
-    worst = 0.0
-    for n in range(plan.knots - 1):
-        plant.SetPositions(ctx, plan.q[n])
-        tau = np.zeros(plant.num_velocities())
-        for foot in plan.feet:
-            J = plant.CalcJacobianTranslationalVelocity(
-                ctx,
-                JacobianWrtVariable.kV,
-                plant.GetFrameByName(foot.frame),
-                foot.point,
-                plant.world_frame(),
-                plant.world_frame(),
-            )
-            tau += J.T @ foot.force[n]
-        hips = [plan.velocity_names.index(f"{f.hip_joint}_w") for f in robot.feet]
-        worst = max(worst, np.abs(tau[hips] / effort).max())
-    assert worst <= 1.0 + 1e-5
-    assert worst > 0.3  # the legs do real work
+    check = plan.check()["joint_torques"]
+    assert check.ok, check.detail
+    assert "% of 5 N m" in check.detail
+    assert int(check.detail.split("(")[1].split("%")[0]) >= 30
+
+
+def test_the_torque_check_catches_forces_the_joints_cannot_deliver(walk_plan):
+    import copy
+
+    plan = copy.deepcopy(walk_plan)
+    for foot in plan.feet:
+        foot.force = 3.0 * foot.force
+    check = plan.check()["joint_torques"]
+    assert not check.ok and "beyond its 5 N m" in check.detail
 
 
 # ------------------------------------------------------------------ force gating

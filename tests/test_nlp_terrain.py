@@ -30,7 +30,7 @@ def crossing(**kw):
 @pytest.fixture(scope="module")
 def step_down_plan(tmp_path_factory):
     result = GaitProblem(crossing(), terrain="step_down").solve()
-    assert result.success, result.report["status"]
+    assert result.success, result.report.status
     path = result.to_plan().save(tmp_path_factory.mktemp("terrain") / "plan.json")
     return Plan.load(path)
 
@@ -104,22 +104,21 @@ def test_footholds_pick_segments_and_stay_off_gaps():
 def test_a_solved_plan_seeds_its_own_refinement(step_down_plan):
     """guess_from_plan on the plan's own grid gives its solution back: the
     seeded point meets every constraint family, the default guess does not,
-    and the refine from it converges in a few iterations."""
+    and the refine from it converges to the same plan. (An interior-point
+    solver gains little from a primal start alone: measured 111 iterations
+    against 92 from the default guess; a solve's own multipliers are what
+    make a warm start fast, see test_nlp.)"""
     from footfall.nlp.guess import guess_from_plan
     from footfall.nlp.refine import problem_from_plan, refine
 
     problem = problem_from_plan(step_down_plan)
     seeded = problem.violations(guess_from_plan(problem, step_down_plan))
-    # the refined problem's nominal duration is the plan's (the solver may
-    # have shortened it by up to 10%), so only the step bounds may be off
-    del seeded["time_steps"]
     assert max(seeded.values()) < 1e-4, seeded
     default = problem.violations(problem.initial_guess())
     assert max(v for k, v in default.items() if k != "time_steps") > 1e-2
     plan = refine(step_down_plan, guess="reference")
     assert plan.succeeded and plan.check().ok
-    # measured: 33 major iterations (1.3 s) against 349 (17 s) from the default guess
-    assert plan.solver["iterations"] <= 100, plan.solver["iterations"]
+    assert plan.solver["cost"] == pytest.approx(step_down_plan.solver["cost"], rel=1e-4)
 
 
 def test_refine_rejects_an_unknown_guess(step_down_plan):

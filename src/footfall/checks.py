@@ -63,6 +63,8 @@ DEFAULT_TOLERANCES: dict[str, float] = {
     "gravity_tol": 1e-6,  # [m/s^2] plan gravity vs Drake's gravity field
     "time_tol": 1e-9,  # [s] t[0] = 0
     "limit_tol": 1e-6,  # [m, rad, m/s, rad/s] joint position / velocity limits
+    "torque_tol": 1e-4,  # [N m] joint torques (inverse dynamics) vs the URDF effort limits
+    "base_wrench_tol": 0.1,  # [m g] informational: RMS base wrench the knots need from outside
     "body_clearance_tol": 1e-5,  # [m] body collision box penetration into the terrain
     "com_velocity_kinematic_tol": 0.15,  # [m/s] informational: O(h) discretisation gap
 }
@@ -229,6 +231,8 @@ class _Model:
     q_upper: np.ndarray
     v_lower: np.ndarray
     v_upper: np.ndarray
+    effort: np.ndarray  # [nu] URDF effort limits [N m]
+    B: np.ndarray  # [nv, nu] actuation matrix
     boxes: list[tuple[Any, np.ndarray]]  # (body, [8, 3] corners in the body frame)
     spheres: dict[str, list[tuple[np.ndarray, float]]]  # body name -> (centre in body, radius)
 
@@ -277,19 +281,24 @@ def _load_model(urdf_path: str) -> _Model:
         q_upper=np.asarray(plant.GetPositionUpperLimits()),
         v_lower=np.asarray(plant.GetVelocityLowerLimits()),
         v_upper=np.asarray(plant.GetVelocityUpperLimits()),
+        effort=np.asarray(plant.GetEffortUpperLimits()),
+        B=plant.MakeActuationMatrix(),
         boxes=boxes,
         spheres=spheres,
     )
 
 
 def resolve_urdf(plan) -> Path:
-    """The URDF a plan refers to: ``plan.urdf`` inside the footfall package if it
-    is there, else the registry robot ``plan.robot``'s URDF."""
+    """The URDF a plan refers to: ``plan.urdf`` if it is there, as a path inside
+    the footfall package or an absolute path to a ``.urdf`` file (a robot of
+    one's own); else the registry robot ``plan.robot``'s URDF."""
     root = Path(str(resources.files("footfall"))).resolve()
     rel = str(plan.urdf or "")
     if rel:
         candidate = (root / rel).resolve()
-        if candidate.is_relative_to(root) and candidate.is_file():
+        inside = candidate.is_relative_to(root)
+        own = Path(rel).is_absolute() and candidate.suffix == ".urdf"
+        if (inside or own) and candidate.is_file():
             return candidate
     from footfall.robot import get_robot
 
@@ -399,6 +408,8 @@ class _Data:
     com_vel: np.ndarray | None = None  # [N, 3] J_com(q) v
     qdot: np.ndarray | None = None  # [N, nq] N(q) v
     box_corners: list[list[np.ndarray]] = field(default_factory=list)  # [N][box] -> [8, 3]
+    # M(q) v̇ + C - g - sum J' F over each interval at its end knot (backward Euler)
+    generalized: np.ndarray | None = None  # [N-1, nv] [N or N m]
 
     @property
     def n(self) -> int:
@@ -463,7 +474,41 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
         data.box_corners.append(corners)
     data.com, data.H, data.com_vel, data.qdot, data.fk = com, H, com_vel, qdot, fk
     data.angle = angle
+    data.generalized = _inverse_dynamics(plan, plant, context, frames, h)
     return data
+
+
+def _inverse_dynamics(plan, plant, context, frames, h) -> np.ndarray:
+    """Per interval n: M(q) a + C(q, v) - g(q) - sum_feet J' F[n] at the
+    interval's end knot (q = q[n+1], v = v[n+1], a = (v[n+1] - v[n]) / h[n]),
+    the forces acting at the feet's material contact points [N or N m]."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    n = len(plan.t)
+    out = np.zeros((max(n - 1, 0), plan.v.shape[1]))
+    world = plant.world_frame()
+    for k in range(1, n):
+        if h[k - 1] <= 0:  # the time check reports it; no acceleration to speak of
+            continue
+        plant.SetPositions(context, plan.q[k])
+        plant.SetVelocities(context, plan.v[k])
+        a = (plan.v[k] - plan.v[k - 1]) / h[k - 1]
+        f = plant.CalcMassMatrix(context) @ a + plant.CalcBiasTerm(context)
+        f -= plant.CalcGravityGeneralizedForces(context)
+        for foot, frame in zip(plan.feet, frames, strict=True):
+            F = np.asarray(foot.force[k - 1], dtype=float)
+            if not F.any():
+                continue
+            p = np.asarray(foot.point, dtype=float)
+            if foot.rolling:  # the sphere's material point that touches now
+                R = frame.CalcPoseInWorld(context).rotation().matrix()
+                p = p + R.T @ np.array([0.0, 0.0, -foot.radius])
+            J = plant.CalcJacobianTranslationalVelocity(
+                context, JacobianWrtVariable.kV, frame, p, world, world
+            )
+            f -= J.T @ F
+        out[k - 1] = f
+    return out
 
 
 def _frame_indices(plant):
@@ -1039,6 +1084,49 @@ def check_joint_limits(d: _Data) -> Check:
     return _make("joint_limits", worst, d.tol["limit_tol"], "m, rad, /s", where, knot)
 
 
+def check_joint_torques(d: _Data) -> Check:
+    """The joint torques the plan needs, by inverse dynamics at each interval's
+    end knot with the planned contact forces, stay within the URDF effort
+    limits [N m]."""
+    B, effort = d.model.B, d.model.effort
+    if d.generalized is None or not d.generalized.size or not B.size:
+        return _skip("joint_torques", "no interval or no actuator", d.tol["torque_tol"], "N m")
+    u = d.generalized @ np.linalg.pinv(B).T  # [N-1, nu]
+    excess = (np.abs(u) - effort).clip(min=0.0)
+    value, k = _worst(excess.max(axis=1))
+    j = int(np.argmax(np.abs(u[k]) / effort))
+    names = [d.plan.velocity_names[i] for i in np.flatnonzero(np.abs(B).sum(axis=1) > 0)]
+    share = np.abs(u).max(axis=0) / effort
+    peak = int(np.argmax(share))
+    detail = (
+        f"interval {k}: {names[j]} needs {u[k, j]:+.4g} N m, beyond its {effort[j]:g} N m"
+        if value > d.tol["torque_tol"]
+        else f"peak {np.abs(u[:, peak]).max():.3g} N m at {names[peak]} "
+        f"({100 * share[peak]:.0f}% of {effort[peak]:g} N m)"
+    )
+    knot = k if value > d.tol["torque_tol"] else None
+    return _make("joint_torques", value, d.tol["torque_tol"], "N m", detail, knot)
+
+
+def check_base_wrench(d: _Data) -> Check:
+    """Informational: the wrench on the unactuated base that the plan's knots
+    need from outside (inverse dynamics with the planned contact forces, at
+    each interval's end knot), RMS over the intervals [m g]. The centroidal
+    dynamics holds exactly over each interval, the full dynamics at the knots
+    only up to the discretisation."""
+    B = d.model.B
+    if d.generalized is None or not d.generalized.size:
+        return _skip(
+            "base_wrench", "no interval", d.tol["base_wrench_tol"], "m g", informational=True
+        )
+    base = d.generalized[:, np.abs(B).sum(axis=1) == 0]
+    mg = d.model.mass * float(np.linalg.norm(d.model.gravity))
+    rms = float(np.sqrt(np.mean(np.sum(base**2, axis=1)))) / mg
+    k = int(np.argmax(np.linalg.norm(base, axis=1)))
+    detail = f"RMS {rms * mg:.3g} (max {np.linalg.norm(base[k]):.3g} at interval {k}) N or N m"
+    return _make("base_wrench", rms, d.tol["base_wrench_tol"], "m g", detail, informational=True)
+
+
 def check_body_clearance(d: _Data) -> Check:
     """The body collision boxes (from the URDF) do not penetrate the terrain:
     their side-view outline stays above every contact region it overlaps [m]."""
@@ -1094,11 +1182,13 @@ _CHECKS: dict[str, tuple[Callable[[_Data], Check], str, str, bool]] = {
     "liftoff_impulse": (check_liftoff_impulse, "impulse_tol", "N s", False),
     "periodicity": (check_periodicity, "position_tol", "mixed", True),
     "joint_limits": (check_joint_limits, "limit_tol", "m, rad, /s", True),
+    "joint_torques": (check_joint_torques, "torque_tol", "N m", True),
+    "base_wrench": (check_base_wrench, "base_wrench_tol", "m g", True),
     "body_clearance": (check_body_clearance, "body_clearance_tol", "m", True),
 }
 
 
-INFORMATIONAL = frozenset({"com_velocity_kinematic", "liftoff_impulse"})
+INFORMATIONAL = frozenset({"com_velocity_kinematic", "liftoff_impulse", "base_wrench"})
 
 
 def _flight_knots(d: _Data) -> list[int]:

@@ -16,7 +16,7 @@ import sys
 
 from footfall.errors import FootfallError
 
-COMMANDS = ["plan", "gaits", "show", "simulate", "cross", "compare"]
+COMMANDS = ["plan", "gaits", "robots", "show", "simulate", "cross", "compare"]
 
 
 def build_parser() -> argparse.ArgumentParser:

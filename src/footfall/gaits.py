@@ -77,6 +77,7 @@ class Gait:
         nlp_options: defaults for :class:`footfall.nlp.NlpOptions` fields that
             this gait needs (the rigid-contact gaits set ``force_gating`` and
             ``min_com_height``); options given explicitly override them.
+        robots: the registered robots this gait is made for (empty: any).
     """
 
     name: str
@@ -90,6 +91,11 @@ class Gait:
     description: str = ""
     extra: dict = field(default_factory=dict, compare=False)
     nlp_options: dict = field(default_factory=dict, compare=False)
+    robots: tuple[str, ...] = ()
+
+    def suits(self, robot: str) -> bool:
+        """Whether this gait is made for the robot named `robot`."""
+        return not self.robots or robot in self.robots
 
     def __post_init__(self):
         sched = np.asarray(self.schedule)
@@ -280,6 +286,10 @@ RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01}
 #: (lab/notebook.md, 2026-12-20).
 SHUFFLE = {**RIGID_WALK, "min_com_height": 0.07, "weights": {"accel": 1e-3}}
 
+#: the gaits made for straight legs: they work around what a leg without a
+#: knee cannot do (push along itself, land with load)
+STRAIGHT_LEGS = ("planar_littledog",)
+
 GAITS: dict[str, Gait] = {
     g.name: g
     for g in (
@@ -304,6 +314,7 @@ GAITS: dict[str, Gait] = {
             speed=0.4,
             stride=0.2,
             nlp_options=RIGID_CONTACT,
+            robots=STRAIGHT_LEGS,
         ),
         _gait(
             "rigid-run",
@@ -312,6 +323,7 @@ GAITS: dict[str, Gait] = {
             speed=0.5,
             stride=0.25,
             nlp_options=RIGID_CONTACT,
+            robots=STRAIGHT_LEGS,
         ),
         _gait(
             "amble",
@@ -320,6 +332,7 @@ GAITS: dict[str, Gait] = {
             speed=0.3,
             stride=0.15,
             nlp_options=RIGID_WALK,
+            robots=STRAIGHT_LEGS,
         ),
         _gait(
             "shuffle",
@@ -328,6 +341,7 @@ GAITS: dict[str, Gait] = {
             speed=0.4,
             stride=0.1,
             nlp_options=SHUFFLE,
+            robots=STRAIGHT_LEGS,
         ),
         _gait(
             "bound",

@@ -35,6 +35,9 @@ physics with nothing but the file and the shipped URDF. Layout (version 1)::
                       segments [m]; the ground is solid below each segment and
                       absent (a gap) where no segment is
     gait              the gait settings (name, speed, stride, knots, schedule)
+    robot_spec        the robot as footfall knows it (footfall.robot.Robot.to_dict:
+                      URDF, body, base joint, feet, body box, nominal pose), so
+                      that a plan of a robot of one's own can be reloaded
     solver            the solver report (status, success, iterations, times, cost, violation)
 
 All vectors are 3D in the world frame, even for the planar robot.
@@ -109,6 +112,7 @@ class Plan:
     gait: dict[str, Any] = field(default_factory=dict)
     solver: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
+    robot_spec: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def for_robot(cls, robot, **fields) -> Plan:
@@ -119,7 +123,8 @@ class Plan:
 
         return cls(
             robot=robot.name,
-            urdf=robot.urdf,
+            urdf=robot.to_dict()["urdf"],
+            robot_spec=robot.to_dict(),
             position_names=fields.pop("position_names", robot.position_names),
             velocity_names=fields.pop("velocity_names", robot.velocity_names),
             gravity=fields.pop("gravity", GRAVITY.copy()),
@@ -144,6 +149,22 @@ class Plan:
     def stride(self) -> float:
         """Forward travel of the COM over the plan [m]."""
         return float(self.com[-1, 0] - self.com[0, 0])
+
+    def robot_model(self):
+        """The plan's :class:`footfall.robot.Robot`: the registered one of its
+        name, unless the plan describes another (a robot of one's own, or a
+        variant), which is then rebuilt from the plan's ``robot_spec``."""
+        from footfall.robot import ROBOTS, Robot
+
+        known = ROBOTS.get(self.robot)
+        if known is not None and (not self.robot_spec or known.to_dict() == self.robot_spec):
+            return known
+        if self.robot_spec:
+            return Robot.from_dict(self.robot_spec, source=f"plan of robot {self.robot!r}")
+        raise PlanFileError(
+            f"the plan's robot {self.robot!r} is not registered, and the plan carries no "
+            "robot description (made by an older footfall); register the robot first"
+        )
 
     def foot(self, name: str) -> FootTrajectory:
         for f in self.feet:
@@ -217,6 +238,7 @@ class Plan:
             "gait": _jsonable(self.gait),
             "solver": _jsonable(self.solver),
             "extra": _jsonable(self.extra),
+            "robot_spec": _jsonable(self.robot_spec),
         }
 
     @classmethod
@@ -285,6 +307,7 @@ class Plan:
                 gait=dict(data.get("gait", {})),
                 solver=dict(data.get("solver", {})),
                 extra=dict(data.get("extra", {})),
+                robot_spec=dict(data.get("robot_spec") or {}),
             )
         except PlanFileError:
             raise

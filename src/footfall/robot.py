@@ -206,7 +206,9 @@ class Robot:
     def _facts(self) -> dict:
         plant = self.make_plant()
         context = plant.CreateDefaultContext()
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
         return {
+            "actuated": [(a.joint().name(), a.joint().velocity_start()) for a in actuators],
             "position_names": list(plant.GetPositionNames(add_model_instance_prefix=False)),
             "velocity_names": list(plant.GetVelocityNames(add_model_instance_prefix=False)),
             "mass": float(plant.CalcTotalMass(context)),
@@ -226,6 +228,11 @@ class Robot:
     def velocity_names(self) -> list[str]:
         """Drake's ``GetVelocityNames(add_model_instance_prefix=False)``."""
         return list(self._facts["velocity_names"])
+
+    @property
+    def actuated_joints(self) -> list[tuple[str, int]]:
+        """(joint name, velocity index) of each actuator, in actuator order."""
+        return list(self._facts["actuated"])
 
     @property
     def mass(self) -> float:

@@ -31,9 +31,8 @@ def problem_from_plan(
     phase's terrain segment and to seed the guess; "target" also adds a cost
     pulling the footholds to them.
     """
-    from footfall.robot import get_robot
 
-    robot = get_robot(reference.robot)
+    robot = reference.robot_model()
     names = [f.name for f in reference.feet]
     if sorted(names) != sorted(robot.foot_names):
         raise ScheduleError(f"plan feet {names} do not match robot feet {robot.foot_names}")

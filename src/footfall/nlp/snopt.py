@@ -110,11 +110,14 @@ def snopt_program(problem):
         prog.AddLinearConstraint(
             C(np.zeros(n), p).sparse(), problem.lbg[cycle], problem.ubg[cycle], x
         )
-    zero = np.zeros(n)
-    U = s.hess_lag(zero, p, 1.0, np.zeros(s.num_rows)).full()  # the upper triangle
+    # The cost is quadratic: its Hessian, gradient and value at any point
+    # with h > 0 (the rows' Hessians divide by h, even with zero multipliers).
+    x0 = problem.initial_guess()
+    U = s.hess_lag(x0, p, 1.0, np.zeros(s.num_rows)).full()  # the upper triangle
     Q = U + U.T - np.diag(np.diag(U))
-    c = np.asarray(s.grad_f(zero, p)[1]).ravel()
-    prog.AddQuadraticCost(Q, c, problem.cost(zero), x, is_convex=True)
+    b = np.asarray(s.grad_f(x0, p)[1]).ravel() - Q @ x0
+    c = problem.cost(x0) - b @ x0 - 0.5 * x0 @ Q @ x0
+    prog.AddQuadraticCost(Q, b, c, x, is_convex=True)
     # SNOPT sees the time steps as h / (T/(N-1)), O(1) like the other variables
     # (measured on the walk: 76 -> 36 major iterations, 4.7 -> 2.2 s)
     for h in problem.vars.h:

@@ -160,10 +160,10 @@ class Structure:
         z = ca.SX.sym("z", self.nz)
         pc, pk = ca.SX.sym("pc", self.np_cycle), ca.SX.sym("pk", self.np_knot)
         _, fk = knot(z, pc, pk)
-        gk = ca.Function("knot_grad", [z, pc, pk], [ca.gradient(fk, z)]).map(N)(Zk, PC, Pk)
+        gk = ca.Function("knot_grad", [z, pc, pk], [ca.gradient(fk, z)], _CSE).map(N)(Zk, PC, Pk)
         z0, z1, zi, w = self._interval_inputs()
         _, fi = interval(z0, z1, zi, pc)
-        gi = ca.Function("interval_grad", [z0, z1, zi, pc], [ca.gradient(fi, w)])
+        gi = ca.Function("interval_grad", [z0, z1, zi, pc], [ca.gradient(fi, w)], _CSE)
         gi = gi.map(N - 1)(Zk[:, :-1], Zk[:, 1:], Zi, PI)
         zero = ca.MX.zeros(nz, 1)
         knots = gk + ca.horzcat(gi[:nz, :], zero) + ca.horzcat(zero, gi[nz : 2 * nz, :])
@@ -187,8 +187,8 @@ class Structure:
         Ji = ca.jacobian(gi, w)
         #: (z, pc, pk) -> (rows, d rows / d z) of one knot; and of one interval,
         #: (w = [z_n, z_n+1, zi_n], pc) -> (rows, d rows / d w)
-        self.knot_jacobian = ca.Function("knot_jacobian", [z, pc, pk], [gk, Jk])
-        self.interval_jacobian = ca.Function("interval_jacobian", [w, pc], [gi, Ji])
+        self.knot_jacobian = ca.Function("knot_jacobian", [z, pc, pk], [gk, Jk], _CSE)
+        self.interval_jacobian = ca.Function("interval_jacobian", [w, pc], [gi, Ji], _CSE)
         jk = self.knot_jacobian.map(N)(Zk, PC, Pk)[1]
         ji = self.interval_jacobian.map(N - 1)(ca.vertcat(Zk[:, :-1], Zk[:, 1:], Zi), PI)[1]
         rows, cols = [], []
@@ -223,11 +223,11 @@ class Structure:
         li = ca.SX.sym("li", I)
         g, f = interval(z0, z1, zi, pc)
         Hi = ca.hessian(sigma * f + ca.dot(li, g), w)[0]
-        hk = ca.Function("knot_hess", [z, pc, pk, sigma, lk], [Hk]).map(N)(
+        hk = ca.Function("knot_hess", [z, pc, pk, sigma, lk], [Hk], _CSE).map(N)(
             Zk, PC, Pk, ca.repmat(lam_f, 1, N), ca.reshape(lam_g[: K * N], K, N)
         )
         li_all = ca.reshape(lam_g[K * N : K * N + I * (N - 1)], I, N - 1)
-        hi = ca.Function("interval_hess", [z0, z1, zi, pc, sigma, li], [Hi]).map(N - 1)(
+        hi = ca.Function("interval_hess", [z0, z1, zi, pc, sigma, li], [Hi], _CSE).map(N - 1)(
             Zk[:, :-1], Zk[:, 1:], Zi, PI, ca.repmat(lam_f, 1, N - 1), li_all
         )
         rows, cols = [], []
@@ -526,6 +526,10 @@ def _scatter(nrow: int, ncol: int, rows, cols, values, keep=None):
     )
     A = ca.DM(ca.Sparsity.triplet(sp.nnz(), len(rows), list(mapping), entries.tolist()), 1.0)
     return ca.MX(sp, ca.mtimes(A, values))
+
+
+#: CasADi's common-subexpression elimination for the block derivatives
+_CSE = {"cse": True}
 
 
 def _offsets(items) -> dict[str, slice]:

@@ -32,13 +32,17 @@ def replay(plan, robot, samples_per_interval: int = 10):
     for n in range(plan.knots - 1):
         h = plan.t[n + 1] - plan.t[n]
         a = (plan.v[n + 1] - plan.v[n]) / h
-        for s in np.linspace(0.0, 1.0, samples_per_interval, endpoint=False)[1:] if False else np.linspace(0.0, 1.0, samples_per_interval + 1)[1:]:
+        for s in np.linspace(0.0, 1.0, samples_per_interval + 1)[1:]:
             t = plan.t[n] + s * h
             q = pp.value(t).ravel()
             v = (1 - s) * plan.v[n] + s * plan.v[n + 1]
             plant.SetPositions(ctx, q)
             plant.SetVelocities(ctx, v)
-            f = plant.CalcMassMatrix(ctx) @ a + plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
+            f = (
+                plant.CalcMassMatrix(ctx) @ a
+                + plant.CalcBiasTerm(ctx)
+                - plant.CalcGravityGeneralizedForces(ctx)
+            )
             for foot, frame in zip(plan.feet, frames):
                 F = foot.force[n]
                 if not F.any():
@@ -70,9 +74,13 @@ def main():
     res, tau = replay(plan, robot)
     mg = plan.mass * 9.81
     force = np.linalg.norm(res[:, :2], axis=1)
-    print(f"{args.robot} {args.gait} N={plan.knots}: base residual force RMS {np.sqrt(np.mean(force**2)):.2f} N "
-          f"({np.sqrt(np.mean(force**2)) / mg:.3f} mg), max {force.max():.2f} N; moment RMS "
-          f"{np.sqrt(np.mean(res[:, 2] ** 2)):.3f} N m; joint torque max {np.abs(tau).max(axis=0).round(2)} N m")
+    rms = float(np.sqrt(np.mean(force**2)))
+    moment = float(np.sqrt(np.mean(res[:, 2] ** 2)))
+    print(
+        f"{args.robot} {args.gait} N={plan.knots}: base residual force RMS {rms:.2f} N "
+        f"({rms / mg:.3f} mg), max {force.max():.2f} N; moment RMS {moment:.3f} N m; "
+        f"joint torque max {np.abs(tau).max(axis=0).round(2)} N m"
+    )
 
 
 if __name__ == "__main__":

@@ -63,7 +63,8 @@ def test_unknown_link_is_a_clear_error():
     "gait, kwargs",
     [
         ("walk", {}),
-        ("shuffle", {"options": NlpOptions(touchdown_speed=0.5, stance_hip_speed=1.0)}),
+        ("shuffle", {"options": NlpOptions(touchdown_speed=0.5)}),
+        ("run", {"robot": "sagittal_littledog"}),
     ],
 )
 def test_assembled_derivatives_equal_casadis_own(gait, kwargs, rng):

@@ -38,9 +38,8 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   0.07 m up and a smooth motion (``SHUFFLE``). The simulation follows it for
   20 strides. The walk speed needs short steps on straight legs: at a 0.2 m
   stride every rigid-contact walk vaults its hip over the stance leg faster
-  than sqrt(g L) = 0.99 m/s, where the ground would have to pull
-  (``NlpOptions(stance_hip_speed=1)`` imposes that limit; no 0.2 m-stride
-  walk solves with it).
+  than sqrt(g L) = 0.99 m/s, where the ground would have to pull (see
+  lab/notebook.md).
 * **bound** -- back stance 1-6, flight 7-9, front stance 10-15, flight 16-0:
   two flights per stride.
 * **pronk** -- both feet together on 0-6 and 14-20, flight on 7-13.

@@ -204,7 +204,9 @@ class RobotFunctions:
         robot = self.robot
         points = [(f.frame, tuple(float(c) for c in f.point)) for f in robot.feet]
         points += list(self._hips.values())
-        points += [(link, centre) for spheres in self.leg_spheres.values() for link, centre, _ in spheres]
+        points += [
+            (link, centre) for spheres in self.leg_spheres.values() for link, centre, _ in spheres
+        ]
         points += [(robot.body, c) for c in robot.body_corners()]
         return list(dict.fromkeys(points))
 
@@ -307,7 +309,9 @@ class RobotFunctions:
         R = kd.forward_kinematics(frame, H, s)[:3, :3]
         e1, n = ca.DM(self.base.R[:, 0]), ca.DM(self.base.R[:, 2])
         x = R @ e1
-        return ca.Function(f"angle_{frame}", [q], [ca.atan2(ca.dot(n, ca.cross(e1, x)), ca.dot(e1, x))])
+        return ca.Function(
+            f"angle_{frame}", [q], [ca.atan2(ca.dot(n, ca.cross(e1, x)), ca.dot(e1, x))]
+        )
 
     # ----------------------------------------------------------- functions
     def point(self, frame: str, p_frame=(0.0, 0.0, 0.0)):
@@ -357,7 +361,9 @@ def _leg_spheres(robot: Robot, links: dict[str, list[str]]) -> dict[str, list]:
                     continue
                 for e in ends:
                     centre = X.multiply(np.array([0.0, 0.0, e]))
-                    spheres.append((name, tuple(round(float(c), 12) for c in centre), float(radius)))
+                    spheres.append(
+                        (name, tuple(round(float(c), 12) for c in centre), float(radius))
+                    )
         out[foot] = spheres
     return out
 

@@ -1,7 +1,13 @@
-"""Settings of the fixed-mode NLP that are not part of the gait."""
+"""Settings of the fixed-mode NLP that are not part of the gait.
+
+One default per field, here; a robot (``Robot.nlp_options``) and a gait
+(``Gait.nlp_options``) override them by name, and explicit options override
+both (:meth:`NlpOptions.for_gait`).
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from footfall.errors import ParameterError
@@ -15,44 +21,28 @@ class NlpOptions:
     """Formulation settings.
 
     Attributes:
-        cost: "shaped" (default: the paper's cost plus pitch, pitch-rate and
-            smoothness terms, see :mod:`footfall.nlp.costs`) or "paper"
-            (exactly eq. (5)).
-        min_com_height: lower bound on COM z [m]. The paper uses 0.08, but on
-            this robot the legs (34% of the mass) put the COM 1.7 cm below the
-            hips, so 0.08 holds the hips at >= 0.097 m, stance feet within
-            +-0.024 m of them, and the 0.2 m walk becomes infeasible without
-            rocking the body (measured: SNOPT info 13). 0.07 keeps the hips
-            near 0.087 m, the geometry the paper's bound was meant to give.
+        cost: "shaped" (the paper's cost plus pitch, pitch-rate and smoothness
+            terms, see :mod:`footfall.nlp.costs`) or "paper" (exactly eq. (5)).
+        min_com_height: lower bound on the COM's height above the lowest
+            ground nearby [m] (the paper: 0.08, for the hips; on the
+            straight-leg robot the legs put the COM 1.7 cm below them).
         body_clearance: margin between the body box and the ground [m].
-        max_force: normal-force bound as a multiple of m g (eq. 8 uses 4).
-        step_bounds: (low, high) multiples of T/(N-1) for each time step h[n].
-        period_slack: the cycle lasts T (1 +- period_slack) [-]; 0 (the
-            default) fixes it to T, so a plan moves at the speed asked; the
+        max_force: normal-force bound per foot, in m g (eq. (8): 4).
+        period_slack: the cycle lasts T (1 +- period_slack) [-]; 0 fixes it
+            to T = stride / speed, so a plan moves at the speed asked; the
             paper's eq. (2) allows 0.1.
-        forward_velocity_nonnegative: keep COMdot_x >= 0 (eq. 15).
         force_gating: when a foot may push over interval n (knots n to n+1):
-            "start" (default, the paper's eq. (8)): if it is in stance at knot
-            n; "both": if it is in stance at knots n and n+1. With "start" the
-            ground may push on a foot over the interval in which it rises,
-            which rigid contact cannot do (the checker reports that impulse as
-            ``liftoff_impulse``); "both" forbids it. Measured with "both": the
-            shipped gaits are infeasible (SNOPT info 13); a walk with double
-            support at both hand-overs solves up to 0.3 m/s (0.15 m stride,
-            min_com_height 0.06).
-        touchdown_speed: if set, a landing foot's velocity at its touchdown
-            knot, per axis, is at most this [m/s] (None: free; measured on the
-            rigid walk: 0.85 m/s, which the simulation meets as an impact).
-        stance_hip_speed: if set (a fraction c <= 1 [-]), at every stance knot the
-            stance hip's speed satisfies |v_hip|^2 <= c g L cos(leg tilt): a
-            rigid leg of length L cannot pull its hip round the top of its
-            arc (None: unconstrained, the paper's formulation). Measured with
-            c = 1: no rigid-contact walk at 0.4 m/s / 0.2 m stride and no run
-            at 0.5 m/s / 0.25 m solves (N = 21); see ``tests/test_sim_limits.py``.
-        effort_fraction: the hip torques of the plan stay within this
-            fraction of the URDF effort limit [-] (1: the full limit; less
+            "start" (the paper's eq. (8)): if it is in stance at knot n;
+            "both": if it is in stance at knots n and n+1, what rigid contact
+            allows (with "start" the ground may push on a foot over the
+            interval in which it rises; the checker reports that impulse as
+            ``liftoff_impulse``).
+        touchdown_speed: if set, a landing foot arrives at most this fast, per
+            axis, over its last swing interval [m/s] (None: free); real
+            contact stops a landing foot at once.
+        effort_fraction: the joint torques of the plan stay within this
+            fraction of the URDF effort limits [-] (1: the full limit; less
             leaves the tracking controller headroom).
-        velocity_fraction: the same for the hip joints' velocity limits [-].
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -60,14 +50,10 @@ class NlpOptions:
     min_com_height: float = 0.07
     body_clearance: float = 0.0
     max_force: float = 4.0
-    step_bounds: tuple[float, float] = (0.5, 2.0)
     period_slack: float = 0.0
-    forward_velocity_nonnegative: bool = True
     force_gating: str = "start"
     touchdown_speed: float | None = None
-    stance_hip_speed: float | None = None
     effort_fraction: float = 1.0
-    velocity_fraction: float = 1.0
     weights: dict = field(default_factory=dict)
 
     @classmethod
@@ -76,7 +62,14 @@ class NlpOptions:
         (``Robot.nlp_options``), then the gait's preset (``Gait.nlp_options``),
         then ``overrides``."""
         base = dict(getattr(robot, "nlp_options", {}) or {})
-        return cls(**{**base, **getattr(gait, "nlp_options", {}), **overrides})
+        known = set(cls.__dataclass_fields__)
+        merged = {**base, **getattr(gait, "nlp_options", {}), **overrides}
+        unknown = sorted(set(merged) - known)
+        if unknown:
+            raise ParameterError(
+                f"unknown NLP options {unknown}; known: {', '.join(sorted(known))}"
+            )
+        return cls(**merged)
 
     def __post_init__(self):
         if self.cost not in COSTS:
@@ -86,27 +79,21 @@ class NlpOptions:
                 f"unknown force_gating {self.force_gating!r}; choose one of "
                 f"{', '.join(FORCE_GATINGS)}"
             )
+        for name, low, high in (
+            ("min_com_height", -math.inf, math.inf),
+            ("body_clearance", 0.0, math.inf),
+            ("period_slack", 0.0, 0.5),
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and low <= value <= high):
+                raise ParameterError(f"{name} must be a number in [{low}, {high}], got {value!r}")
+        if not (isinstance(self.max_force, (int, float)) and self.max_force > 0):
+            raise ParameterError(
+                f"max_force must be positive (multiples of m g), got {self.max_force!r}"
+            )
         if self.touchdown_speed is not None and not self.touchdown_speed > 0:
             raise ParameterError(
                 f"touchdown_speed must be positive [m/s] or None, got {self.touchdown_speed}"
             )
-        if self.stance_hip_speed is not None and not 0 < self.stance_hip_speed <= 1:
-            raise ParameterError(
-                "stance_hip_speed must be a fraction in (0, 1] or None, "
-                f"got {self.stance_hip_speed}"
-            )
-        for name in ("effort_fraction", "velocity_fraction"):
-            value = getattr(self, name)
-            if not 0 < value <= 1:
-                raise ParameterError(f"{name} must be in (0, 1], got {value}")
-        lo, hi = self.step_bounds
-        if not 0 < lo <= 1 <= hi:
-            raise ParameterError(
-                f"step_bounds must satisfy 0 < low <= 1 <= high, got {self.step_bounds}"
-            )
-        if not 0 <= self.period_slack < 1:
-            raise ParameterError(f"period_slack must be in [0, 1), got {self.period_slack}")
-        if self.max_force <= 0:
-            raise ParameterError(
-                f"max_force must be positive (multiples of m g), got {self.max_force}"
-            )
+        if not 0 < self.effort_fraction <= 1:
+            raise ParameterError(f"effort_fraction must be in (0, 1], got {self.effort_fraction}")

@@ -37,11 +37,12 @@ measured family by family without solving:
   other, so that a knee cannot fold into the body or cross the other leg.
 * ``contact_forces`` -- friction cone eq. (7) and normal-force bounds eq. (8);
   ``NlpOptions.force_gating`` says over which intervals a foot may push.
-* ``torque_limits`` -- the joint torques J_legᵀ F that transmit each stance
-  force stay within the URDF effort limits.
+* ``torque_limits`` -- not in the paper, which plans torques the motors cannot
+  give: the joint torques of inverse dynamics at each interval's end,
+  M(q) (v[n+1] - v[n]) / h + bias - sum_i J_iᵀ F_i, stay within the URDF
+  effort limits (times ``NlpOptions.effort_fraction``).
 * ``stance`` -- eqs. (13)-(14): stance feet on their terrain segment, not
-  slipping; swing feet at least epsilon above the ground; optionally a stance
-  hip no faster than gravity can turn it over the foot.
+  slipping; swing feet at least epsilon above the ground.
 * ``touchdown`` -- optional: a landing foot arrives slowly.
 * ``task`` -- eq. (15); a non-periodic task also starts and ends at rest.
 * ``periodicity`` -- eq. (16), and comdot[N-1] = comdot[0].
@@ -70,6 +71,7 @@ from footfall.robot import GRAVITY, Robot, get_robot
 
 PITCH_LIMIT = np.pi / 3  # [rad]; keeps the box's lower corners its lowest points
 LEG_GAP = 0.005  # [m] between the collision spheres of two legs
+STEP_BOUNDS = (0.5, 2.0)  # each time step within these multiples of T/(N-1) (eq. 2)
 
 FAMILIES = (
     "variable_bounds",
@@ -248,7 +250,6 @@ class GaitProblem:
             periodic=self.gait.periodic,
             profile=None if self.flat else self.profile.key(),
             touchdown=o.touchdown_speed is not None,
-            hip_speed=o.stance_hip_speed is not None,
             hdot_scale=self.scale["Hdot"],
         )
         self.structure, self.cached = structure_for(self.robot, spec)
@@ -306,7 +307,6 @@ class GaitProblem:
         values = {
             "friction": self.gait.friction,
             "touchdown_speed": o.touchdown_speed or 0.0,
-            "stance_hip_speed": o.stance_hip_speed or 0.0,
             "weights": [w[k] for k in WEIGHT_NAMES],
             "q_nominal": self.robot.nominal_q(),
             "h_nominal": self.T / (self.N - 1),
@@ -367,17 +367,15 @@ class GaitProblem:
     def _add_time_steps(self):
         T, N, o = self.T, self.N, self.options
         nominal = T / (N - 1)
-        self._bound(self.vars.h, o.step_bounds[0] * nominal, o.step_bounds[1] * nominal)
+        self._bound(self.vars.h, STEP_BOUNDS[0] * nominal, STEP_BOUNDS[1] * nominal)
         self._rows("duration", (1 - o.period_slack) * T, (1 + o.period_slack) * T)
 
     def _add_joint_limits(self):
         lim = self.robot.limits()
         qlo, qhi = lim["q_lower"].copy(), lim["q_upper"].copy()
         qlo[self.pitch_index], qhi[self.pitch_index] = -PITCH_LIMIT, PITCH_LIMIT
-        frac = np.ones(self.nv)  # the joints' velocity limits, scaled
-        frac[self.model.joint_index] = self.options.velocity_fraction
         self._bound(self.vars.q, qlo, qhi)
-        self._bound(self.vars.v, lim["v_lower"] * frac, lim["v_upper"] * frac)
+        self._bound(self.vars.v, lim["v_lower"], lim["v_upper"])
 
     def _add_velocity_consistency(self):
         self._rows("velocity", 0.0, 0.0)
@@ -405,8 +403,9 @@ class GaitProblem:
         self._rows("friction", -np.inf, 0.0)  # |f_x| <= mu f_z (trivial where f = 0)
 
     def _add_torque_limits(self):
-        """tau_j = (d foot / d q_j) . F for each joint j of a leg, quasi-static
-        (leg inertia left out), within effort_fraction of the URDF limit."""
+        """Each actuated joint's torque by inverse dynamics at the interval's
+        end (see :meth:`Structure._interval_function`), within
+        ``effort_fraction`` of its URDF effort limit."""
         frac = self.options.effort_fraction
         self._rows("torque", -frac, frac)
 
@@ -469,16 +468,6 @@ class GaitProblem:
         # height is fixed already)
         both = (S[:, :-1] & S[:, 1:]).T
         self._rows_where("no_slip", both, 0.0, 0.0)
-        c = self.options.stance_hip_speed
-        if c is not None:
-            # at knot n, v[n] is the motion over interval n-1 (backward Euler):
-            # bound it where that interval is a stance interval
-            prev = (
-                np.roll(S, 1, axis=1) if self.gait.periodic else np.pad(S[:, :-1], ((0, 0), (1, 0)))
-            )
-            if self.gait.periodic:
-                prev[:, 0] = S[:, -2]
-            self._rows_where("hip_speed", (S & prev).T, -np.inf, 0.0)
 
     def _rows_where(self, segment: str, mask, lb, ub) -> None:
         """Bound the rows of a per-foot segment where mask [columns, feet] holds."""
@@ -519,8 +508,7 @@ class GaitProblem:
         self._bound(V.comdot[0, 1], 0.0, 0.0)
         self._bound(V.com[N - 1, 0], x1, x1)
         self._bound(V.com[:, 1], self.ground + o.min_com_height, np.inf)
-        if o.forward_velocity_nonnegative:
-            self._bound(V.comdot[:, 0], 0.0, np.inf)
+        self._bound(V.comdot[:, 0], 0.0, np.inf)
         if not self.gait.periodic:  # a task starts and ends at rest
             for n in (0, N - 1):
                 self._bound(V.v[n], 0.0, 0.0)

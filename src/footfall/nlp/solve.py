@@ -338,7 +338,6 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
         "max_force": o.max_force,
         "force_gating": o.force_gating,
         "touchdown_speed": o.touchdown_speed,
-        "step_bounds": list(o.step_bounds),
         "period_slack": o.period_slack,
         "weights": dict(o.weights),
     }

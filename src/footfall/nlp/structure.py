@@ -42,7 +42,6 @@ class Spec:
         profile: (edges, steps, width) of the smooth terrain profile [m], or
             None on flat ground (no terrain-clearance rows).
         touchdown: touchdown-speed rows.
-        hip_speed: stance-hip-speed rows.
         hdot_scale: unit of Hdot [N m].
     """
 
@@ -50,7 +49,6 @@ class Spec:
     periodic: bool
     profile: tuple | None
     touchdown: bool
-    hip_speed: bool
     hdot_scale: float
 
 
@@ -95,7 +93,6 @@ class Structure:
             [
                 ("friction", 1),
                 ("touchdown_speed", 1),
-                ("stance_hip_speed", 1),
                 ("weights", len(WEIGHT_NAMES)),
                 ("q_nominal", nq),
                 ("h_nominal", 1),
@@ -300,8 +297,8 @@ class Structure:
         return {k: pc[s] for k, s in self.param_layout.items()}
 
     def _knot_function(self):
-        """Rows and cost of one knot: kinematics (eq. 11) and the body's lower
-        corners, terrain clearance, stance hip speed; the posture cost."""
+        """Rows and cost of one knot: kinematics (eq. 11), the body's lower
+        corners, the legs' clearance, terrain clearance; the posture cost."""
         import casadi as ca
 
         m, robot, spec = self.model, self.robot, self.spec
@@ -328,16 +325,6 @@ class Structure:
             rows += [ri[UP] - _profile(spec.profile, ri[0]) for ri in r]
             rows += [c[2] - _profile(spec.profile, c[0]) for c in corners]
             cols.add("terrain", "terrain_clearance", self.nf + len(corners))
-        if spec.hip_speed:
-            g = -float(m.gravity[2])
-            for f, foot in zip(robot.feet, feet):
-                hip = _axes(m.hip_point(f)(q))
-                vel = ca.jacobian(hip, q) @ v
-                height = hip[UP] - foot[UP]
-                rows.append(
-                    (ca.dot(vel, vel) - P["stance_hip_speed"] * g * height) / (g * f.leg_length)
-                )
-            cols.add("hip_speed", "stance", self.nf)
         # posture cost: (q - q0)' C1 (q - q0) + v' C2 v, and footholds against targets
         w = dict(zip(WEIGHT_NAMES, ca.vertsplit(P["weights"])))
         c1, c2 = self._posture_weights(w)
@@ -374,9 +361,15 @@ class Structure:
         def in_body(link, centre):
             return ca.mtimes(R.T, m.point(link, centre)(q) - o)
 
-        spheres = {f.name: [(in_body(link, c), r) for link, c, r in m.leg_spheres[f.name]] for f in robot.feet}
+        spheres = {
+            f.name: [(in_body(link, c), r) for link, c, r in m.leg_spheres[f.name]]
+            for f in robot.feet
+        }
         below = [p[2] + r for s in spheres.values() for p, r in s]
-        hip_x = {f.name: float(np.asarray(m.hip_point(f)(robot.nominal_q() * 0)).ravel()[0]) for f in robot.feet}
+        hip_x = {
+            f.name: float(np.asarray(m.hip_point(f)(robot.nominal_q() * 0)).ravel()[0])
+            for f in robot.feet
+        }
         order = sorted(spheres, key=lambda name: -hip_x[name])  # front first
         apart = [
             pa[0] - pb[0] - ra - rb

@@ -193,7 +193,9 @@ def build_world(
             props = ProximityProperties(inspector.GetProximityProperties(gid))
             _set(props, "material", "coulomb_friction", mu)
             _set(props, "material", "hunt_crossley_dissipation", HUNT_CROSSLEY_DISSIPATION)
-            if body.name() in foot_frames and _is_foot_sphere(inspector, gid, robot.foot(foot_frames[body.name()])):
+            if body.name() in foot_frames and _is_foot_sphere(
+                inspector, gid, robot.foot(foot_frames[body.name()])
+            ):
                 foot_geoms[foot_frames[body.name()]] = gid
                 if contact == "hydroelastic":
                     AddCompliantHydroelasticProperties(

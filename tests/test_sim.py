@@ -483,7 +483,7 @@ def test_liftoff_push_is_what_the_walk_misses(walk_plan):
     "stride (walk 0.11 s, run 0.94 s; the QP stalls at ~0.15 m of 1.0 / 1.25 m): in each "
     "lift-off interval the NLP lets the rising foot push (1.95 N s on the walk, 3.0 N s on the "
     "run), which rigid contact cannot deliver; see test_liftoff_push_is_what_the_walk_misses "
-    "and test_liftoff_deficit_of_the_shipped_gaits",
+    "and lab/tests/test_feasibility.py",
 )
 @pytest.mark.parametrize("gait", ["walk_plan", "run_plan"])
 def test_planned_gait_walks_five_strides_at_speed(gait, request):
@@ -494,28 +494,6 @@ def test_planned_gait_walks_five_strides_at_speed(gait, request):
     assert m["finished"]
     assert m["distance"] > 0.8 * m["planned_distance"]
     assert 0.8 <= m["speed_ratio"] <= 1.2
-
-
-def test_liftoff_deficit_of_the_shipped_gaits(walk_plan, run_plan, slow_walk):
-    """What rigid contact cannot deliver, per cycle: with only the feet that
-    stay down as contacts, torques within limits and forces in the friction
-    cone, the best any controller can do leaves this base impulse unexplained.
-    The rigid-contact walk: nothing (its own dynamics residual); the shipped
-    walk and run: most of a stride's momentum, all of it in the intervals in
-    which a foot lifts off while the plan still has it push."""
-    from footfall.sim.feasibility import deficit_summary
-
-    ok = deficit_summary(slow_walk)
-    assert ok["liftoff"] + ok["other"] < 0.03  # [N s]
-    for plan, at_least in ((walk_plan, 1.5), (run_plan, 4.0)):  # [N s]
-        s = deficit_summary(plan)
-        assert s["liftoff"] > at_least
-        assert s["liftoff"] > 10 * s["other"]
-        assert s["liftoff"] > 0.4 * s["momentum"]
-        # it is what the plan has the lifting feet push (the feet that stay
-        # down can take over part of that push, here never more than half)
-        pushed = sum(np.hypot(*r.planned_lift_impulse) for r in s["intervals"] if r.lifting)
-        assert 0.45 * pushed < s["liftoff"] < 1.05 * pushed
 
 
 class _Feet:

@@ -292,7 +292,7 @@ RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01, "scale_time_steps": False
 #: the top of their arcs (``stance_hip_speed``). Measured over 11 variants of
 #: its settings: it is the only one whose plan the simulation followed for 5
 #: strides; it survives 4 of the 13 perturbations of
-#: ``scripts/perturbation_table.py``. The shuffle is fragile.
+#: ``benchmarks/perturbation_table.py``. The shuffle is fragile.
 SHUFFLE = {**RIGID_WALK, "stance_hip_speed": 1.0}
 
 GAITS: dict[str, Gait] = {

@@ -17,11 +17,16 @@ terrain, and on flat ground for comparison. The variants are:
 Each line gives when the robot fell (or "up") and the placement error of
 each landing [mm], on flat ground and on the stones.
 
-    python scripts/stones_probe.py              # the grid (about 5 min)
-    python scripts/stones_probe.py --only-best  # the one variant that crosses
+    python lab/stones_probe.py              # the grid (about 5 min)
+    python lab/stones_probe.py --only-best  # the one variant that crosses
 """
 
 from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))  # footfall from this checkout
 
 import argparse
 import itertools

@@ -1,5 +1,8 @@
 """Can rigid contact deliver a plan's motion at all? The lift-off deficit.
 
+A study, not a product path (formerly ``footfall.sim.feasibility``); its
+test is ``lab/tests/test_feasibility.py``.
+
 The NLP's eq. (8) (``force_gating="start"``) lets the ground push on a foot
 over the interval in which it lifts off. With rigid contact a rising foot
 carries no force. This module asks, for every interval of a plan, the

@@ -27,11 +27,16 @@ measured one: it must reproduce the run without re-planning. It does to
 0.4 mm over the first stride; later strides drift apart, as small
 differences grow in these walks.
 
-    python scripts/replan_probe.py --terrain flat --strides 4
-    python scripts/replan_probe.py --terrain flat --strides 4 --no-replan
+    python lab/replan_probe.py --terrain flat --strides 4
+    python lab/replan_probe.py --terrain flat --strides 4 --no-replan
 """
 
 from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))  # footfall from this checkout
 
 import argparse
 import time

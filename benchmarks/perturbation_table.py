@@ -1,27 +1,24 @@
 """Which perturbations each gait survives in simulation.
 
-For each gait, prints first what rigid contact cannot deliver of its plan
-(the lift-off deficit, see footfall.sim.feasibility), then runs the plan for
-K strides (default 5) under: no perturbation; forward and backward pushes of
-increasing size (an impulse on the body at the middle of the second stride);
-friction from 0.5x to 1.5x the plan's; and a mass error of -10% and +10% (the
-controller keeps the URDF's masses). Prints one table row per gait and
-perturbation: survived or fell (when, why), distance and mean speed against
-the plan. A synthetic
+For each gait, runs the plan for K strides (default 5) under: no
+perturbation; forward and backward pushes of increasing size (an impulse on
+the body at the middle of the second stride); friction from 0.5x to 1.5x the
+plan's; and a mass error of -10% and +10% (the controller keeps the URDF's
+masses). Prints one table row per gait and perturbation: survived or fell
+(when, why), distance and mean speed against the plan. A synthetic
 double-support sway (no stepping) is included as a reference row set.
 
-    python scripts/perturbation_table.py [--gaits ds-walk-0.1 ds-walk-0.2 amble shuffle walk run]
+    python benchmarks/perturbation_table.py
+        [--gaits ds-walk-0.1 ds-walk-0.2 amble shuffle walk run]
         [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd]
         [--no-sway] [--knots N] [--interpolation euler|spline|hermite|foh]
-        [--liftoff-assist]
 
 Gaits: any name of the gait registry (walk, run, rigid-walk, rigid-run,
-bound, pronk, amble, shuffle), or ds-walk-0.1 / ds-walk-0.2: walks with double support at
-both hand-overs planned with force_gating="both" (0.1 m/s with a 0.05 m
+bound, pronk, amble, shuffle), or ds-walk-0.1 / ds-walk-0.2: walks with
+double support at both hand-overs planned with force_gating="both" (0.1 m/s with a 0.05 m
 stride, 0.2 m/s with 0.1 m), the plans rigid contact can deliver.
 
-``--liftoff-assist`` is a diagnostic (see footfall.sim.Gains): it applies from
-outside the push the plan asks of a foot over its lift-off interval.
+The table is what the README's perturbation numbers come from (issue 17).
 """
 
 from __future__ import annotations
@@ -67,18 +64,10 @@ def main() -> None:
     ap.add_argument("--no-sway", action="store_true", help="skip the double-support reference rows")
     ap.add_argument("--knots", type=int, default=None, help="plan the gaits with this many knots")
     ap.add_argument("--interpolation", default="euler", choices=list(fs.INTERPOLATIONS))
-    ap.add_argument(
-        "--liftoff-assist",
-        action="store_true",
-        help="diagnostic oracle: apply the plan's lift-off pushes from outside",
-    )
     args = ap.parse_args()
-    gains = fs.Gains(liftoff_assist=args.liftoff_assist)
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from test_sim import double_support_plan, rigid_contact_walk
-
-    from footfall.sim.feasibility import deficit_summary
 
     plans = []
     if not args.no_sway:
@@ -94,18 +83,9 @@ def main() -> None:
         else:
             plan = footfall.plan(g, knots=args.knots)
         plans.append((g, plan))
-    for name, plan in plans:
-        d = deficit_summary(plan)
-        print(
-            f"{name}: rigid-contact deficit per cycle {d['liftoff']:.2f} N s in lift-off "
-            f"intervals, {d['other']:.2f} N s elsewhere (peak momentum m |v_com| "
-            f"{d['momentum']:.2f} N s)"
-        )
-
     print(
         f"controller {args.controller}, {args.contact} contact, {args.strides} strides, "
         f"interpolation {args.interpolation}"
-        + (", LIFT-OFF ASSIST (oracle)" if args.liftoff_assist else "")
     )
     print(
         f"{'gait':<11} {'perturbation':<28} {'result':<44} {'distance [m]':>13} {'speed [m/s]':>12}"
@@ -121,7 +101,6 @@ def main() -> None:
                 contact=args.contact,
                 controller=args.controller,
                 interpolation=args.interpolation,
-                gains=gains,
                 **opts,
             )
             m = r.metrics

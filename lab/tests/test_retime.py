@@ -1,15 +1,17 @@
-"""footfall.nlp.retime: a plan's steps and footholds on a slow uniform grid."""
+"""lab/retime.py: a plan's steps and footholds on a slow uniform grid.
+
+Run from the checkout: ``python -m pytest lab/tests`` (CI does not run lab tests)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from retime import RetimeError, retime
 
 from footfall.errors import FootfallError, ParameterError
 from footfall.gaits import parse_schedule
 from footfall.nlp import NlpOptions
 from footfall.nlp.problem import stance_runs
-from footfall.nlp.retime import RetimeError, retime
 from footfall.plan import FootTrajectory, Plan
 from footfall.robot import get_robot
 from footfall.terrain import get_terrain
@@ -219,7 +221,7 @@ def amble_cycle():
 
 
 def test_cycle_guess_lies_on_the_retimed_grid_and_footholds(amble_cycle):
-    from footfall.nlp.retime import cycle_guess
+    from retime import cycle_guess
 
     r = retime(stones_reference(), swing_knots=8, knot_time=0.025)
     g = cycle_guess(r, amble_cycle)
@@ -235,8 +237,9 @@ def test_cycle_guess_lies_on_the_retimed_grid_and_footholds(amble_cycle):
 
 
 def test_cycle_guess_starts_the_nlp_much_closer_to_feasible(amble_cycle):
+    from retime import cycle_guess
+
     from footfall.nlp.guess import guess_from_plan
-    from footfall.nlp.retime import cycle_guess
 
     r = retime(stones_reference(), swing_knots=8, knot_time=0.025)
     p = r.problem(options=NlpOptions(force_gating="both", min_com_height=0.05))
@@ -247,7 +250,7 @@ def test_cycle_guess_starts_the_nlp_much_closer_to_feasible(amble_cycle):
 
 
 def test_cycle_guess_needs_a_periodic_walk(miqp_like, amble_cycle):
-    from footfall.nlp.retime import cycle_guess
+    from retime import cycle_guess
 
     r = retime(miqp_like)
     with pytest.raises(RetimeError, match="periodic"):
@@ -260,7 +263,7 @@ def test_retimed_stepping_stones_crossing_passes_the_physics_checks(amble_cycle)
     converges (measured 16 s) and the plan passes every physics check, with
     each stance foot on its stone. (It does not yet simulate: see the
     module docstring.)"""
-    from footfall.nlp.retime import refine_retimed
+    from retime import refine_retimed
 
     options = NlpOptions(
         force_gating="both", min_com_height=0.05, touchdown_speed=0.2, weights={"pitch": 1000}

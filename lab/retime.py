@@ -1,5 +1,8 @@
 """Lay a plan's steps onto a slow, uniform knot grid for the rigid-contact NLP.
 
+A study, not a product path (formerly ``footfall.nlp.retime``); it imports
+footfall's NLP internals, which the CasADi rewrite replaces.
+
 The MIQP chooses the order of the steps and where each foot lands, on a
 coarse grid (N = 20, 0.1-0.2 s per knot) where a swing lasts 2-3 knots and a
 hand-over may have no double support. The exact NLP with rigid contact
@@ -11,7 +14,7 @@ both feet stand for ``double_knots`` knots at every hand-over (so each foot
 unloads before it lifts), and ``end_knots`` at the start and the end, all
 knots ``knot_time`` [s] apart.
 
-    >>> from footfall.nlp.retime import retime                    # doctest: +SKIP
+    >>> from retime import retime  # lab/ on sys.path                    # doctest: +SKIP
     >>> r = retime(miqp_plan, knot_time=0.03, swing_knots=7)       # doctest: +SKIP
     >>> plan = r.problem(foothold_mode="target").solve().to_plan()  # doctest: +SKIP
 

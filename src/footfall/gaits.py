@@ -19,7 +19,7 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   ``force_gating="both"``: a foot may push only over intervals with stance at
   both ends, so nothing pushes on a foot that is leaving the ground, as rigid
   contact demands (eq. (8) allows that push; the checker's ``liftoff_impulse``
-  measures it: 1.95 N s on the walk, 3.0 N s on the run). A straight leg
+  measures it). A straight leg
   cannot push along its axis, so the walk and run schedules above are then
   infeasible. These two hand the front foot over with three intervals of
   double support around the wrap (knots 19-1), so it can unload before it
@@ -29,23 +29,15 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   COM down to 0.05 m (``min_com_height``).
 * **amble** -- a slower rigid-contact walk (0.3 m/s, 0.15 m stride) with
   double support at both hand-overs (knots 10-11 and 19-1), so no foot lifts
-  off before the other one carries the body. It is the fastest walk of this
-  kind found: at 0.4 m/s the schedule is infeasible. The simulation follows it
-  for 5 strides (time-varying LQR, see :mod:`footfall.sim`). It keeps the body
+  off before the other one carries the body. The simulation follows it for
+  5 strides (time-varying LQR, see :mod:`footfall.sim`). It keeps the body
   box 1 cm off the ground (``body_clearance``), as does the shuffle.
 * **shuffle** -- the amble's schedule at 0.4 m/s with a 0.1 m stride
-  (period 0.25 s): the walk speed with short steps. The simulation follows
-  it for 5 strides (speed ratio 1.04) and falls at 2.1 s of 10; an earlier
-  local optimum walked 10 strides under several contact models. Why the walk
-  speed needs short steps: at a 0.2 m stride every rigid-contact walk the
-  planner solves (direct mid hand-over; double support there is infeasible
-  for strides >= 0.175 m) surges to 1.3 m/s and vaults its hip over a
-  straight back leg at 1.2-1.4 m/s, above sqrt(g L) = 0.99 m/s for the
-  0.1 m leg: the ground would have to pull, so in simulation that foot
-  unloads 15-20 ms before its planned lift-off and the robot falls at the
-  first mid hand-over. With that limit imposed
-  (``NlpOptions(stance_hip_speed=1)``) no 0.2 m-stride walk or 0.25 m-stride
-  run schedule solves.
+  (period 0.25 s): the walk speed with short steps, because at a 0.2 m
+  stride a rigid-contact walk vaults its hip over a straight stance leg
+  faster than sqrt(g L) = 0.99 m/s, where the ground would have to pull
+  (``lab/notebook.md`` has the measurements). The simulation follows it for
+  5 strides.
 * **bound** -- back stance 1-6, flight 7-9, front stance 10-15, flight 16-0:
   two flights per stride.
 * **pronk** -- both feet together on 0-6 and 14-20, flight on 7-13.
@@ -273,26 +265,17 @@ def _gait(name, rows, description, **params) -> Gait:
 
 
 #: NLP settings of the rigid-contact gaits: a foot pushes only over intervals
-#: with stance at both ends, and the COM may come down to 0.05 m (measured: at
-#: 0.06 m the rigid walk needs 6 s and the rigid run does not solve).
+#: with stance at both ends, and the COM may come down to 0.05 m, which the
+#: rigid run needs to solve.
 RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
 #: The walks with double support at both hand-overs (amble, shuffle) also keep
-#: the body box 1 cm off the ground. Without it their plans graze it (COM at
-#: 0.05 m, pitch 0.16 rad: a lower corner at ~0 mm), and the 0.1 m/s amble
-#: touched down with its body after 7 s of a 20-stride simulation (measured).
-#: With 5 mm it did so after 2-6 s, depending on the local optimum SNOPT
-#: found. rigid-walk and rigid-run do not solve with it (SNOPT info 13).
-#: Their plans are solved without time-step scaling
-#: (``NlpOptions.scale_time_steps``): it sends SNOPT to other local optima,
-#: and with it the 0.1 m/s amble fell within 5 strides and the shuffle fell
-#: (measured). Which optimum a rigid walk lands in decides whether the
-#: simulation follows it.
+#: the body box 1 cm off the ground, which their plans otherwise graze, and are
+#: solved without time-step scaling, which sends SNOPT to local optima the
+#: simulation does not follow (lab/notebook.md, 2026-12-20).
 RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01, "scale_time_steps": False}
 #: The shuffle (0.4 m/s) also keeps its stance hips from being pulled round
-#: the top of their arcs (``stance_hip_speed``). Measured over 11 variants of
-#: its settings: it is the only one whose plan the simulation followed for 5
-#: strides; it survives 4 of the 13 perturbations of
-#: ``benchmarks/perturbation_table.py``. The shuffle is fragile.
+#: the top of their arcs (``stance_hip_speed``): of the settings measured, the
+#: only one whose plan the simulation follows (lab/notebook.md, 2026-12-20).
 SHUFFLE = {**RIGID_WALK, "stance_hip_speed": 1.0}
 
 GAITS: dict[str, Gait] = {

@@ -30,9 +30,8 @@ Contacts, which is where a plain tracking controller fails on these plans:
   impact ``v+ = P v-``, ``P = I - M^-1 J^T (J M^-1 J^T)^-1 J``, and the
   feedback is *impact invariant*: the velocity error is taken as
   ``P (v - v_ref)`` whenever feet are pinned, so that the part of the error
-  an impact is about to remove (or just removed) does not ask for torque.
-  Without this the controller answers every touchdown with saturated
-  torques and the walks fall within the first stride (measured).
+  an impact is about to remove (or just removed) does not ask for torque;
+  without it the controller answers every touchdown with saturated torques.
 * *The reference is made contact-consistent*: with feet pinned, v_ref is
   replaced by P v_ref, and its acceleration by the time derivative of that.
 * *The contact state that holds is used, not the planned one*: gains, bases

@@ -35,9 +35,7 @@ class FallCriteria:
 
     Attributes:
         min_height: body origin below this height above the lowest ground [m]
-            (0.03: the 0.05 m thick body box is then within 5 mm of the
-            ground; the rigid-contact walks stand at 0.06 m, so the earlier
-            0.05 m counted a 1 cm sag at a hand-over as a fall).
+            (at 0.03 m the 0.05 m thick body box is within 5 mm of the ground).
         max_pitch: |body pitch| above this [rad].
         body_contact: any robot part other than a foot touching the ground.
     """

@@ -11,7 +11,7 @@ double-support sway (no stepping) is included as a reference row set.
     python benchmarks/perturbation_table.py
         [--gaits ds-walk-0.1 ds-walk-0.2 amble shuffle walk run]
         [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd]
-        [--no-sway] [--knots N] [--interpolation euler|spline|hermite|foh]
+        [--no-sway] [--knots N]
 
 Gaits: any name of the gait registry (walk, run, rigid-walk, rigid-run,
 bound, pronk, amble, shuffle), or ds-walk-0.1 / ds-walk-0.2: walks with
@@ -63,7 +63,6 @@ def main() -> None:
     ap.add_argument("--controller", choices=list(fs.CONTROLLERS), default="lqr")
     ap.add_argument("--no-sway", action="store_true", help="skip the double-support reference rows")
     ap.add_argument("--knots", type=int, default=None, help="plan the gaits with this many knots")
-    ap.add_argument("--interpolation", default="euler", choices=list(fs.INTERPOLATIONS))
     args = ap.parse_args()
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -83,10 +82,7 @@ def main() -> None:
         else:
             plan = footfall.plan(g, knots=args.knots)
         plans.append((g, plan))
-    print(
-        f"controller {args.controller}, {args.contact} contact, {args.strides} strides, "
-        f"interpolation {args.interpolation}"
-    )
+    print(f"controller {args.controller}, {args.contact} contact, {args.strides} strides")
     print(
         f"{'gait':<11} {'perturbation':<28} {'result':<44} {'distance [m]':>13} {'speed [m/s]':>12}"
     )
@@ -100,7 +96,6 @@ def main() -> None:
                 strides=args.strides,
                 contact=args.contact,
                 controller=args.controller,
-                interpolation=args.interpolation,
                 **opts,
             )
             m = r.metrics

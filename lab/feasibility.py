@@ -66,7 +66,7 @@ def rigid_contact_deficit(plan: Plan, dt: float = 2e-3) -> list[IntervalDeficit]
 
     robot = get_robot(plan.robot)
     model = RobotModel(robot)
-    ref = make_reference(plan, 1, "euler")
+    ref = make_reference(plan, 1)
     names = [f.name for f in plan.feet]
     st = ref.stance
     mu = plan.friction

@@ -111,27 +111,14 @@ def test_reference_repeats_strides_shifted_by_the_stride():
     plan.q[:, ix] = np.linspace(0.0, 0.1, 6)  # 0.1 m per cycle
     for f in plan.feet:
         f.position[:, 0] += np.linspace(0.0, 0.1, 6)
-    for method in ("spline", "hermite", "foh"):
-        ref = make_reference(plan, strides=3, interpolation=method)
-        assert ref.duration == pytest.approx(1.5)
-        assert ref.distance == pytest.approx(0.3)
-        for k in range(3):
-            for n in range(6):
-                q = ref.positions(k * 0.5 + plan.t[n])
-                assert q[ix] == pytest.approx(plan.q[n, ix] + 0.1 * k, abs=1e-9), (method, k, n)
-        assert ref.foot_x(1.25)[0] == pytest.approx(plan.feet[0].position[0, 0] + 0.25, abs=1e-9)
-
-
-def test_reference_velocity_and_acceleration_are_derivatives():
-    plan = double_support_plan(lambda s: 0.02 * np.sin(2 * np.pi * s), 1.0, periodic=True)
-    ref = make_reference(plan, strides=2, interpolation="spline")
-    t, dt = 0.73, 1e-5
-    q0, v0, a0 = ref.state(t)
-    q1, v1, _ = ref.state(t + dt)
-    np.testing.assert_allclose((q1 - q0) / dt, v0, atol=1e-3)
-    np.testing.assert_allclose((v1 - v0) / dt, a0, atol=1e-2)
-    # the periodic spline carries the velocity across the stride boundary
-    np.testing.assert_allclose(ref.state(1.0 - 1e-9)[1], ref.state(1.0 + 1e-9)[1], atol=1e-5)
+    ref = make_reference(plan, strides=3)
+    assert ref.duration == pytest.approx(1.5)
+    assert ref.distance == pytest.approx(0.3)
+    for k in range(3):
+        for n in range(6):
+            q = ref.positions(k * 0.5 + plan.t[n])
+            assert q[ix] == pytest.approx(plan.q[n, ix] + 0.1 * k, abs=1e-9), (k, n)
+    assert ref.foot_x(1.25)[0] == pytest.approx(plan.feet[0].position[0, 0] + 0.25, abs=1e-9)
 
 
 def test_euler_reference_is_the_backward_euler_reading_of_the_plan():
@@ -140,7 +127,7 @@ def test_euler_reference_is_the_backward_euler_reading_of_the_plan():
     that interval produces), positions through the knots."""
     plan = double_support_plan(lambda s: 0.02 * np.sin(2 * np.pi * s), 1.0, periodic=True)
     plan.v[7] += 0.3  # a kink the spline would smooth over
-    ref = make_reference(plan, strides=1, interpolation="euler")
+    ref = make_reference(plan, strides=1)
     for n in (3, 6, 7, 20):
         t0, t1 = plan.t[n], plan.t[n + 1]
         h = t1 - t0
@@ -277,7 +264,6 @@ def test_torque_stays_within_the_urdf_limit(sway):
         ({"friction": -1.0}, "friction"),
         ({"mass_error": -2.0}, "mass error"),
         ({"controller": "mpc"}, "controller"),
-        ({"interpolation": "slerp"}, "interpolation"),
         ({"strides": 0}, "strides"),
         ({"push": (-1.0, 1.0)}, "push"),
     ],
@@ -443,17 +429,38 @@ def test_planned_gait_contact_model_runs(gait, request):
 def test_euler_reading_explains_the_planned_forces(gait, request):
     """Inverse dynamics of the reference with the planned forces: the base
     force left unexplained (0 for an exact plan) is small when the plan is
-    read as backward Euler, and large for a spline through the knots."""
+    read as backward Euler (the simulation's reference), and large for a C2
+    spline through the knot positions (built here for the comparison)."""
+    from pydrake.trajectories import PiecewisePolynomial
+
     from footfall.sim.controller import RobotModel, feedforward_table
 
     plan = request.getfixturevalue(gait)
     model = RobotModel(ROBOT)
-    rms = {}
-    for interp in ("euler", "spline"):
-        _, _, res = feedforward_table(model, make_reference(plan, 1, interp), 1e-3)
-        rms[interp] = float(np.sqrt(np.mean(res[:, :2] ** 2)))  # x and z [N]
-    assert rms["euler"] < 3.0  # [N], against m g = 26.9 N
-    assert rms["euler"] < 0.2 * rms["spline"]
+    ref = make_reference(plan, 1)
+    times, _, res = feedforward_table(model, ref, 1e-3)
+    euler = float(np.sqrt(np.mean(res[:, :2] ** 2)))  # x and z [N]
+    # the spline, periodic: padded with a stride on each side, so that its end
+    # conditions fall outside the cycle
+    ix = plan.position_names.index("base_x")
+    q_pre, q_post = plan.q[:-1].copy(), plan.q[1:].copy()
+    q_pre[:, ix] -= plan.q[-1, ix] - plan.q[0, ix]
+    q_post[:, ix] += plan.q[-1, ix] - plan.q[0, ix]
+    tp = np.concatenate([plan.t[:-1] - plan.t[-1], plan.t, plan.t[-1] + plan.t[1:]])
+    pp = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        tp, np.concatenate([q_pre, plan.q, q_post]).T, False
+    )
+    spline = []
+    for t in times:
+        tc = min(max(float(t), plan.t[0]), plan.t[-1])
+        a = pp.EvalDerivative(tc, 2).ravel() if tc == t else np.zeros(len(plan.velocity_names))
+        _, r = model.inverse_dynamics(
+            pp.value(tc).ravel(), pp.EvalDerivative(tc, 1).ravel(), a, ref.forces(tc)
+        )
+        spline.append(r[:2])
+    spline = float(np.sqrt(np.mean(np.array(spline) ** 2)))
+    assert euler < 3.0  # [N], against m g = 26.9 N
+    assert euler < 0.2 * spline
 
 
 @pytest.mark.slow

@@ -76,14 +76,6 @@ def register(sub) -> None:
         "inverse-dynamics feed-forward + joint PD",
     )
     p.add_argument(
-        "--interpolation",
-        choices=["euler", "spline", "hermite", "foh"],
-        default="euler",
-        help="interpolation of the plan between knots: euler = velocity linear between knot "
-        "velocities, acceleration their difference quotient (how the NLP's backward Euler "
-        "means it); spline, hermite = cubics through the knot positions; foh = linear",
-    )
-    p.add_argument(
         "--settle",
         type=float,
         default=0.0,
@@ -115,7 +107,6 @@ def run(args) -> int:
         friction=args.friction,
         mass_error=args.mass_error,
         controller=args.controller,
-        interpolation=args.interpolation,
         settle=args.settle,
     )
     print(result.summary())

@@ -17,7 +17,7 @@ from pathlib import Path
 from footfall.plan import Plan
 from footfall.sim.controller import CONTROLLERS, Gains
 from footfall.sim.plant import CONTACT_MODELS
-from footfall.sim.reference import INTERPOLATIONS, Reference, make_reference, standing_plan
+from footfall.sim.reference import Reference, make_reference, standing_plan
 from footfall.sim.result import SimResult
 from footfall.sim.run import FallCriteria, Push
 
@@ -26,7 +26,6 @@ __all__ = [
     "CONTROLLERS",
     "FallCriteria",
     "Gains",
-    "INTERPOLATIONS",
     "Push",
     "Reference",
     "SimResult",
@@ -64,11 +63,6 @@ def simulate(
             impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
             QP with a phase clock) or "pd" (inverse-dynamics feed-forward +
             joint PD).
-        interpolation: "euler" (the backward-Euler reading of the plan:
-            velocity linear between knot velocities, the acceleration their
-            difference quotient; see :mod:`footfall.sim.reference`), "spline"
-            (C2 cubic through the knots), "hermite" (cubic with the knot
-            velocities) or "foh" (first-order hold).
         time_step: discrete plant step [s].
         discrete_approximation: "lagged" or "sap" (both honour actuator gains).
         gains: controller gains and weights (see :class:`Gains`).

@@ -105,11 +105,7 @@ def _cache_key(model: RobotModel, ref: Reference, gains: Gains, dt: float, delay
         h.update(np.ascontiguousarray(f.force, dtype=float).tobytes())
         h.update(np.ascontiguousarray(f.in_stance, dtype=bool).tobytes())
     strides = 1 if plan.periodic else ref.strides
-    h.update(
-        repr(
-            (plan.robot, plan.periodic, strides, ref.interpolation, astuple(gains), dt, delay)
-        ).encode()
-    )
+    h.update(repr((plan.robot, plan.periodic, strides, astuple(gains), dt, delay)).encode())
     return h.hexdigest()
 
 

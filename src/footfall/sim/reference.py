@@ -6,29 +6,14 @@ strides. A periodic plan's knot N-1 is knot 0 of the next cycle shifted
 forward by the plan's stride in ``base_x``, so stride k is the plan with
 times shifted by k*T [s] and base_x (and foot/COM x) shifted by k*stride [m].
 
-Interpolation of positions (the robot is planar, so the base angle is a plain
-angle and needs no slerp):
-
-* ``"hermite"``: cubic Hermite through the knot positions with the knot
-  velocities as slopes. Exact at the knots, C1.
-* ``"spline"``: C2 cubic spline through the knot positions (the knot
-  velocities are not used); smooth accelerations.
-* ``"foh"``: first-order hold on positions; velocity is the piecewise-constant
-  slope, acceleration zero.
-* ``"euler"`` (the default): the plan read the way its backward-Euler
-  transcription means it. Velocity is linear between the knot velocities and
-  the acceleration over interval n is the constant (v[n+1] - v[n]) / h[n],
-  which is what the planned force on that interval produces; positions are
-  the cubic Hermite through the knots. Measured on the shipped walk and run
-  (21 and 41 knots): inverse dynamics of this reference with the planned
-  forces leaves 0.2-2.7 N RMS of unexplained base force, against 12-50 N RMS
-  for "spline" and "hermite", whose accelerations ignore the forces.
-
-For "hermite", "spline" and "foh" the velocity and acceleration references
-are the derivatives of the position interpolant. For "euler" they are not
-exactly (the position differs from the integral of the velocity by up to
-h^2 |a| / 2 within an interval); the controller's position feedback closes
-that gap.
+The plan is read the way its backward-Euler transcription means it: the
+velocity is linear between the knot velocities, and the acceleration over
+interval n is the constant (v[n+1] - v[n]) / h[n], which is what the planned
+force on that interval produces. Positions are the cubic Hermite through the
+knot positions with the knot velocities as slopes (the robot is planar, so
+the base angle is a plain angle). The velocity is therefore not exactly the
+derivative of the position (they differ by up to h^2 |a| / 2 within an
+interval); the controller's position feedback closes that gap.
 
 Planned forces are piecewise constant over each interval (as in the plan).
 """
@@ -41,8 +26,6 @@ import numpy as np
 
 from footfall.errors import ParameterError
 from footfall.plan import FLAT_TERRAIN, FootTrajectory, Plan
-
-INTERPOLATIONS = ("hermite", "spline", "foh", "euler")
 
 
 @dataclass
@@ -60,7 +43,6 @@ class Reference:
         com: [M, 3] planned COM [m].
         com_velocity: [M, 3] planned COM velocity [m/s].
         shift: forward shift per stride [m].
-        interpolation: one of :data:`INTERPOLATIONS`.
     """
 
     plan: Plan
@@ -73,7 +55,6 @@ class Reference:
     foot_position: np.ndarray
     com: np.ndarray
     shift: float
-    interpolation: str
     _pp: object = None
     com_velocity: np.ndarray = None
     _com_pp: object = None
@@ -128,15 +109,11 @@ class Reference:
         is *not* assumed: the end velocity is held too, acceleration is 0)."""
         tc = _clamp(t, self.t)
         q = self._pp.value(tc).ravel()
-        if self.interpolation == "euler":
-            n = self.interval(tc)
-            h = self.t[n + 1] - self.t[n]
-            s = (tc - self.t[n]) / h
-            v = (1.0 - s) * self.v[n] + s * self.v[n + 1]
-            a = (self.v[n + 1] - self.v[n]) / h if tc == t else np.zeros_like(v)
-            return q, v, a
-        v = self._pp.EvalDerivative(tc, 1).ravel()
-        a = self._pp.EvalDerivative(tc, 2).ravel() if tc == t else np.zeros_like(v)
+        n = self.interval(tc)
+        h = self.t[n + 1] - self.t[n]
+        s = (tc - self.t[n]) / h
+        v = (1.0 - s) * self.v[n] + s * self.v[n + 1]
+        a = (self.v[n + 1] - self.v[n]) / h if tc == t else np.zeros_like(v)
         return q, v, a
 
     def forces(self, t: float) -> np.ndarray:
@@ -192,14 +169,10 @@ class Reference:
         return {k: np.array(x) for k, x in out.items()}
 
 
-def make_reference(plan: Plan, strides: int = 1, interpolation: str = "euler") -> Reference:
+def make_reference(plan: Plan, strides: int = 1) -> Reference:
     """Repeat ``plan`` for ``strides`` cycles and build the interpolant."""
     from pydrake.trajectories import PiecewisePolynomial
 
-    if interpolation not in INTERPOLATIONS:
-        raise ParameterError(
-            f"unknown interpolation {interpolation!r}; choose one of: {', '.join(INTERPOLATIONS)}"
-        )
     if int(strides) != strides or strides < 1:
         raise ParameterError(f"strides must be a positive integer, got {strides}")
     strides = int(strides)
@@ -240,25 +213,7 @@ def make_reference(plan: Plan, strides: int = 1, interpolation: str = "euler") -
     t = np.concatenate(ts)
     q = np.concatenate(qs)
     v = np.concatenate(vs)
-    if interpolation in ("hermite", "euler"):
-        pp = PiecewisePolynomial.CubicHermite(t, q.T, v.T)
-    elif interpolation == "spline":
-        if plan.periodic:
-            # Pad with one stride on each side, so that the spline's end
-            # conditions fall outside the simulated window: inside it the
-            # interpolant is the periodic one (stride 0 starts with the
-            # velocity the last stride ends with).
-            tp = np.concatenate([plan.t[:-1] - plan.t[-1], t, t[-1] + plan.t[1:] - plan.t[0]])
-            q_pre = plan.q[:-1].copy()
-            q_pre[:, ix] -= shift
-            q_post = plan.q[1:].copy()
-            q_post[:, ix] += strides * shift
-            qp = np.concatenate([q_pre, q, q_post])
-            pp = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(tp, qp.T, False)
-        else:
-            pp = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t, q.T, False)
-    else:
-        pp = PiecewisePolynomial.FirstOrderHold(t, q.T)
+    pp = PiecewisePolynomial.CubicHermite(t, q.T, v.T)
     com = np.concatenate(coms)
     com_v = np.concatenate(comvs)
     com_pp = PiecewisePolynomial.CubicHermite(t, com.T, com_v.T)
@@ -273,7 +228,6 @@ def make_reference(plan: Plan, strides: int = 1, interpolation: str = "euler") -
         foot_position=np.concatenate(feet_pos, axis=1),
         com=com,
         shift=shift,
-        interpolation=interpolation,
         _pp=pp,
         com_velocity=com_v,
         _com_pp=com_pp,

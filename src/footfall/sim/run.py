@@ -91,7 +91,6 @@ class RunInfo:
     time_step: float
     controller: str
     control_period: float
-    interpolation: str
     strides: int
     friction_plan: float
     friction_scale: float
@@ -120,7 +119,6 @@ def run(
     friction: float | None = None,
     mass_error: float = 0.0,
     controller: str = "lqr",
-    interpolation: str = "euler",
     time_step: float = 1e-3,
     discrete_approximation: str = "lagged",
     gains: Gains | None = None,
@@ -180,7 +178,7 @@ def run(
             f"plan positions {plan.position_names} do not match robot {robot.name}'s "
             f"{robot.position_names}; re-plan with this footfall"
         )
-    ref = make_reference(plan, strides, interpolation)
+    ref = make_reference(plan, strides)
     segments = ground_segments(plan.terrain)
     mu = plan.friction * scale
     model = RobotModel(robot)
@@ -426,7 +424,6 @@ def run(
         time_step=time_step,
         controller=controller,
         control_period=control_period if controller == "qp" else time_step,
-        interpolation=interpolation,
         strides=ref.strides,
         friction_plan=float(plan.friction),
         friction_scale=scale,

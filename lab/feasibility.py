@@ -61,7 +61,7 @@ def rigid_contact_deficit(plan: Plan, dt: float = 2e-3) -> list[IntervalDeficit]
     from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
     from footfall.robot import get_robot
-    from footfall.sim.controller import RobotModel
+    from footfall.sim.model import RobotModel
     from footfall.sim.reference import make_reference
 
     robot = get_robot(plan.robot)

@@ -46,10 +46,12 @@ import numpy as np
 from stones_probe import amble_problem  # this folder's sibling probe
 
 import footfall.sim.lqr as lqr
+import footfall.sim.run as sim_run
 from footfall.nlp.problem import GaitProblem
 from footfall.nlp.solve import SolveResult
 from footfall.sim import simulate
-from footfall.sim.controller import Gains, QPStats, controller_system
+from footfall.sim.controller import ControllerStats, controller_system
+from footfall.sim.lqr import LqrGains
 from footfall.sim.plant import ground_height
 from footfall.sim.reference import make_reference
 from footfall.terrain import get_terrain
@@ -57,7 +59,7 @@ from footfall.terrain import get_terrain
 START_WEIGHTS = (1e7, 1e4)  # pull of the re-plan's start to the measured q, v
 TRACK_WEIGHTS = {"q": 1e3, "v": 10.0, "f": 1.0, "h": 1e4}  # pull to the nominal
 RELAXED_KNOTS = 2  # knots on which a swing foot may be below the clearance
-TOUCH = Gains().lqr_touch_height  # [m] a foot this close to the ground counts as down
+TOUCH = LqrGains().touch_height  # [m] a foot this close to the ground counts as down
 
 
 class Nominal:
@@ -163,7 +165,7 @@ class Replanning:
         self.args = (model, gains, dt, delay, seg)
         self.inner = lqr.PlanLQR(model, ref, gains, dt, delay, seg)
         self.offset = 0.0
-        self.stats = QPStats()
+        self.stats = ControllerStats()
         self.last = self.inner.last
         self.next_knot = 1
         self.strides = ref.strides
@@ -233,7 +235,7 @@ def main() -> None:
     cores = []
 
     def make(model, ref, gains, control_period, time_step, segments):
-        delay = time_step if gains.lqr_delay else 0.0
+        delay = time_step  # as make_lqr_controller: one plant step
         core = Replanning(
             nominal,
             terrain,
@@ -249,11 +251,11 @@ def main() -> None:
         cores.append(core)
         return controller_system(core, model, ref.t[0], control_period)
 
-    lqr.make_lqr_controller = make  # run() looks it up at call time
+    sim_run.make_lqr_controller = make  # the run looks it up at call time
     t0 = time.perf_counter()
-    gains = Gains()
+    gains = LqrGains()
     if args.touch:
-        gains = Gains(lqr_touch_height=args.touch[0], lqr_release_height=args.touch[1])
+        gains = LqrGains(touch_height=args.touch[0], release_height=args.touch[1])
     plan = replace(nominal.result.to_plan(), terrain=terrain)
     result = simulate(plan, strides=args.strides, gains=gains)
     for tau, knot, status, wall in cores[0].events:

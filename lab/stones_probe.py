@@ -9,8 +9,8 @@ terrain, and on flat ground for comparison. The variants are:
   of T/(N-1) (``NlpOptions.step_bounds``; the preset allows 2, about 50 ms on
   21 knots);
 * the start x;
-* the LQR's contact thresholds (``Gains.lqr_touch_height`` and
-  ``lqr_release_height``). The defaults are 2 and 5 mm. With 0 and 0.1 mm,
+* the LQR's contact thresholds (``LqrGains.touch_height`` and
+  ``release_height``). The defaults are 2 and 5 mm. With 0 and 0.1 mm,
   a foot counts as pinned only while its sphere is in the ground, so a foot
   that bounces at touchdown is not treated as a constraint that carries load.
 
@@ -36,7 +36,7 @@ from footfall.gaits import get_gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import GaitProblem
 from footfall.sim import simulate
-from footfall.sim.controller import Gains
+from footfall.sim.lqr import LqrGains
 from footfall.terrain import get_terrain
 
 BEST = ((31, 1.5, 0.0965), (0.0, 1e-4))
@@ -61,7 +61,7 @@ def amble(knots: int, max_step: float, start_x: float):
 
 
 def walk(plan, terrain: str, thresholds, strides: int):
-    gains = Gains(lqr_touch_height=thresholds[0], lqr_release_height=thresholds[1])
+    gains = LqrGains(touch_height=thresholds[0], release_height=thresholds[1])
     plan = replace(plan, terrain=get_terrain(terrain).to_dict())
     return simulate(plan, strides=strides, gains=gains)
 

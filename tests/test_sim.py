@@ -402,18 +402,6 @@ def test_rigid_contact_walk_keeps_walking_for_twenty_strides(slow_walk):
     assert_walks(r, strides=20)
 
 
-@pytest.mark.slow
-def test_impact_invariance_is_what_keeps_the_walk_up(slow_walk):
-    """The mechanism, as a physical outcome: feeding back the whole velocity
-    error (also the part a touchdown impact is removing) makes the LQR answer
-    the first touchdown with saturated torques, and the walk falls in its
-    first stride; the QP (no impact handling) falls too."""
-    plain = fs.simulate(slow_walk, strides=5, gains=fs.Gains(lqr_impact_invariant=False))
-    assert plain.fell and plain.metrics["fall_time"] < slow_walk.duration
-    qp = fs.simulate(slow_walk, strides=5, controller="qp")
-    assert qp.fell or qp.metrics["distance"] < 0.5 * qp.metrics["planned_distance"]
-
-
 # -------------------------------------------------------- the planner's gaits
 @pytest.mark.slow
 @pytest.mark.parametrize("gait", ["walk_plan", "run_plan"])
@@ -433,7 +421,7 @@ def test_euler_reading_explains_the_planned_forces(gait, request):
     spline through the knot positions (built here for the comparison)."""
     from pydrake.trajectories import PiecewisePolynomial
 
-    from footfall.sim.controller import RobotModel, feedforward_table
+    from footfall.sim.model import RobotModel, feedforward_table
 
     plan = request.getfixturevalue(gait)
     model = RobotModel(ROBOT)
@@ -464,33 +452,12 @@ def test_euler_reading_explains_the_planned_forces(gait, request):
 
 
 @pytest.mark.slow
-def test_liftoff_push_is_what_the_walk_misses(walk_plan):
-    """Diagnosis, as a physical outcome: the NLP lets a foot push over the
-    interval in which it lifts off (while it rises and moves forward), which
-    real contact cannot do. Apply exactly that planned force from outside
-    (Gains.liftoff_assist, an oracle) and the walk covers at least a whole
-    stride; the assist's impulse is the plan's lift-off impulse."""
-    assisted = fs.simulate(walk_plan, strides=5, gains=fs.Gains(liftoff_assist=True))
-    m = assisted.metrics
-    assert m["distance"] > 0.9 * walk_plan.stride
-    # planned lift-off impulse of every lift-off the run went through, x [N s]
-    per_cycle = 0.0
-    for f in walk_plan.feet:
-        for n in range(walk_plan.knots - 1):
-            if f.in_stance[n] and not f.in_stance[n + 1]:
-                per_cycle += f.force[n, 0] * walk_plan.h[n]
-    assert per_cycle > 0.5  # [N s]: the plan does push while lifting off
-    assert m["qp"]["assist_impulse"][0] >= 0.5 * per_cycle
-
-
-@pytest.mark.slow
 @pytest.mark.xfail(
-    strict=False,
-    reason="not met with the shipped plans (default force gating): the LQR falls in the first "
-    "stride (walk 0.11 s, run 0.94 s; the QP stalls at ~0.15 m of 1.0 / 1.25 m): in each "
-    "lift-off interval the NLP lets the rising foot push (1.95 N s on the walk, 3.0 N s on the "
-    "run), which rigid contact cannot deliver; see test_liftoff_push_is_what_the_walk_misses "
-    "and lab/tests/test_feasibility.py",
+    strict=True,
+    reason="a known limit of the shipped walk and run (default force gating): the LQR falls in "
+    "the first stride, because in each lift-off interval the NLP lets the rising foot push, "
+    "which rigid contact cannot deliver (the checker's liftoff_impulse note; "
+    "lab/tests/test_feasibility.py measures the deficit)",
 )
 @pytest.mark.parametrize("gait", ["walk_plan", "run_plan"])
 def test_planned_gait_walks_five_strides_at_speed(gait, request):

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from footfall.commands import DefaultsHelpFormatter, writable_folder
 from footfall.errors import ParameterError
+from footfall.sim.run import CONTROLLERS
 
 
 def _push(text: str) -> tuple[float, float]:
@@ -70,10 +71,20 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--controller",
-        choices=["lqr", "qp", "pd"],
+        choices=list(CONTROLLERS),
         default="lqr",
         help="time-varying LQR around the plan (default), whole-body QP, or "
         "inverse-dynamics feed-forward + joint PD",
+    )
+    p.add_argument(
+        "--gain",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a gain of the chosen controller, repeatable; a tuple takes comma-separated "
+        "numbers (e.g. --gain touch_height=0 --gain r=2,2). "
+        + "; ".join(f"{name}: {', '.join(cls.names())}" for name, cls in CONTROLLERS.items())
+        + " (units: footfall.sim.LqrGains, QpGains, PdGains)",
     )
     p.add_argument(
         "--settle",
@@ -94,6 +105,7 @@ def run(args) -> int:
 
     if args.strides is not None and args.strides < 1:
         raise ParameterError(f"--strides must be at least 1, got {args.strides}")
+    gains = CONTROLLERS[args.controller].from_text(args.gain) if args.gain else None
     plan = Plan.load(args.plan)
     out = writable_folder(args.out or args.plan.parent / "sim")
     result = run_and_save(
@@ -107,6 +119,7 @@ def run(args) -> int:
         friction=args.friction,
         mass_error=args.mass_error,
         controller=args.controller,
+        gains=gains,
         settle=args.settle,
     )
     print(result.summary())

@@ -2,8 +2,15 @@
 
 plan -> Reference (K strides, interpolated) -> discrete MultibodyPlant with
 ground from plan.terrain -> controller (time-varying LQR, whole-body QP, or
-feed-forward + PD)
--> per-step log -> metrics, sim.json, HTML animation, plots
+feed-forward + PD) -> per-step log -> metrics, sim.json (and, from
+:mod:`footfall.viz`, the HTML animation and the tracking plot)
+
+Modules: :mod:`~footfall.sim.reference` (the plan in continuous time),
+:mod:`~footfall.sim.plant` (the world), :mod:`~footfall.sim.model` (the
+controllers' robot model), one module per controller with its gains
+(:mod:`~footfall.sim.lqr`, :mod:`~footfall.sim.qp`, :mod:`~footfall.sim.pd`),
+:mod:`~footfall.sim.run` (diagram, start state, recording),
+:mod:`~footfall.sim.metrics` and :mod:`~footfall.sim.result`.
 
 >>> import footfall, footfall.sim
 >>> result = footfall.sim.simulate(footfall.plan("walk"), strides=5)   # doctest: +SKIP
@@ -15,18 +22,22 @@ from __future__ import annotations
 from pathlib import Path
 
 from footfall.plan import Plan
-from footfall.sim.controller import CONTROLLERS, Gains
+from footfall.sim.lqr import LqrGains
+from footfall.sim.pd import PdGains
 from footfall.sim.plant import CONTACT_MODELS
+from footfall.sim.qp import QpGains
 from footfall.sim.reference import Reference, make_reference, standing_plan
 from footfall.sim.result import SimResult
-from footfall.sim.run import FallCriteria, Push
+from footfall.sim.run import CONTROLLERS, FallCriteria, Push
 
 __all__ = [
     "CONTACT_MODELS",
     "CONTROLLERS",
     "FallCriteria",
-    "Gains",
+    "LqrGains",
+    "PdGains",
     "Push",
+    "QpGains",
     "Reference",
     "SimResult",
     "make_reference",
@@ -61,26 +72,26 @@ def simulate(
     Keyword-only options (their defaults live in :func:`footfall.sim.run.run`):
         controller: "lqr" (the default: time-varying LQR around the plan,
             impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
-            QP with a phase clock) or "pd" (inverse-dynamics feed-forward +
-            joint PD).
+            QP with a phase clock, :mod:`footfall.sim.qp`) or "pd"
+            (inverse-dynamics feed-forward + joint PD, :mod:`footfall.sim.pd`).
+        gains: the controller's gains: :class:`LqrGains`, :class:`QpGains`
+            or :class:`PdGains` (default: that class's defaults); gains of
+            another controller are refused.
         time_step: discrete plant step [s].
         discrete_approximation: "lagged" or "sap" (both honour actuator gains).
-        gains: controller gains and weights (see :class:`Gains`).
         fall: fall criteria (see :class:`FallCriteria`).
         settle: extra simulated time after the reference ends [s] (the last
             reference state is held).
         stop_on_fall: stop the run when the robot falls.
         control_period: the QP's / LQR's update period [s] (the torque is
             held in between).
-        time_limit_factor: the QP controller's phase clock may run slow; the
-            run stops at this many times the reference duration [s/s].
 
     Returns:
         :class:`SimResult` with ``metrics`` and the per-step ``log``.
     """
     from footfall.robot import get_robot
-    from footfall.sim.controller import RobotModel
     from footfall.sim.metrics import compute_metrics
+    from footfall.sim.model import RobotModel
     from footfall.sim.run import run
 
     ref, log, info = run(

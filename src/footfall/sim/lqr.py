@@ -2,7 +2,7 @@
 
 The plan is a trajectory of a hybrid system: over each interval the feet
 that carry force (planned in stance at both of its knots, with at least
-``Gains.lqr_min_force``) are pinned, the others swing. Around that
+:data:`MIN_PINNED_FORCE`) are pinned, the others swing. Around that
 trajectory the robot's motion is linearised every ``dt`` [s] (semi-implicit
 Euler; pinned feet are holonomic constraints solved together with their
 contact forces, so the linear model knows that a stance hip also moves the
@@ -37,13 +37,13 @@ Contacts, which is where a plain tracking controller fails on these plans:
 * *The contact state that holds is used, not the planned one*: gains, bases
   and feed-forward are computed for every contact mode at every step (with
   the plan's cost-to-go), and the mode is chosen from the feet's heights
-  (with hysteresis), so a foot that lands early or late, or a lightly loaded
+  (with hysteresis, :class:`LqrGains`), so a foot that lands early or late, or a lightly loaded
   foot that leaves the ground, does not get the gains of the wrong mode. A
   foot in its planned lift-off interval is never taken as pinned (it may
   only unload), and a foot that the plan pins but that is still in the air
   has its position error penalised like a landing foot's.
 * Just before a planned touchdown the landing foot's position error is
-  penalised (``Gains.lqr_touchdown``), so the gains care where and when it
+  penalised (:data:`TOUCHDOWN_WEIGHT`), so the gains care where and when it
   lands.
 
 Why this controller: over one point foot the robot is underactuated (the
@@ -67,9 +67,54 @@ from dataclasses import dataclass
 import numpy as np
 
 from footfall.errors import ParameterError
-from footfall.sim.controller import Gains, QPStats, RobotModel
+from footfall.sim.controller import EARLY_CONTACT, ControllerStats, Gains, controller_system
+from footfall.sim.model import RobotModel
 from footfall.sim.plant import ground_height
 from footfall.sim.reference import Reference
+
+# Fixed settings of the gain tables (not tuning knobs).
+TOUCHDOWN_WEIGHT = (1.0e4, 1.0e4)  # [1/m^2] (x, z) landing-foot error just before touchdown
+MIN_PINNED_FORCE = 2.0  # [N] a planned stance foot carrying less is not taken as pinned
+RICCATI_PASSES = 20  # at most this many backward passes to converge a periodic recursion
+
+
+@dataclass(frozen=True)
+class LqrGains(Gains):
+    """Gains of the time-varying LQR (``controller="lqr"``, the default).
+
+    The weights are per second of the running cost, in SI units of the
+    state; ``q`` and ``qd`` take one entry per position / velocity (x, z,
+    pitch, then the hips for the shipped robot), ``r`` one per actuator.
+
+    Attributes:
+        q: position error weights [1/m^2, 1/rad^2].
+        qd: velocity error weights [s^2/m^2, s^2/rad^2].
+        r: torque weights [1/(N m)^2], > 0.
+        touch_height: a foot whose lowest point comes within this of the
+            ground is taken as pinned [m] ...
+        release_height: ... and as off the ground again above this [m]
+            (>= touch_height; the gap is the hysteresis).
+    """
+
+    controller = "lqr"
+
+    q: tuple[float, ...] = (400.0, 4.0e4, 400.0, 100.0, 100.0)
+    qd: tuple[float, ...] = (25.0, 100.0, 1.0, 0.25, 0.25)
+    r: tuple[float, ...] = (1.0, 1.0)
+    touch_height: float = 2e-3
+    release_height: float = 5e-3
+
+    def __post_init__(self):
+        self._numbers("q")
+        self._numbers("qd")
+        self._numbers("r", positive=True)
+        self._number("touch_height", signed=True)
+        self._number("release_height", signed=True)
+        if self.release_height < self.touch_height:
+            raise ParameterError(
+                f"LqrGains.release_height ({self.release_height} m) must be at least "
+                f"touch_height ({self.touch_height} m)"
+            )
 
 
 @dataclass
@@ -91,11 +136,10 @@ _TABLES: dict = {}  # gain tables of recent plans (a plan is often simulated man
 _CACHE_SIZE = 8
 
 
-def _cache_key(model: RobotModel, ref: Reference, gains: Gains, dt: float, delay: float) -> str:
+def _cache_key(model: RobotModel, ref: Reference, gains: LqrGains, dt: float, delay: float) -> str:
     """What the tables depend on: the plan's motion, forces and schedule
     (one period of it if periodic), the model, the weights and the steps."""
     import hashlib
-    from dataclasses import astuple
 
     plan = ref.plan
     h = hashlib.sha1()
@@ -105,7 +149,9 @@ def _cache_key(model: RobotModel, ref: Reference, gains: Gains, dt: float, delay
         h.update(np.ascontiguousarray(f.force, dtype=float).tobytes())
         h.update(np.ascontiguousarray(f.in_stance, dtype=bool).tobytes())
     strides = 1 if plan.periodic else ref.strides
-    h.update(repr((plan.robot, plan.periodic, strides, astuple(gains), dt, delay)).encode())
+    h.update(
+        repr((plan.robot, plan.periodic, strides, gains.q, gains.qd, gains.r, dt, delay)).encode()
+    )
     return h.hexdigest()
 
 
@@ -124,15 +170,18 @@ class PlanLQR:
     Args:
         model: the controller's robot model.
         ref: the reference (K strides of the plan).
-        gains: uses the ``lqr_*`` weights of :class:`~footfall.sim.controller.Gains`.
+        gains: the :class:`LqrGains`.
         dt: step of the linearisation and of the gain table [s].
+        delay: a torque reaches the plant this long after it is computed [s].
+        segments: the ground, ``(x_min, x_max, height)`` [m] each (the
+            plan's terrain if None).
     """
 
     def __init__(
         self,
         model: RobotModel,
         ref: Reference,
-        gains: Gains,
+        gains: LqrGains,
         dt: float,
         delay: float = 0.0,
         segments=None,
@@ -141,11 +190,21 @@ class PlanLQR:
             raise ParameterError(
                 "the LQR controller needs v = qdot (a planar base); use controller='qp' or 'pd'"
             )
+        for name, n, what in (("q", model.nq, "positions"), ("qd", model.nv, "velocities")):
+            if len(getattr(gains, name)) != n:
+                raise ParameterError(
+                    f"LqrGains.{name} has {len(getattr(gains, name))} weights; robot "
+                    f"{model.robot.name} has {n} {what}"
+                )
+        if len(gains.r) != model.nu:
+            raise ParameterError(
+                f"LqrGains.r has {len(gains.r)} weights; robot {model.robot.name} has "
+                f"{model.nu} actuators"
+            )
         self.model, self.ref, self.gains = model, ref, gains
         self.delay = float(delay)
         self.n_feet = len(model.feet)
-        self.stats = QPStats()
-        self.control_period = dt
+        self.stats = ControllerStats()
         if segments is None:
             from footfall.sim.plant import ground_segments
 
@@ -153,12 +212,7 @@ class PlanLQR:
         self.segments = segments
         self._pinned = [True] * self.n_feet  # contact hysteresis state
         self.mismatch = 0  # control steps whose contact mode was not the plan's
-        self.last = {
-            "u": np.zeros(model.nu),
-            "du": np.zeros(model.nu),
-            "rate": 1.0,
-            "assist": np.zeros(model.nv),
-        }
+        self.last = {"u": np.zeros(model.nu), "du": np.zeros(model.nu), "rate": 1.0}
         t0 = time.perf_counter()
         key = _cache_key(model, ref, gains, dt, self.delay)
         cached = _TABLES.get(key)
@@ -173,13 +227,13 @@ class PlanLQR:
     # ---------------------------------------------------------- dynamics
     def _mode(self, t: float) -> tuple:
         """Feet pinned at t: planned in stance at both knots of the interval
-        and carrying at least ``Gains.lqr_min_force`` [N] there (a foot the
+        and carrying at least :data:`MIN_PINNED_FORCE` [N] there (a foot the
         plan barely loads is not relied on to stay put)."""
         n = self.ref.interval(t)
         st = self.ref.stance
         fz = self.ref.force[:, n, 2]
         return tuple(
-            bool(st[i, n] and st[i, n + 1] and fz[i] >= self.gains.lqr_min_force)
+            bool(st[i, n] and st[i, n + 1] and fz[i] >= MIN_PINNED_FORCE)
             for i in range(self.n_feet)
         )
 
@@ -202,26 +256,10 @@ class PlanLQR:
         K[nv:, :nv] = J
         return K, J, Jd
 
-    def _assist(self, d: dict, t: float) -> np.ndarray:
-        """Generalised force [nv] of the lift-off assist oracle at t: the
-        planned force of each foot in its planned lift-off interval, applied
-        to it from outside (zero unless ``Gains.liftoff_assist``)."""
-        w = np.zeros(self.model.nv)
-        if not self.gains.liftoff_assist:
-            return w
-        n = self.ref.interval(t)
-        st = self.ref.stance
-        f = self.ref.forces(t)
-        for i in range(self.n_feet):
-            if st[i, n] and not st[i, n + 1]:
-                w += d["J"][i][[0, 2]].T @ f[i][[0, 2]]
-        return w
-
-    def _inverse_dynamics(self, q, v, a, f_plan, mode, t: float = 0.0) -> np.ndarray:
+    def _inverse_dynamics(self, q, v, a, f_plan, mode) -> np.ndarray:
         """u [nu] (and contact forces) closest to the planned forces that
         produce acceleration a with the pinned feet of ``mode``."""
         d = self.model.update(q, v)
-        ext = self._assist(d, t)
         J, _ = self._contact(d, mode)
         B = self.model.B
         nu, m = B.shape[1], J.shape[0]
@@ -233,14 +271,13 @@ class PlanLQR:
         A[: self.model.nv, :nu] = B
         A[: self.model.nv, nu:] = J.T
         A[self.model.nv :, nu:] = w * np.eye(m)
-        b = np.concatenate([d["M"] @ a + d["C"] - d["g"] - ext, w * lam_plan])
+        b = np.concatenate([d["M"] @ a + d["C"] - d["g"], w * lam_plan])
         z = np.linalg.lstsq(A, b, rcond=None)[0]
         return z[:nu]
 
     def ref_state(self, t: float, mode: tuple | None = None, accel: bool = True):
         """Reference (q, v, vdot) at t [s], made consistent with the feet
-        pinned in ``mode`` (default: the plan's) if
-        ``Gains.lqr_consistent_reference``: v is replaced by its rigid-impact
+        pinned in ``mode`` (default: the plan's): v is replaced by its rigid-impact
         image P(q) v, the velocity closest to it in the kinetic-energy
         metric at which the pinned feet do not move, and vdot by the time
         derivative of that (within the interval). The plan's velocity over
@@ -248,8 +285,6 @@ class PlanLQR:
         to 1.2 m/s), which real contact takes out at once; its acceleration
         there is that impact spread over the interval."""
         q, v, a = self.ref.state(t)
-        if not self.gains.lqr_consistent_reference:
-            return q, v, a
         mode = self._mode(t) if mode is None else mode
         if not any(mode):
             return q, v, a
@@ -333,9 +368,9 @@ class PlanLQR:
         times = t0 + dt * np.arange(N)
         planned = [self._mode(t) for t in times]
         all_modes = list(itertools.product((False, True), repeat=self.n_feet))
-        Q = dt * np.diag(np.concatenate([np.asarray(g.lqr_q, float), np.asarray(g.lqr_qd, float)]))
-        R = dt * np.diag(np.asarray(g.lqr_r, float))
-        W_td = np.diag(np.asarray(g.lqr_touchdown, float))
+        Q = dt * np.diag(np.concatenate([np.asarray(g.q, float), np.asarray(g.qd, float)]))
+        R = dt * np.diag(np.asarray(g.r, float))
+        W_td = np.diag(np.asarray(TOUCHDOWN_WEIGHT, float))
         old = min(max(self.delay / dt, 0.0), 1.0)
 
         def nxt(k):
@@ -349,7 +384,7 @@ class PlanLQR:
             u_m = {}
             for m in all_modes:
                 qm, vm, am = self.ref_state(float(t), m)
-                u_m[m] = self._inverse_dynamics(qm, vm, am, f_plan, m, float(t))
+                u_m[m] = self._inverse_dynamics(qm, vm, am, f_plan, m)
             L = self._linearise(q, v, u_m, dt)
             d = model.update(q, v)
             landing = [i for i in range(self.n_feet) if pn[i] and not pm[i]]
@@ -421,7 +456,7 @@ class PlanLQR:
         S_next = [None] * N
         passes = 0
         S_prev = None
-        for _ in range(g.lqr_passes if periodic else 1):
+        for _ in range(RICCATI_PASSES if periodic else 1):
             passes += 1
             for k in range(N - 1, -1, -1):
                 S_next[k] = S
@@ -464,10 +499,10 @@ class PlanLQR:
         """Feet taken as pinned now: on the ground, and planned in stance
         (not in their lift-off interval) or late enough in their planned
         swing for an early touchdown. "On the ground" has hysteresis: a foot
-        is pinned when its lowest point is within ``lqr_touch_height`` [m] of
-        the ground and released when it is more than ``lqr_release_height``
-        above (a lightly loaded foot hovering at one threshold would switch
-        the gains back and forth)."""
+        is pinned when its lowest point is within ``LqrGains.touch_height``
+        [m] of the ground and released when it is more than
+        ``LqrGains.release_height`` above (a lightly loaded foot hovering at
+        one threshold would switch the gains back and forth)."""
         g = self.gains
         n = self.ref.interval(tau)
         st = self.ref.stance
@@ -476,11 +511,11 @@ class PlanLQR:
         for i in range(self.n_feet):
             p = d["p"][i]
             z = p[2] - ground_height(self.segments, p[0])
-            limit = g.lqr_release_height if self._pinned[i] else g.lqr_touch_height
+            limit = g.release_height if self._pinned[i] else g.touch_height
             down = bool(z < limit)
             self._pinned[i] = down
             lifting = st[i, n] and not st[i, n + 1]
-            mode.append(bool(down and not lifting and (st[i, n] or frac[i] >= g.early_contact)))
+            mode.append(bool(down and not lifting and (st[i, n] or frac[i] >= EARLY_CONTACT)))
         return tuple(mode)
 
     def solve(self, tau: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -489,10 +524,10 @@ class PlanLQR:
         k = self.index(tau)
         tb = self.tables
         d = self.model.update(q, v)
-        mode = self.contact_mode(tau, d) if self.gains.lqr_actual_mode else tb.modes[k]
+        mode = self.contact_mode(tau, d)
         qr, vr, _ = self.ref_state(tau, mode, accel=False)
         dv = v - vr
-        if self.gains.lqr_impact_invariant and any(mode):
+        if any(mode):
             # only the velocity error that survives a contact impact counts
             # (a foot that has just touched may not have been stopped yet)
             dv = self._impact_from(d, mode) @ dv
@@ -500,40 +535,26 @@ class PlanLQR:
         u_ref = tb.u_ref[k][mode]
         u = u_ref - tb.K[k][mode] @ np.concatenate([e, self.last["du"]])
         u = np.clip(u, -self.model.effort, self.model.effort)
-        st = self.stats
-        st.solves += 1
-        st.solve_time += time.perf_counter() - t0
-        st.contact_modes[mode] = st.contact_modes.get(mode, 0) + 1
+        self.stats.count(mode, time.perf_counter() - t0)
         if mode != tb.modes[k]:
             self.mismatch += 1
         self.last["u"] = u
         self.last["du"] = u - u_ref
         self.last["mode"] = mode
-        w = self._assist(d, tau)
-        if self.gains.liftoff_assist:
-            n = self.ref.interval(tau)
-            f = self.ref.forces(tau)
-            for i in range(self.n_feet):
-                if self.ref.stance[i, n] and not self.ref.stance[i, n + 1]:
-                    self.stats.assist_impulse += f[i][[0, 2]] * self.control_period
-        self.last["assist"] = w
         return u
 
 
 def make_lqr_controller(
     model: RobotModel,
     ref: Reference,
-    gains: Gains,
+    gains: LqrGains,
     control_period: float,
     time_step: float,
     segments,
 ):
-    """A Drake LeafSystem around :class:`PlanLQR`, with the same ports as the
-    QP controller's system (input ``state``; outputs ``actuation`` [N m] and
-    ``assist`` (always zero)). Its clock is simulated time."""
-    from footfall.sim.controller import controller_system
-
+    """A Drake LeafSystem around :class:`PlanLQR` (see
+    :func:`~footfall.sim.controller.controller_system`); its clock is
+    simulated time, and its gains are tabulated every ``control_period`` [s]."""
     # The torque computed at an update reaches the plant one plant step later.
-    delay = time_step if gains.lqr_delay else 0.0
-    core = PlanLQR(model, ref, gains, control_period, delay=delay, segments=segments)
+    core = PlanLQR(model, ref, gains, control_period, delay=time_step, segments=segments)
     return controller_system(core, model, ref.t[0], control_period)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from footfall.sim.controller import RobotModel
+from footfall.sim.model import RobotModel
 
 CONTACT_FORCE_THRESHOLD = 1.0  # [N] a foot carrying more than this normal force is in contact
 #: A contact that follows at least this long without load is a landing; after
@@ -24,7 +24,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
         stride_speeds [m/s]: base_x travel of each completed stride / period
         tracking: per coordinate {rms, max} of q_sim - q_ref(phase) [m or rad],
             the reference taken at the controller's phase clock (see
-            :class:`footfall.sim.controller.WholeBodyQP`), plus
+            :class:`footfall.sim.qp.WholeBodyQP`), plus
             base_position_rms [m] (x and height together), base_pitch_rms [rad],
             joint_rms [rad] (all hips together)
         tracking_vs_time: the same against the reference at simulated time

@@ -143,7 +143,7 @@ class SimResult:
 
     def _model(self):
         from footfall.robot import get_robot
-        from footfall.sim.controller import RobotModel
+        from footfall.sim.model import RobotModel
 
         return RobotModel(get_robot(self.plan.robot))
 

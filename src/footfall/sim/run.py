@@ -12,13 +12,10 @@ import numpy as np
 from footfall.errors import ParameterError
 from footfall.plan import Plan
 from footfall.robot import get_robot
-from footfall.sim.controller import (
-    CONTROLLERS,
-    Gains,
-    RobotModel,
-    feedforward_table,
-    make_qp_controller,
-)
+from footfall.sim.controller import Gains
+from footfall.sim.lqr import LqrGains, make_lqr_controller
+from footfall.sim.model import RobotModel, feedforward_table
+from footfall.sim.pd import PdGains, add_pd_controller
 from footfall.sim.plant import (
     build_world,
     ground_height,
@@ -26,7 +23,14 @@ from footfall.sim.plant import (
     quiet_drake,
     scale_masses,
 )
+from footfall.sim.qp import QpGains, make_qp_controller
 from footfall.sim.reference import Reference, make_reference
+
+#: The controllers by name, each with its gains class (the default first).
+CONTROLLERS: dict[str, type[Gains]] = {"lqr": LqrGains, "qp": QpGains, "pd": PdGains}
+#: The QP's phase clock may run slow; a run stops at this many times the
+#: reference duration (plus the settle time) even if unfinished [s/s].
+TIME_LIMIT_FACTOR = 2.0
 
 
 @dataclass
@@ -125,7 +129,6 @@ def run(
     fall: FallCriteria | None = None,
     settle: float = 0.0,
     stop_on_fall: bool = True,
-    time_limit_factor: float = 2.0,
     control_period: float = 2e-3,
 ) -> tuple[Reference, Log, RunInfo]:
     """Simulate; see :func:`footfall.sim.simulate` for the arguments."""
@@ -135,10 +138,7 @@ def run(
     from pydrake.trajectories import PiecewisePolynomial
 
     t_setup = time.perf_counter()
-    if controller not in CONTROLLERS:
-        raise ParameterError(
-            f"unknown controller {controller!r}; choose one of: {', '.join(CONTROLLERS)}"
-        )
+    gains = controller_gains(controller, gains)
     if strides is None:
         strides = 5 if plan.periodic else 1
     scale = 1.0 if friction is None else float(friction)
@@ -163,11 +163,8 @@ def run(
         raise ParameterError(
             f"control period must be within [time step, 0.02] s, got {control_period}"
         )
-    if not np.isfinite(time_limit_factor) or time_limit_factor < 1:
-        raise ParameterError(f"time limit factor must be >= 1, got {time_limit_factor}")
     if not np.isfinite(settle) or settle < 0:
         raise ParameterError(f"settle time must be >= 0 s, got {settle}")
-    gains = gains or Gains()
     fall = fall or FallCriteria()
     robot = get_robot(plan.robot)
     if (
@@ -191,7 +188,7 @@ def run(
         friction=mu,
         time_step=time_step,
         discrete_approximation=discrete_approximation,
-        pd_gains=(gains.pd_kp, gains.pd_kd) if controller == "pd" else None,
+        pd_gains=(gains.kp, gains.kd) if controller == "pd" else None,
         builder=builder,
     )
     plant = world.plant
@@ -213,16 +210,8 @@ def run(
     }
     qp_system = None
     if controller == "pd":
-        src = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, u_ff.T)))
-        builder.Connect(src.get_output_port(), plant.get_actuation_input_port(inst))
-        dtimes = np.arange(ref.t[0], ref.t[-1] + 0.5 * time_step, min(time_step * 5, 0.005))
-        s = ref.sample(dtimes)
-        xd = np.hstack([s["q"][:, model.actuator_q], s["v"][:, model.actuator_v]])
-        dsrc = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(dtimes, xd.T)))
-        builder.Connect(dsrc.get_output_port(), plant.get_desired_state_input_port(inst))
+        add_pd_controller(builder, plant, inst, model, ref, times, u_ff, time_step)
     elif controller == "lqr":
-        from footfall.sim.lqr import make_lqr_controller
-
         qp_system = builder.AddSystem(
             make_lqr_controller(model, ref, gains, control_period, time_step, segments)
         )
@@ -257,16 +246,6 @@ def run(
         push_port = psrc.get_output_port()
     else:
         push_port = None
-    if qp_system is not None and gains.liftoff_assist:
-        if push_port is None:
-            push_port = qp_system.assist_port
-        else:
-            from pydrake.systems.primitives import Adder
-
-            adder = builder.AddSystem(Adder(2, nv))
-            builder.Connect(push_port, adder.get_input_port(0))
-            builder.Connect(qp_system.assist_port, adder.get_input_port(1))
-            push_port = adder.get_output_port()
     if push_port is not None:
         builder.Connect(push_port, plant.get_applied_generalized_force_input_port())
 
@@ -380,7 +359,7 @@ def run(
     simulator.set_monitor(monitor)
     setup_time = time.perf_counter() - t_setup
     t_limit = (
-        time_limit_factor * ref.duration + settle if qp_system is not None else ref_end + settle
+        TIME_LIMIT_FACTOR * ref.duration + settle if qp_system is not None else ref_end + settle
     )
     t0 = time.perf_counter()
     simulator.AdvanceTo(t_limit)
@@ -410,7 +389,6 @@ def run(
             "contact_modes": {
                 "".join("#" if m else "." for m in k): v for k, v in st.contact_modes.items()
             },
-            "assist_impulse": [float(x) for x in st.assist_impulse],
         }
         core = qp_system.qp
         if hasattr(core, "tables"):  # the LQR
@@ -443,3 +421,24 @@ def run(
         plan_residual=residual_info,
     )
     return ref, log, info
+
+
+def controller_gains(controller: str, gains: Gains | None) -> Gains:
+    """The gains ``controller`` runs with: ``gains`` if they are its own
+    (:data:`CONTROLLERS`), its defaults if None; gains of another controller
+    are refused."""
+    if controller not in CONTROLLERS:
+        raise ParameterError(
+            f"unknown controller {controller!r}; choose one of: {', '.join(CONTROLLERS)}"
+        )
+    cls = CONTROLLERS[controller]
+    if gains is None:
+        return cls()
+    if not isinstance(gains, cls):
+        raise ParameterError(
+            f"controller {controller!r} takes {cls.__name__}, got {type(gains).__name__}; "
+            f"pass {cls.__name__}(...) or controller={gains.controller!r}"
+            if isinstance(gains, Gains)
+            else f"controller {controller!r} takes {cls.__name__}, got {gains!r}"
+        )
+    return gains

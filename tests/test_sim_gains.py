@@ -1,0 +1,210 @@
+"""Each controller's gains: validated, reachable (API and CLI), and each one
+changing what the simulated robot does in the way its doc says.
+
+The physical tests push a short standing plan (0.3 s, repeated 3 times) with
+0.5 N s forward at 0.3 s and compare a gain against its default.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import footfall.sim as fs
+from footfall.cli import main
+from footfall.errors import ParameterError
+from footfall.sim.lqr import PlanLQR
+from footfall.sim.model import RobotModel
+from footfall.sim.plant import ground_segments
+from footfall.sim.qp import WholeBodyQP
+from footfall.sim.reference import make_reference, standing_plan
+
+
+@pytest.fixture(scope="module")
+def stand():
+    return standing_plan(duration=0.3, knots=4)
+
+
+def pushed(plan, **options):
+    return fs.simulate(plan, strides=3, push=(0.3, 0.5), **options)
+
+
+def peak_torque(r) -> float:
+    return max(t["peak"] for t in r.metrics["torque"].values())  # [N m]
+
+
+@pytest.fixture(scope="module")
+def lqr_default(stand):
+    return pushed(stand)
+
+
+# ------------------------------------------------------------- validation
+@pytest.mark.parametrize(
+    "make, field",
+    [
+        (lambda: fs.LqrGains(r=(0.0, 1.0)), "r"),
+        (lambda: fs.LqrGains(q=(1.0, -1.0, 1.0, 1.0, 1.0)), "q"),
+        (lambda: fs.LqrGains(qd="fast"), "qd"),
+        (lambda: fs.LqrGains(touch_height=0.01), "release_height"),
+        (lambda: fs.LqrGains(release_height=float("nan")), "release_height"),
+        (lambda: fs.QpGains(base_kp=(1.0, 2.0)), "base_kp"),
+        (lambda: fs.QpGains(joint_kd=-1.0), "joint_kd"),
+        (lambda: fs.QpGains(phase_time_constant=float("inf")), "phase_time_constant"),
+        (lambda: fs.PdGains(kp=-5.0), "kp"),
+        (lambda: fs.PdGains(kd=True), "kd"),
+    ],
+)
+def test_bad_gains_are_refused_with_the_field_named(make, field):
+    with pytest.raises(ParameterError, match=field):
+        make()
+
+
+def test_gains_of_another_controller_are_refused(stand):
+    with pytest.raises(ParameterError, match="takes QpGains.*controller='lqr'"):
+        fs.simulate(stand, controller="qp", gains=fs.LqrGains())
+    with pytest.raises(ParameterError, match="takes PdGains"):
+        fs.simulate(stand, controller="pd", gains={"kp": 3.0})
+
+
+def test_lqr_weights_must_match_the_robot(stand):
+    with pytest.raises(ParameterError, match="5 positions"):
+        fs.simulate(stand, strides=1, gains=fs.LqrGains(q=(1.0, 1.0, 1.0)))
+    with pytest.raises(ParameterError, match="2 actuators"):
+        fs.simulate(stand, strides=1, gains=fs.LqrGains(r=(1.0, 1.0, 1.0)))
+
+
+def test_gains_from_text_name_value_pairs():
+    g = fs.QpGains.from_text(["joint_kp=100", "base_kd=1,2,3", "phase-time-constant=0"])
+    assert g == fs.QpGains(joint_kp=100.0, base_kd=(1.0, 2.0, 3.0), phase_time_constant=0.0)
+    assert fs.LqrGains.from_text([]) == fs.LqrGains()
+    with pytest.raises(ParameterError, match="touch_height, release_height"):
+        fs.LqrGains.from_text(["touch=0"])
+    with pytest.raises(ParameterError, match="not a number"):
+        fs.PdGains.from_text(["kp=stiff"])
+    with pytest.raises(ParameterError, match="takes one number"):
+        fs.PdGains.from_text(["kp=1,2"])
+
+
+# ------------------------------------------------------------------- LQR
+def test_lqr_weights_trade_torque_against_tracking(stand, lqr_default):
+    """Scaling all three weights together is the same cost, so the same
+    controller; a heavier torque weight lowers the peak torque, heavier
+    position weights raise it, heavier velocity weights slow the body."""
+    d = fs.LqrGains()
+    times10 = fs.LqrGains(
+        q=tuple(10 * w for w in d.q), qd=tuple(10 * w for w in d.qd), r=(10.0, 10.0)
+    )
+    same = pushed(stand, gains=times10)
+    np.testing.assert_allclose(same.log.q, lqr_default.log.q, atol=1e-9)
+    base_u = peak_torque(lqr_default)
+    assert peak_torque(pushed(stand, gains=fs.LqrGains(r=(10.0, 10.0)))) < 0.8 * base_u
+    assert peak_torque(pushed(stand, gains=fs.LqrGains(q=times10.q))) > 1.1 * base_u
+    slow = pushed(stand, gains=fs.LqrGains(qd=times10.qd))
+    assert slow.log.v[:, 0].max() < 0.8 * lqr_default.log.v[:, 0].max()  # [m/s]
+
+
+def test_lqr_touch_and_release_heights_are_the_contact_hysteresis(stand, lqr_default):
+    """A foot counts as pinned below the touch height and stays pinned up to
+    the release height (the standing plan's feet are planned in stance)."""
+    model = RobotModel(_robot())
+    ref = make_reference(stand, 1)
+
+    def modes(gains, heights):
+        lqr = PlanLQR(model, ref, gains, 2e-3, delay=1e-3, segments=ground_segments(stand.terrain))
+        out = []
+        for z in heights:  # both feet at height z [m] above the flat ground
+            d = {"p": [np.array([0.1, 0.0, z]), np.array([-0.1, 0.0, z])]}
+            out.append(lqr.contact_mode(0.1, d)[0])
+        return out
+
+    heights = [0.0, 4e-3, 6e-3, 4e-3, 1e-3]
+    assert modes(fs.LqrGains(), heights) == [True, True, False, False, True]
+    wide = fs.LqrGains(touch_height=5e-3, release_height=8e-3)
+    assert modes(wide, heights) == [True, True, True, True, True]
+    tight = fs.LqrGains(touch_height=0.0, release_height=1e-4)
+    assert modes(tight, [0.0, -1e-5, 5e-5, 2e-4, 5e-5]) == [True, True, True, False, False]
+
+
+def _robot():
+    from footfall.robot import get_robot
+
+    return get_robot("planar_littledog")
+
+
+# -------------------------------------------------------------------- QP
+def test_qp_base_gains_hold_the_body_against_a_push(stand):
+    stiff = pushed(stand, controller="qp")
+    soft_kp = pushed(stand, controller="qp", gains=fs.QpGains(base_kp=(10.0, 10.0, 10.0)))
+    soft_kd = pushed(stand, controller="qp", gains=fs.QpGains(base_kd=(5.0, 5.0, 5.0)))
+    x = stiff.log.q[:, 0].max()  # [m] how far the push moves the body
+    assert soft_kp.log.q[:, 0].max() > 1.1 * x
+    assert soft_kd.log.q[:, 0].max() > 1.3 * x
+
+
+def flight_qp(gains):
+    """The QP with the robot in the air (a standing plan lifted 5 cm with
+    both feet in swing), so its hip accelerations are the joint gains' alone."""
+    plan = standing_plan(duration=0.3, knots=4)
+    plan.q[:, plan.position_names.index("base_y")] += 0.05
+    for f in plan.feet:
+        f.in_stance[:] = False
+        f.force[:] = 0.0
+        f.position[:, 2] += 0.05
+    model = RobotModel(_robot())
+    ref = make_reference(plan, 1)
+    return WholeBodyQP(model, ref, gains, 1.0, ground_segments(plan.terrain)), model, ref
+
+
+@pytest.mark.parametrize("joint_kp, joint_kd", [(400.0, 40.0), (100.0, 40.0), (400.0, 10.0)])
+def test_qp_joint_gains_set_the_hip_acceleration_in_flight(joint_kp, joint_kd):
+    """In flight the hips are driven to vdot* = Kp (q_ref - q) + Kd (v_ref - v):
+    the torques the QP returns give that acceleration (forward dynamics)."""
+    qp, model, ref = flight_qp(fs.QpGains(joint_kp=joint_kp, joint_kd=joint_kd))
+    q, v, _ = ref.state(0.1)
+    hip = 3  # the front hip's position and velocity index
+    q, v = q.copy(), v.copy()
+    q[hip] -= 0.01  # [rad] behind the reference
+    v[hip] += 0.05  # [rad/s] too fast
+    u = qp.solve(0.1, q, v)
+    d = model.update(q, v)
+    vdot = np.linalg.solve(d["M"], model.B @ u + d["g"] - d["C"])
+    want = joint_kp * 0.01 - joint_kd * 0.05  # [rad/s^2]
+    assert vdot[hip] == pytest.approx(want, rel=0.05)
+
+
+def test_qp_phase_clock_follows_the_robot_progress():
+    """rate = 1 + (x - x_ref) / (v_mean T_phase): the reference runs ahead of
+    time when the robot is ahead; T_phase = 0 keeps it at simulated time."""
+    from test_sim import double_support_plan
+
+    plan = double_support_plan(lambda s: 0.03 * s, 1.0, periodic=False)  # 0.03 m/s
+    model = RobotModel(_robot())
+    ref = make_reference(plan, 1)
+    segments = ground_segments(plan.terrain)
+    q = ref.positions(0.5).copy()
+    q[0] += 0.001  # [m] ahead
+    for t_phase in (0.1, 0.2):
+        qp = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=t_phase), 1.0, segments)
+        assert qp.rate(0.5, q) == pytest.approx(1 + 0.001 / (0.03 * t_phase), rel=1e-3)
+    timed = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=0.0), 1.0, segments)
+    assert timed.rate(0.5, q) == 1.0
+
+
+# -------------------------------------------------------------------- PD
+def test_pd_gains_are_the_joint_stiffness_and_damping(stand):
+    base = pushed(stand, controller="pd")
+    soft = pushed(stand, controller="pd", gains=fs.PdGains(kp=5.0))
+    loose = pushed(stand, controller="pd", gains=fs.PdGains(kd=0.1))
+    assert soft.log.q[:, 0].max() > 1.15 * base.log.q[:, 0].max()  # [m] pushed further
+    assert loose.log.v[:, 0].max() > 1.1 * base.log.v[:, 0].max()  # [m/s] less damped
+
+
+# ------------------------------------------------------------------- CLI
+def test_cli_gain_sets_the_chosen_controllers_gains(stand, tmp_path, capsys):
+    path = stand.save(tmp_path / "stand.json")
+    out = ["--strides", "1", "--no-animation", "--no-figures", "--out", str(tmp_path / "o")]
+    assert main(["simulate", str(path), "--controller", "pd", "--gain", "kp=30", *out]) == 0
+    assert "stayed up" in capsys.readouterr().out
+    assert main(["simulate", str(path), "--controller", "pd", "--gain", "q=1", *out]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "kp, kd" in err and "Traceback" not in err

@@ -1,5 +1,7 @@
-"""Run a plan in Drake's physics: build the world, wire a controller, step the
-simulator, log what happened, and stop when the robot falls."""
+"""Run a plan in Drake's physics: build the world and wire a controller
+(:func:`build_diagram`), start from the plan's first knot
+(:func:`initial_state`), step the simulator, and log what happened until the
+robot falls or the reference ends (:class:`Recorder`)."""
 
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ from footfall.sim.lqr import LqrGains, make_lqr_controller
 from footfall.sim.model import RobotModel, feedforward_table
 from footfall.sim.pd import PdGains, add_pd_controller
 from footfall.sim.plant import (
+    World,
     build_world,
     ground_height,
     ground_segments,
@@ -131,11 +134,13 @@ def run(
     stop_on_fall: bool = True,
     control_period: float = 2e-3,
 ) -> tuple[Reference, Log, RunInfo]:
-    """Simulate; see :func:`footfall.sim.simulate` for the arguments."""
+    """Simulate; see :func:`footfall.sim.simulate` for the arguments.
+
+    Checks the options, builds the diagram (:func:`build_diagram`), puts the
+    robot at the plan's start (:func:`initial_state`), and steps the
+    simulator under a :class:`Recorder`, which logs every step and stops the
+    run at a fall or at the end of the reference."""
     from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder, EventStatus
-    from pydrake.systems.primitives import TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
 
     t_setup = time.perf_counter()
     gains = controller_gains(controller, gains)
@@ -148,17 +153,7 @@ def run(
         raise ParameterError(
             f"mass error must be a fraction in (-0.9, 10), e.g. 0.1 for +10%, got {mass_error}"
         )
-    if isinstance(push, tuple):
-        push = Push(float(push[0]), float(push[1]))
-    if push is not None and (
-        not np.isfinite(push.time)
-        or push.time < 0
-        or push.duration <= 0
-        or not np.isfinite(push.impulse)
-    ):
-        raise ParameterError(
-            f"push needs time >= 0 [s], a finite impulse [N s], duration > 0; got {push}"
-        )
+    push = _checked_push(push)
     if not np.isfinite(control_period) or not time_step <= control_period <= 0.02:
         raise ParameterError(
             f"control period must be within [time step, 0.02] s, got {control_period}"
@@ -176,26 +171,132 @@ def run(
             f"{robot.position_names}; re-plan with this footfall"
         )
     ref = make_reference(plan, strides)
-    segments = ground_segments(plan.terrain)
-    mu = plan.friction * scale
     model = RobotModel(robot)
+    built = build_diagram(
+        plan,
+        ref,
+        model,
+        contact=contact,
+        friction=plan.friction * scale,
+        time_step=time_step,
+        discrete_approximation=discrete_approximation,
+        controller=controller,
+        gains=gains,
+        control_period=control_period,
+        push=push,
+        end_time=ref.duration + settle,
+    )
+    with quiet_drake():
+        simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    plant, inst = built.world.plant, built.world.robot_instance
+    pctx = plant.GetMyMutableContextFromRoot(context)
+    if mass_error != 0.0:
+        scale_masses(plant, pctx, 1.0 + mass_error)
+    q0, v0, start_lift = initial_state(plan, ref, model, built.segments)
+    plant.SetPositions(pctx, inst, q0)
+    plant.SetVelocities(pctx, inst, v0)
 
+    recorder = Recorder(built, robot, fall, stop_on_fall, settle, float(ref.t[-1]))
+    simulator.set_monitor(recorder.monitor)
+    setup_time = time.perf_counter() - t_setup
+    clocked = built.controller is not None
+    t_limit = TIME_LIMIT_FACTOR * ref.duration + settle if clocked else ref.t[-1] + settle
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(t_limit)
+    wall = time.perf_counter() - t0
+    info = RunInfo(
+        contact=contact,
+        drake_contact_model=built.world.drake_contact_model,
+        discrete_approximation=discrete_approximation,
+        time_step=time_step,
+        controller=controller,
+        control_period=control_period if controller == "qp" else time_step,
+        strides=ref.strides,
+        friction_plan=float(plan.friction),
+        friction_scale=scale,
+        friction=built.world.friction,
+        mass_error=float(mass_error),
+        push=None if push is None else asdict(push),
+        fell=recorder.fell,
+        fall_reason=recorder.fall_reason,
+        fall_time=recorder.fall_time,
+        finished=recorder.finished_at is not None,
+        time_limit=float(t_limit),
+        wall_time=wall,
+        sim_time=float(context.get_time()),
+        setup_time=setup_time,
+        start_lift=float(start_lift),
+        qp=controller_report(built.controller),
+        plan_residual=built.residual,
+    )
+    return ref, recorder.log(), info
+
+
+def _checked_push(push: Push | tuple[float, float] | None) -> Push | None:
+    """The push as a :class:`Push` (a (time [s], impulse [N s]) tuple is
+    one), checked."""
+    if isinstance(push, tuple):
+        push = Push(float(push[0]), float(push[1]))
+    if push is not None and (
+        not np.isfinite(push.time)
+        or push.time < 0
+        or push.duration <= 0
+        or not np.isfinite(push.impulse)
+    ):
+        raise ParameterError(
+            f"push needs time >= 0 [s], a finite impulse [N s], duration > 0; got {push}"
+        )
+    return push
+
+
+@dataclass
+class Built:
+    """A built diagram and its parts (see :func:`build_diagram`)."""
+
+    diagram: Any
+    world: World
+    controller: Any  # the controller LeafSystem (None for the PD, which runs in the plant)
+    segments: list  # the ground, (x_min, x_max, height) [m] each
+    residual: dict  # the plan's inverse-dynamics residual (RunInfo.plan_residual)
+
+
+def build_diagram(
+    plan: Plan,
+    ref: Reference,
+    model: RobotModel,
+    *,
+    contact: str,
+    friction: float,
+    time_step: float,
+    discrete_approximation: str,
+    controller: str,
+    gains: Gains,
+    control_period: float,
+    push: Push | None,
+    end_time: float,
+) -> Built:
+    """The world of :func:`~footfall.sim.plant.build_world` on the plan's
+    terrain (Coulomb ``friction`` [-]), the controller wired to the robot,
+    and the push as an applied generalized force (zero after it, until
+    ``end_time`` [s] and beyond)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    segments = ground_segments(plan.terrain)
     builder = DiagramBuilder()
     world = build_world(
-        robot,
+        model.robot,
         plan.terrain,
         contact=contact,
-        friction=mu,
+        friction=friction,
         time_step=time_step,
         discrete_approximation=discrete_approximation,
         pd_gains=(gains.kp, gains.kd) if controller == "pd" else None,
         builder=builder,
     )
-    plant = world.plant
-    inst = world.robot_instance
-    residual_info: dict[str, Any] = {}
+    plant, inst = world.plant, world.robot_instance
     times, u_ff, res = feedforward_table(model, ref, min(time_step * 5, 0.005))
-    residual_info = {
+    residual = {
         "rms": float(np.sqrt(np.mean(res**2))),
         "max": float(np.max(np.abs(res))),
         "what": "inverse dynamics of the reference with the planned forces: force/torque the "
@@ -208,62 +309,56 @@ def run(
         },
         "torque_what": "peak |u| of that inverse dynamics [N m]: what the plan asks of each hip",
     }
-    qp_system = None
+    system = None
     if controller == "pd":
         add_pd_controller(builder, plant, inst, model, ref, times, u_ff, time_step)
-    elif controller == "lqr":
-        qp_system = builder.AddSystem(
-            make_lqr_controller(model, ref, gains, control_period, time_step, segments)
-        )
-        builder.Connect(plant.get_state_output_port(inst), qp_system.state_port)
-        builder.Connect(qp_system.actuation_port, plant.get_actuation_input_port(inst))
     else:
-        qp_system = builder.AddSystem(
-            make_qp_controller(model, ref, gains, plan.friction, segments, control_period)
-        )
-        builder.Connect(plant.get_state_output_port(inst), qp_system.state_port)
-        builder.Connect(qp_system.actuation_port, plant.get_actuation_input_port(inst))
+        if controller == "lqr":
+            system = make_lqr_controller(model, ref, gains, control_period, time_step, segments)
+        else:
+            system = make_qp_controller(model, ref, gains, plan.friction, segments, control_period)
+        system = builder.AddSystem(system)
+        builder.Connect(plant.get_state_output_port(inst), system.state_port)
+        builder.Connect(system.actuation_port, plant.get_actuation_input_port(inst))
+    if push is not None:
+        _add_push(builder, plant, model.robot, push, end_time)
+    with quiet_drake():
+        diagram = builder.Build()
+    world.diagram = diagram
+    return Built(diagram, world, system, segments, residual)
+
+
+def _add_push(builder, plant, robot, push: Push, end_time: float) -> None:
+    """The push as a piecewise-constant generalized force on ``base_vx``."""
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
 
     nv = plant.num_velocities()
     push_force = np.zeros(nv)
-    if push is not None:
-        ix = robot.velocity_names.index("base_vx")
-        push_force[ix] = push.force
-        t0, t1 = push.time, push.time + push.duration
-        brk = (
-            [0.0, t0, t1, max(t1, ref.duration + settle) + 1.0]
-            if t0 > 0
-            else [0.0, t1, max(t1, ref.duration + settle) + 1.0]
-        )
-        vals = (
-            [np.zeros(nv), push_force, np.zeros(nv), np.zeros(nv)]
-            if t0 > 0
-            else [push_force, np.zeros(nv), np.zeros(nv)]
-        )
-        psrc = builder.AddSystem(
-            TrajectorySource(PiecewisePolynomial.ZeroOrderHold(brk, np.array(vals).T))
-        )
-        push_port = psrc.get_output_port()
+    push_force[robot.velocity_names.index("base_vx")] = push.force
+    t0, t1 = push.time, push.time + push.duration
+    last = max(t1, end_time) + 1.0
+    if t0 > 0:
+        brk, vals = [0.0, t0, t1, last], [np.zeros(nv), push_force, np.zeros(nv), np.zeros(nv)]
     else:
-        push_port = None
-    if push_port is not None:
-        builder.Connect(push_port, plant.get_applied_generalized_force_input_port())
+        brk, vals = [0.0, t1, last], [push_force, np.zeros(nv), np.zeros(nv)]
+    source = builder.AddSystem(
+        TrajectorySource(PiecewisePolynomial.ZeroOrderHold(brk, np.array(vals).T))
+    )
+    builder.Connect(source.get_output_port(), plant.get_applied_generalized_force_input_port())
 
-    with quiet_drake():
-        diagram = builder.Build()
-        simulator = Simulator(diagram)
-    world.diagram = diagram
-    context = simulator.get_mutable_context()
-    pctx = plant.GetMyMutableContextFromRoot(context)
-    if mass_error != 0.0:
-        scale_masses(plant, pctx, 1.0 + mass_error)
-    # Start at the plan's knot 0 with the plan's own knot velocity (not the
-    # interpolant's slope, which smooths over the plan's corners), made
-    # consistent with the feet planned in stance there.
+
+def initial_state(
+    plan: Plan, ref: Reference, model: RobotModel, segments
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Where the run starts: the plan's knot 0 with the plan's own knot
+    velocity (not the interpolant's slope, which smooths over the plan's
+    corners) made consistent with the feet planned in stance there, and the
+    body raised until no foot sphere starts inside the ground (a tilted
+    leg's sphere reaches below the plan's foot point). Returns (q [m, rad],
+    v [m/s, rad/s], the lift [m])."""
     q0 = plan.q[0].copy()
     v0 = model.contact_consistent_velocity(q0, plan.v[0], ref.stance[:, 0])
-    # No foot may start inside the ground (a tilted leg's sphere reaches
-    # below the plan's foot point): lift the robot until none does.
     d0 = model.update(q0, v0)
     depth = max(
         [
@@ -273,154 +368,160 @@ def run(
         ]
         + [0.0]
     )
-    q0[robot.position_names.index("base_y")] += depth
-    start_lift = depth
-    plant.SetPositions(pctx, inst, q0)
-    plant.SetVelocities(pctx, inst, v0)
+    q0[model.robot.position_names.index("base_y")] += depth
+    return q0, v0, depth
 
-    foot_of = {gid: k for k, gid in enumerate(world.foot_geometries[f.name] for f in robot.feet)}
-    body_geoms = set(world.body_geometries)
-    n_feet = len(robot.feet)
-    lowest = min(h for _, _, h in segments)
-    iy = robot.position_names.index("base_y")
-    ith = robot.position_names.index("base_qz")
-    rec: dict[str, list] = {
-        k: [] for k in ("t", "ph", "q", "v", "u", "ff", "fh", "npt", "nhy", "bc")
-    }
-    status = {"fell": False, "reason": "", "time": None, "finished_at": None}
-    ref_end = float(ref.t[-1])
-    cr_port = plant.get_contact_results_output_port()
-    act_port = plant.get_net_actuation_output_port(inst)
 
-    def record(root) -> None:
-        pc = plant.GetMyContextFromRoot(root)
-        cr = cr_port.Eval(pc)
-        forces = np.zeros((n_feet, 3))
-        hydro = np.zeros(n_feet, dtype=bool)
+class Recorder:
+    """The simulator's monitor: records each step into a :class:`Log`,
+    watches the :class:`FallCriteria`, and ends the run at a fall (if
+    ``stop_on_fall``) or ``settle`` [s] after the controller's phase reaches
+    ``ref_end`` [s]."""
+
+    def __init__(
+        self,
+        built: Built,
+        robot,
+        fall: FallCriteria,
+        stop_on_fall: bool,
+        settle: float,
+        ref_end: float,
+    ):
+        world = built.world
+        self.diagram, self.plant, self.inst = built.diagram, world.plant, world.robot_instance
+        self.controller = built.controller
+        self.fall, self.stop_on_fall = fall, stop_on_fall
+        self.settle, self.ref_end = settle, ref_end
+        self.foot_of = {
+            gid: k for k, gid in enumerate(world.foot_geometries[f.name] for f in robot.feet)
+        }
+        self.body_geoms = set(world.body_geometries)
+        self.n_feet = len(robot.feet)
+        self.lowest = min(h for _, _, h in built.segments)
+        self.iy = robot.position_names.index("base_y")
+        self.ith = robot.position_names.index("base_qz")
+        self.cr_port = self.plant.get_contact_results_output_port()
+        self.act_port = self.plant.get_net_actuation_output_port(self.inst)
+        self.rec: dict[str, list] = {
+            k: [] for k in ("t", "ph", "q", "v", "u", "ff", "fh", "npt", "nhy", "bc")
+        }
+        self.fell, self.fall_reason, self.fall_time = False, "", None
+        self.finished_at: float | None = None
+
+    def _contacts(self, cr) -> tuple[np.ndarray, np.ndarray, bool]:
+        """World force on each foot [n_feet, 3] [N], whether it came from a
+        hydroelastic surface, and whether a non-foot part touches."""
+        forces = np.zeros((self.n_feet, 3))
+        hydro = np.zeros(self.n_feet, dtype=bool)
         body_touch = False
         for i in range(cr.num_point_pair_contacts()):
             info = cr.point_pair_contact_info(i)
             pair = info.point_pair()
             for gid, sign in ((pair.id_B, 1.0), (pair.id_A, -1.0)):
-                if gid in foot_of:
-                    forces[foot_of[gid]] += sign * info.contact_force()
-                elif gid in body_geoms:
+                if gid in self.foot_of:
+                    forces[self.foot_of[gid]] += sign * info.contact_force()
+                elif gid in self.body_geoms:
                     body_touch = True
         for i in range(cr.num_hydroelastic_contacts()):
             info = cr.hydroelastic_contact_info(i)
             surf = info.contact_surface()
             F = info.F_Ac_W().translational()
             for gid, sign in ((surf.id_M(), 1.0), (surf.id_N(), -1.0)):
-                if gid in foot_of:
-                    forces[foot_of[gid]] += sign * F
-                    hydro[foot_of[gid]] = True
-                elif gid in body_geoms:
+                if gid in self.foot_of:
+                    forces[self.foot_of[gid]] += sign * F
+                    hydro[self.foot_of[gid]] = True
+                elif gid in self.body_geoms:
                     body_touch = True
-        q = plant.GetPositions(pc, inst)
-        rec["t"].append(root.get_time())
-        phase = (
-            qp_system.phase(qp_system.GetMyContextFromRoot(root))
-            if qp_system is not None
-            else root.get_time()
-        )
+        return forces, hydro, body_touch
+
+    def record(self, root) -> None:
+        """Log the state at the root context's time and check for a fall."""
+        pc = self.plant.GetMyContextFromRoot(root)
+        cr = self.cr_port.Eval(pc)
+        forces, hydro, body_touch = self._contacts(cr)
+        q = self.plant.GetPositions(pc, self.inst)
+        now = root.get_time()
+        rec = self.rec
+        rec["t"].append(now)
+        system = self.controller
+        phase = system.phase(system.GetMyContextFromRoot(root)) if system is not None else now
         rec["ph"].append(phase)
-        if phase >= ref_end - 1e-9 and status["finished_at"] is None:
-            status["finished_at"] = float(root.get_time())
+        if phase >= self.ref_end - 1e-9 and self.finished_at is None:
+            self.finished_at = float(now)
         rec["q"].append(q)
-        rec["v"].append(plant.GetVelocities(pc, inst))
-        rec["u"].append(act_port.Eval(pc))
+        rec["v"].append(self.plant.GetVelocities(pc, self.inst))
+        rec["u"].append(self.act_port.Eval(pc))
         rec["ff"].append(forces)
         rec["fh"].append(hydro)
         rec["npt"].append(cr.num_point_pair_contacts())
         rec["nhy"].append(cr.num_hydroelastic_contacts())
         rec["bc"].append(body_touch)
-        if not status["fell"]:
-            reason = ""
-            if fall.body_contact and body_touch:
-                reason = "a part other than a foot touched the ground"
-            elif q[iy] - lowest < fall.min_height:
-                reason = f"body height {q[iy] - lowest:.3f} m below {fall.min_height} m"
-            elif abs(q[ith]) > fall.max_pitch:
-                reason = f"body pitch {q[ith]:+.2f} rad beyond +-{fall.max_pitch} rad"
+        if not self.fell:
+            reason = self._fall_reason(q, body_touch)
             if reason:
-                status.update(fell=True, reason=reason, time=float(root.get_time()))
+                self.fell, self.fall_reason, self.fall_time = True, reason, float(now)
 
-    def monitor(root):
-        record(root)
-        if status["fell"] and stop_on_fall:
-            return EventStatus.ReachedTermination(diagram, status["reason"])
-        if (
-            status["finished_at"] is not None
-            and root.get_time() >= status["finished_at"] + settle - 1e-9
-        ):
-            return EventStatus.ReachedTermination(diagram, "reference finished")
+    def _fall_reason(self, q: np.ndarray, body_touch: bool) -> str:
+        fall = self.fall
+        if fall.body_contact and body_touch:
+            return "a part other than a foot touched the ground"
+        if q[self.iy] - self.lowest < fall.min_height:
+            return f"body height {q[self.iy] - self.lowest:.3f} m below {fall.min_height} m"
+        if abs(q[self.ith]) > fall.max_pitch:
+            return f"body pitch {q[self.ith]:+.2f} rad beyond +-{fall.max_pitch} rad"
+        return ""
+
+    def monitor(self, root):
+        """The simulator's monitor: record, then stop or go on."""
+        from pydrake.systems.framework import EventStatus
+
+        self.record(root)
+        if self.fell and self.stop_on_fall:
+            return EventStatus.ReachedTermination(self.diagram, self.fall_reason)
+        done = self.finished_at is not None
+        if done and root.get_time() >= self.finished_at + self.settle - 1e-9:
+            return EventStatus.ReachedTermination(self.diagram, "reference finished")
         return EventStatus.Succeeded()
 
-    simulator.set_monitor(monitor)
-    setup_time = time.perf_counter() - t_setup
-    t_limit = (
-        TIME_LIMIT_FACTOR * ref.duration + settle if qp_system is not None else ref_end + settle
-    )
-    t0 = time.perf_counter()
-    simulator.AdvanceTo(t_limit)
-    wall = time.perf_counter() - t0
-    sim_time = float(context.get_time())
+    def log(self) -> Log:
+        """What was recorded, as arrays."""
+        rec, n_feet = self.rec, self.n_feet
+        return Log(
+            t=np.array(rec["t"]),
+            phase=np.array(rec["ph"]),
+            q=np.array(rec["q"]),
+            v=np.array(rec["v"]),
+            u=np.array(rec["u"]),
+            foot_force=np.array(rec["ff"]).reshape(-1, n_feet, 3),
+            foot_hydro=np.array(rec["fh"]).reshape(-1, n_feet),
+            n_point=np.array(rec["npt"], dtype=int),
+            n_hydro=np.array(rec["nhy"], dtype=int),
+            body_contact=np.array(rec["bc"], dtype=bool),
+        )
 
-    log = Log(
-        t=np.array(rec["t"]),
-        phase=np.array(rec["ph"]),
-        q=np.array(rec["q"]),
-        v=np.array(rec["v"]),
-        u=np.array(rec["u"]),
-        foot_force=np.array(rec["ff"]).reshape(-1, n_feet, 3),
-        foot_hydro=np.array(rec["fh"]).reshape(-1, n_feet),
-        n_point=np.array(rec["npt"], dtype=int),
-        n_hydro=np.array(rec["nhy"], dtype=int),
-        body_contact=np.array(rec["bc"], dtype=bool),
-    )
-    qp_info = {}
-    if qp_system is not None:
-        st = qp_system.qp.stats
-        qp_info = {
-            "solves": st.solves,
-            "failures": st.failures,
-            "relaxed": st.relaxed,
-            "mean_solve_time": st.solve_time / max(st.solves, 1),
-            "contact_modes": {
-                "".join("#" if m else "." for m in k): v for k, v in st.contact_modes.items()
-            },
-        }
-        core = qp_system.qp
-        if hasattr(core, "tables"):  # the LQR
-            qp_info["mode_mismatch_steps"] = int(core.mismatch)
-            qp_info["table_build_time"] = float(core.tables.build_time)
-            qp_info["riccati_passes"] = int(core.tables.passes)
-    info = RunInfo(
-        contact=contact,
-        drake_contact_model=world.drake_contact_model,
-        discrete_approximation=discrete_approximation,
-        time_step=time_step,
-        controller=controller,
-        control_period=control_period if controller == "qp" else time_step,
-        strides=ref.strides,
-        friction_plan=float(plan.friction),
-        friction_scale=scale,
-        friction=mu,
-        mass_error=float(mass_error),
-        push=None if push is None else asdict(push),
-        fell=status["fell"],
-        fall_reason=status["reason"],
-        fall_time=status["time"],
-        finished=status["finished_at"] is not None,
-        time_limit=float(t_limit),
-        wall_time=wall,
-        sim_time=sim_time,
-        setup_time=setup_time,
-        start_lift=float(start_lift),
-        qp=qp_info,
-        plan_residual=residual_info,
-    )
-    return ref, log, info
+
+def controller_report(system) -> dict:
+    """What the controller core did over the run (``RunInfo.qp``): solves,
+    failures, relaxed solves, mean solve time [s], steps per contact mode
+    (``#`` a foot taken as in stance), and for the LQR its tables."""
+    if system is None:
+        return {}
+    core = system.qp
+    st = core.stats
+    out = {
+        "solves": st.solves,
+        "failures": st.failures,
+        "relaxed": st.relaxed,
+        "mean_solve_time": st.solve_time / max(st.solves, 1),
+        "contact_modes": {
+            "".join("#" if m else "." for m in k): v for k, v in st.contact_modes.items()
+        },
+    }
+    if hasattr(core, "tables"):  # the LQR
+        out["mode_mismatch_steps"] = int(core.mismatch)
+        out["table_build_time"] = float(core.tables.build_time)
+        out["riccati_passes"] = int(core.tables.passes)
+    return out
 
 
 def controller_gains(controller: str, gains: Gains | None) -> Gains:

@@ -102,13 +102,13 @@ def main() -> None:
                 )
     import tempfile
 
-    from footfall.sim.animate import write_animation
+    from footfall.viz import save_sim_animation
 
     t0 = time.perf_counter()
     r = fs.simulate(plans[0][1], strides=strides)
     t1 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        write_animation(r, Path(tmp) / "sim.html")
+        save_sim_animation(r, Path(tmp) / "sim.html")
     print(
         f"animation of {r.metrics['sim_time']:.1f} s: {time.perf_counter() - t1:.2f} s to write "
         f"(simulation {t1 - t0:.2f} s)"

@@ -274,6 +274,42 @@ def test_animation_is_self_contained_and_replays_the_plan(plan, tmp_path):
     assert all(k["value"] for k in arrow[".visible"]["keys"])
 
 
+def test_simulation_animation_replays_the_log_beside_the_plan(tmp_path):
+    """The one Meshcat writer on a simulation: the robot where the log has
+    it, the plan as a ghost where the reference has it, the simulated foot
+    forces as arrows of FORCE_SCALE per body weight."""
+    import footfall.sim as fs
+    from footfall.sim.reference import standing_plan
+    from footfall.viz import save_sim_animation
+    from footfall.viz.animation import FORCE_SCALE
+
+    plan = standing_plan(duration=0.3, knots=4)
+    r = fs.simulate(plan, strides=1, controller="pd", push=(0.1, 0.3))
+    html = save_sim_animation(r, tmp_path / "sim.html", fps=30).read_text()
+    assert not re.search(r"<script[^>]+src\s*=\s*[\"']?(https?:)?//", html, re.I)
+    commands = meshcat_commands(html)
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    tracks = {a["path"]: {t["name"]: t for t in a["clip"]["tracks"]} for a in anim["animations"]}
+    frames = np.arange(0.0, r.log.t[-1] + 1e-9, 1 / 30)
+    k = np.searchsorted(r.log.t, frames)
+    body = next(p for p in tracks if p.endswith("/body") and "ghost" not in p)
+    x = np.array([key["value"][0] for key in tracks[body][".position"]["keys"]])
+    np.testing.assert_allclose(x, r.log.q[k, 0], atol=1e-9)  # pushed forward: not the plan's
+    assert x.max() > 1e-3
+    ghost = np.array(
+        [key["value"][0] for key in tracks["/footfall/plan_ghost/body"][".position"]["keys"]]
+    )
+    np.testing.assert_allclose(ghost, [r.reference.positions(t)[0] for t in frames], atol=1e-9)
+    weight = plan.mass * 9.81
+    arrow = tracks["/footfall/forces/front"]
+    lengths = np.array([key["value"][2] for key in arrow[".scale"]["keys"]])
+    want = np.linalg.norm(r.log.foot_force[k, 0], axis=1) * FORCE_SCALE / weight
+    shown = want > 2e-3  # a force under ~0.5 N is not drawn (the first step carries none)
+    assert [key["value"] for key in arrow[".visible"]["keys"]] == list(shown)
+    assert shown[1:].all()
+    np.testing.assert_allclose(lengths[shown], want[shown], rtol=1e-6)
+
+
 def test_show_writes_figures_and_animation(plan, tmp_path, capsys):
     src = plan.save(tmp_path / "sway.json")
     out = tmp_path / "out"

@@ -129,11 +129,11 @@ def run_and_save(
     out.mkdir(parents=True, exist_ok=True)
     result.files.append(result.save(out / "sim.json"))
     if plots:
-        from footfall.sim.plots import plot_tracking
+        from footfall.viz.tracking import plot_tracking
 
         result.files.append(plot_tracking(result, out / "sim_tracking.png"))
     if html:
-        from footfall.sim.animate import write_animation
+        from footfall.viz.animation import save_sim_animation
 
-        result.files.append(write_animation(result, out / "sim.html"))
+        result.files.append(save_sim_animation(result, out / "sim.html"))
     return result

@@ -1,7 +1,10 @@
-"""Pictures of a plan: static figures (matplotlib) and a 3D animation (Drake Meshcat).
+"""Pictures of plans and simulations: static figures (matplotlib) and 3D
+animations (Drake Meshcat). All of footfall's plotting lives here.
 
-Everything here works from a :class:`footfall.plan.Plan` alone, so it draws
-NLP plans, MIQP plans and simulated trajectories stored as plans alike.
+The plan figures and the plan animation work from a :class:`footfall.plan.Plan`
+alone, so they draw NLP plans, MIQP plans and simulated trajectories stored as
+plans alike; :func:`plot_tracking` and :func:`save_sim_animation` draw a
+:class:`footfall.sim.SimResult`.
 
     >>> from footfall import viz
     >>> viz.save_figures(plan, "out/")                  # doctest: +SKIP
@@ -9,7 +12,7 @@ NLP plans, MIQP plans and simulated trajectories stored as plans alike.
     >>> viz.save_animation(plan, "out/animation.html")  # doctest: +SKIP
 """
 
-from footfall.viz.animation import save_animation
+from footfall.viz.animation import save_animation, save_sim_animation
 from footfall.viz.figures import (
     FIGURE_NAMES,
     FOOT_COLORS,
@@ -21,6 +24,7 @@ from footfall.viz.figures import (
     plot_snapshot,
     save_figures,
 )
+from footfall.viz.tracking import plot_tracking
 
 __all__ = [
     "FIGURE_NAMES",
@@ -31,6 +35,8 @@ __all__ = [
     "plot_joints",
     "plot_modes",
     "plot_snapshot",
+    "plot_tracking",
     "save_animation",
     "save_figures",
+    "save_sim_animation",
 ]

@@ -1,19 +1,22 @@
-"""A self-contained HTML animation of a plan, from Drake's Meshcat.
+"""Self-contained HTML animations of plans and simulations, from Drake's Meshcat.
 
-The robot is loaded from its URDF into a MultibodyPlant and drawn by a
-MeshcatVisualizer; the knots are interpolated (first-order hold) to a steady
-frame rate and recorded, with the terrain as boxes and the contact forces as
-arrows, into one offline HTML file (``Meshcat.StaticHtml``) that plays in any
-browser without a network.
+One writer (:func:`write_html`) serves both: the robot is loaded from its URDF
+into a MultibodyPlant and drawn by a MeshcatVisualizer, posed frame by frame
+from a :class:`Scene`, with the terrain as boxes and the contact forces as
+arrows, and recorded into one offline HTML file (``Meshcat.StaticHtml``) that
+plays in any browser without a network. :func:`save_animation` replays a plan
+(its knots interpolated, first-order hold, to a steady frame rate);
+:func:`save_sim_animation` replays a simulation's log with the plan as a
+ghost.
 
-This is a kinematic replay of the plan ("stop motion"): the poses are set,
-not simulated.
+These are kinematic replays ("stop motion"): the poses are set, not simulated.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -25,10 +28,12 @@ from pydrake.geometry import (
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     Rgba,
+    Role,
     Sphere,
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import DiagramBuilder
 
 from footfall.errors import ParameterError
@@ -41,6 +46,7 @@ _REACH_RGBA = (0.85, 0.12, 0.10, 1.0)
 _GROUND_RGBA = (0.62, 0.58, 0.52, 1.0)
 _FORCE_RGBA = (0.16, 0.62, 0.56, 1.0)
 _COM_RGBA = (0.15, 0.15, 0.15, 1.0)
+_GHOST_RGBA = (0.2, 0.7, 0.3, 0.35)
 
 
 def replay(plan: Plan, strides: int = 3, fps: float = 30.0):
@@ -87,6 +93,186 @@ def replay(plan: Plan, strides: int = 3, fps: float = 30.0):
     return ts, qs, forces, np.concatenate(com_k)
 
 
+@dataclass
+class Scene:
+    """What one recording shows, frame by frame.
+
+    Attributes:
+        t: [F] frame times [s].
+        q: [F, nq] the robot's positions, in the plan's order [m, rad].
+        forces: foot name -> [F, 3] world force on it [N], drawn as an arrow.
+        com_path: [K, 3] a path drawn as a line, e.g. the planned COM [m].
+        ghost: [F, nq] a second, translucent robot (the plan beside a
+            simulation), in the plan's order; None for none.
+        reach: per foot, the planned foot [F, 3] [m] and whether it is out of
+            its leg's reach [F] (marked in red); None for no marks.
+        caption: a line shown at the top of the page, or None.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    forces: dict[str, np.ndarray]
+    com_path: np.ndarray | None = None
+    ghost: np.ndarray | None = None
+    reach: tuple[dict, dict] | None = None
+    caption: str | None = None
+
+
+def write_html(
+    kin: PlanKinematics,
+    terrain,
+    scene: Scene,
+    path: str | os.PathLike,
+    *,
+    fps: float,
+    force_scale: float,
+    show_forces: bool = True,
+) -> Path:
+    """The one Meshcat writer: record ``scene`` at ``fps`` [1/s] into a
+    self-contained, looping HTML file at ``path`` (atomically), for the robot
+    of ``kin`` over ``terrain`` (``(x_min, x_max, height)`` [m] segments,
+    drawn as boxes). Arrows are ``force_scale`` [m/N] long per newton. Returns
+    the path written."""
+    ts, qs = scene.t, scene.q
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    kin.robot.add_to(plant)
+    plant.Finalize()
+    meshcat = _offline_meshcat()
+    try:
+        MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1.0 / fps)
+        )
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+
+        # The scene: terrain boxes (top face at each segment's height), the COM path.
+        names = kin.plan.position_names
+        x_body = qs[:, names.index("base_x")] if "base_x" in names else scene.com_path[:, 0]
+        if scene.ghost is not None and "base_x" in names:
+            x_body = np.concatenate([x_body, scene.ghost[:, names.index("base_x")]])
+        x_lo, x_hi = float(x_body.min()) - 0.35, float(x_body.max()) + 0.35
+        thickness = 0.05
+        for k, (x0, x1, h) in enumerate(terrain):
+            a, b = max(x0, x_lo - 0.5), min(x1, x_hi + 0.5)
+            if b <= a:
+                continue
+            name = f"/footfall/terrain/region_{k}"
+            meshcat.SetObject(name, Box(b - a, 0.4, thickness), Rgba(*_GROUND_RGBA))
+            meshcat.SetTransform(name, RigidTransform([0.5 * (a + b), 0.0, h - 0.5 * thickness]))
+        if scene.com_path is not None:
+            meshcat.SetLine(
+                "/footfall/com_path", np.asarray(scene.com_path).T.copy(), 2.0, Rgba(*_COM_RGBA)
+            )
+        feet = list(scene.forces)
+        if show_forces:
+            for foot in feet:
+                rgba = Rgba(*_FORCE_RGBA)
+                # A unit shaft along +z from the parent origin, scaled to |F| per frame.
+                meshcat.SetObject(f"/footfall/forces/{foot}/shaft", Cylinder(0.005, 1.0), rgba)
+                meshcat.SetTransform(
+                    f"/footfall/forces/{foot}/shaft", RigidTransform([0.0, 0.0, 0.5])
+                )
+                meshcat.SetObject(
+                    f"/footfall/forces/{foot}_head", MeshcatCone(0.022, 0.011, 0.011), rgba
+                )
+        if scene.reach is not None:
+            for foot in feet:
+                rgba = Rgba(*_REACH_RGBA)
+                meshcat.SetObject(f"/footfall/reach/{foot}/planned", Sphere(0.008), rgba)
+                meshcat.SetObject(f"/footfall/reach/{foot}/bar/shaft", Cylinder(0.003, 1.0), rgba)
+                meshcat.SetTransform(
+                    f"/footfall/reach/{foot}/bar/shaft", RigidTransform([0.0, 0.0, 0.5])
+                )
+        ghost_bodies = _add_ghost(meshcat, plant, scene_graph) if scene.ghost is not None else []
+        ghost_context = plant.CreateDefaultContext()
+
+        meshcat.SetProperty("/Grid", "visible", False)
+        meshcat.SetProperty("/Axes", "visible", False)
+        # A side view from -y (x to the right, z up, as in the figures), a little
+        # above the body, far enough back to keep the whole run in view.
+        xc = 0.5 * (x_lo + x_hi)
+        fov = 30.0  # vertical field of view [deg]
+        distance = max(0.8, (x_hi - x_lo) / (2 * np.tan(np.radians(fov / 2)) * 1.5))
+        meshcat.SetCamera(Meshcat.PerspectiveCamera(fov=fov))
+        meshcat.SetCameraPose(
+            camera_in_world=[xc, -distance, 0.07 + 0.04 * distance], target_in_world=[xc, 0.0, 0.07]
+        )
+
+        meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
+        q_plant = kin.plant_q(qs)
+        ghost_plant = kin.plant_q(scene.ghost) if scene.ghost is not None else None
+        for i, t in enumerate(ts):
+            context.SetTime(float(t))
+            plant.SetPositions(plant_context, q_plant[i])
+            diagram.ForcedPublish(context)
+            if ghost_bodies:
+                plant.SetPositions(ghost_context, ghost_plant[i])
+                for body in ghost_bodies:
+                    X = plant.EvalBodyPoseInWorld(ghost_context, body)
+                    meshcat.SetTransform(f"/footfall/plan_ghost/{body.name()}", X, float(t))
+            if show_forces:
+                for foot in feet:
+                    _set_arrow(
+                        meshcat,
+                        foot,
+                        plant,
+                        plant_context,
+                        kin,
+                        scene.forces[foot][i],
+                        force_scale,
+                        float(t),
+                    )
+            if scene.reach is not None:
+                targets, flagged = scene.reach
+                for foot in feet:
+                    _set_reach_mark(
+                        meshcat,
+                        foot,
+                        plant,
+                        plant_context,
+                        kin,
+                        targets[foot][i],
+                        bool(flagged[foot][i]),
+                        float(t),
+                    )
+        meshcat.StopRecording()
+        recording = meshcat.get_mutable_recording()
+        recording.set_autoplay(True)
+        recording.set_loop_mode(recording.LoopMode.kLoopRepeat)
+        recording.set_repetitions(1_000_000)  # loop "forever" (three.js counts plays)
+        meshcat.PublishRecording()
+        html = meshcat.StaticHtml()
+    finally:
+        del meshcat
+    if scene.caption:
+        html = _add_caption(html, scene.caption)
+    path = Path(path)
+    write_atomic(path, html.encode("utf-8"))
+    return path
+
+
+def _add_ghost(meshcat, plant, scene_graph) -> list:
+    """The robot's illustration shapes once more, translucent green, under
+    ``/footfall/plan_ghost``; returns the bodies to pose each frame."""
+    inspector = scene_graph.model_inspector()
+    bodies = []
+    for index in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(index))
+        frame_id = plant.GetBodyFrameIdIfExists(body.index())
+        if frame_id is None:
+            continue
+        geometries = inspector.GetGeometries(frame_id, Role.kIllustration)
+        for k, gid in enumerate(geometries):
+            node = f"/footfall/plan_ghost/{body.name()}/{k}"
+            meshcat.SetObject(node, inspector.GetShape(gid), Rgba(*_GHOST_RGBA))
+            meshcat.SetTransform(node, inspector.GetPoseInFrame(gid))
+        if geometries:
+            bodies.append(body)
+    return bodies
+
+
 def save_animation(
     plan: Plan,
     path: str | os.PathLike,
@@ -118,116 +304,56 @@ def save_animation(
     ts, qs, forces, com = replay(plan, strides, fps)
     reach = reach_errors(plan, kin) if show_reach else None
     off_reach = reach is not None and bool((reach > REACH_TOLERANCE).any())
+    scene = Scene(
+        t=ts,
+        q=qs,
+        forces={f.name: forces[f.name] for f in plan.feet},
+        com_path=com,
+        reach=_reach_frames(plan, ts, reach) if off_reach else None,
+        caption=reach_caption(plan, reach) if off_reach else None,
+    )
+    return write_html(
+        kin,
+        terrain_regions(plan.terrain),
+        scene,
+        path,
+        fps=fps,
+        force_scale=FORCE_SCALE / _weight(plan),
+        show_forces=show_forces,
+    )
 
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-    kin.robot.add_to(plant)
-    plant.Finalize()
-    meshcat = _offline_meshcat()
-    try:
-        MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=1.0 / fps)
-        )
-        diagram = builder.Build()
-        context = diagram.CreateDefaultContext()
-        plant_context = plant.GetMyMutableContextFromRoot(context)
 
-        # The scene: terrain boxes (top face at each segment's height), the COM path.
-        x_body = (
-            qs[:, plan.position_names.index("base_x")]
-            if "base_x" in plan.position_names
-            else com[:, 0]
-        )
-        x_lo, x_hi = float(x_body.min()) - 0.35, float(x_body.max()) + 0.35
-        thickness = 0.05
-        for k, (x0, x1, h) in enumerate(terrain_regions(plan.terrain)):
-            a, b = max(x0, x_lo - 0.5), min(x1, x_hi + 0.5)
-            if b <= a:
-                continue
-            name = f"/footfall/terrain/region_{k}"
-            meshcat.SetObject(name, Box(b - a, 0.4, thickness), Rgba(*_GROUND_RGBA))
-            meshcat.SetTransform(name, RigidTransform([0.5 * (a + b), 0.0, h - 0.5 * thickness]))
-        meshcat.SetLine("/footfall/com_path", np.asarray(com).T.copy(), 2.0, Rgba(*_COM_RGBA))
+def save_sim_animation(result, path: str | os.PathLike, fps: float = 30.0) -> Path:
+    """Write a self-contained HTML animation of a simulation
+    (:class:`footfall.sim.SimResult`) to ``path``: the logged trajectory
+    replayed (not re-simulated) with the simulated contact forces as arrows
+    (``FORCE_SCALE`` per body weight), and the plan it tracked as a
+    translucent green ghost with its COM path. Returns the path written."""
+    plan, log, ref = result.plan, result.log, result.reference
+    kin = check_drawable(plan)
+    t_end = float(log.t[-1]) if len(log.t) else 0.0
+    ts = np.arange(0.0, t_end + 1e-9, 1.0 / fps)
+    k = np.minimum(np.searchsorted(log.t, ts), max(len(log.t) - 1, 0))
+    scene = Scene(
+        t=ts,
+        q=log.q[k],
+        forces={f.name: log.foot_force[k, j] for j, f in enumerate(plan.feet)},
+        com_path=ref.com,
+        ghost=np.array([ref.positions(float(t)) for t in ts]),
+    )
+    return write_html(
+        kin,
+        terrain_regions(plan.terrain),
+        scene,
+        path,
+        fps=fps,
+        force_scale=FORCE_SCALE / _weight(plan),
+    )
 
-        weight = plan.mass * float(np.linalg.norm(plan.gravity))
-        scale = FORCE_SCALE / weight  # [m/N]
-        if show_forces:
-            for f in plan.feet:
-                rgba = Rgba(*_FORCE_RGBA)
-                # A unit shaft along +z from the parent origin, scaled to |F| per frame.
-                meshcat.SetObject(f"/footfall/forces/{f.name}/shaft", Cylinder(0.005, 1.0), rgba)
-                meshcat.SetTransform(
-                    f"/footfall/forces/{f.name}/shaft", RigidTransform([0.0, 0.0, 0.5])
-                )
-                meshcat.SetObject(
-                    f"/footfall/forces/{f.name}_head", MeshcatCone(0.022, 0.011, 0.011), rgba
-                )
-        if off_reach:
-            targets, flagged = _reach_frames(plan, ts, reach)
-            for f in plan.feet:
-                rgba = Rgba(*_REACH_RGBA)
-                meshcat.SetObject(f"/footfall/reach/{f.name}/planned", Sphere(0.008), rgba)
-                meshcat.SetObject(f"/footfall/reach/{f.name}/bar/shaft", Cylinder(0.003, 1.0), rgba)
-                meshcat.SetTransform(
-                    f"/footfall/reach/{f.name}/bar/shaft", RigidTransform([0.0, 0.0, 0.5])
-                )
 
-        meshcat.SetProperty("/Grid", "visible", False)
-        meshcat.SetProperty("/Axes", "visible", False)
-        # A side view from -y (x to the right, z up, as in the figures), a little
-        # above the body, far enough back to keep the whole run in view.
-        xc = 0.5 * (x_lo + x_hi)
-        fov = 30.0  # vertical field of view [deg]
-        distance = max(0.8, (x_hi - x_lo) / (2 * np.tan(np.radians(fov / 2)) * 1.5))
-        meshcat.SetCamera(Meshcat.PerspectiveCamera(fov=fov))
-        meshcat.SetCameraPose(
-            camera_in_world=[xc, -distance, 0.07 + 0.04 * distance], target_in_world=[xc, 0.0, 0.07]
-        )
-
-        meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
-        q_plant = kin.plant_q(qs)
-        for i, t in enumerate(ts):
-            context.SetTime(float(t))
-            plant.SetPositions(plant_context, q_plant[i])
-            diagram.ForcedPublish(context)
-            if show_forces:
-                for f in plan.feet:
-                    _set_arrow(
-                        meshcat,
-                        f.name,
-                        plant,
-                        plant_context,
-                        kin,
-                        forces[f.name][i],
-                        scale,
-                        float(t),
-                    )
-            if off_reach:
-                for f in plan.feet:
-                    _set_reach_mark(
-                        meshcat,
-                        f.name,
-                        plant,
-                        plant_context,
-                        kin,
-                        targets[f.name][i],
-                        bool(flagged[f.name][i]),
-                        float(t),
-                    )
-        meshcat.StopRecording()
-        recording = meshcat.get_mutable_recording()
-        recording.set_autoplay(True)
-        recording.set_loop_mode(recording.LoopMode.kLoopRepeat)
-        recording.set_repetitions(1_000_000)  # loop "forever" (three.js counts plays)
-        meshcat.PublishRecording()
-        html = meshcat.StaticHtml()
-    finally:
-        del meshcat
-    if off_reach:
-        html = _add_caption(html, reach_caption(plan, reach))
-    path = Path(path)
-    write_atomic(path, html.encode("utf-8"))
-    return path
+def _weight(plan: Plan) -> float:
+    """The plan's body weight m |g| [N]."""
+    return plan.mass * float(np.linalg.norm(plan.gravity))
 
 
 def reach_errors(plan: Plan, kin: PlanKinematics | None = None) -> np.ndarray:
@@ -389,8 +515,11 @@ def _set_arrow(
 __all__ = [
     "FORCE_SCALE",
     "REACH_TOLERANCE",
+    "Scene",
     "reach_caption",
     "reach_errors",
     "replay",
     "save_animation",
+    "save_sim_animation",
+    "write_html",
 ]

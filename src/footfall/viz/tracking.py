@@ -1,4 +1,4 @@
-"""Plots of planned against simulated motion (matplotlib, Agg backend)."""
+"""The tracking figure of a simulation: planned against simulated motion and forces."""
 
 from __future__ import annotations
 
@@ -6,19 +6,15 @@ from pathlib import Path
 
 import numpy as np
 
+from footfall.viz.figures import _save
+
 
 def plot_tracking(result, path: str | Path) -> Path:
     """One PNG: base x, height, pitch, the hip angles, and each foot's normal and
     tangential force, planned (dashed) against simulated (solid), with the
     planned stance shaded. ``result`` is a :class:`footfall.sim.SimResult`."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from footfall.plan import write_atomic
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     ref = result.reference
     log = result.log
@@ -33,7 +29,9 @@ def plot_tracking(result, path: str | Path) -> Path:
         ("base_qz", "pitch [rad]"),
     ] + [(n, f"{n} [rad]") for n in names if n not in ("base_x", "base_y", "base_qz")]
     rows = len(panels) + n_feet
-    fig, axes = plt.subplots(rows, 1, figsize=(9, 1.7 * rows), sharex=True)
+    fig = Figure(figsize=(9, 1.7 * rows))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, 1, sharex=True)
     stance_t = ref.t
 
     def shade(ax, k):
@@ -72,9 +70,4 @@ def plot_tracking(result, path: str | Path) -> Path:
         fontsize=9,
     )
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    path = Path(path)
-    write_atomic(path, buf.getvalue())
-    return path
+    return _save(fig, Path(path), dpi=90)

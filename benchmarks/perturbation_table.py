@@ -44,7 +44,7 @@ def perturbations(period: float):
     for j in PUSHES:
         yield f"push {j:+.2f} N s at {t_push:.2f} s", {"push": (t_push, j)}
     for f in FRICTIONS:
-        yield f"friction x{f:.2f}", {"friction": f}
+        yield f"friction x{f:.2f}", {"friction_scale": f}
     for e in MASS_ERRORS:
         yield f"mass {e:+.0%}", {"mass_error": e}
 

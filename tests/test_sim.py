@@ -242,6 +242,39 @@ def test_low_friction_makes_the_feet_slip(sway):
     assert slip_ice > 10 * max(slip_grip, 1e-4)
 
 
+def test_friction_is_mu_and_friction_scale_multiplies_the_plans(stand, tmp_path, capsys):
+    """`friction` means mu in every command; `friction_scale` is the multiple
+    of the plan's mu; giving both is refused."""
+    import dataclasses
+
+    plan = dataclasses.replace(stand, friction=0.5)
+    mu = fs.simulate(plan, strides=1, controller="pd", friction=0.3).info
+    assert (mu.friction, mu.friction_plan, mu.friction_scale) == pytest.approx((0.3, 0.5, 0.6))
+    scaled = fs.simulate(plan, strides=1, controller="pd", friction_scale=0.5).info
+    assert (scaled.friction, scaled.friction_scale) == pytest.approx((0.25, 0.5))
+    assert fs.simulate(plan, strides=1, controller="pd").info.friction == pytest.approx(0.5)
+    with pytest.raises(ParameterError, match="contradict"):
+        fs.simulate(plan, friction=0.3, friction_scale=0.5)
+    path = plan.save(tmp_path / "p.json")
+    out = ["--strides", "1", "--controller", "pd", "--no-animation", "--no-figures"]
+    assert (
+        main(["simulate", str(path), "--friction", "0.3", *out, "--out", str(tmp_path / "a")]) == 0
+    )
+    options = json.loads((tmp_path / "a" / "sim.json").read_text())["options"]
+    assert options["friction"] == pytest.approx(0.3)
+    assert (
+        main(["simulate", str(path), "--friction-scale", "2", *out, "--out", str(tmp_path / "b")])
+        == 0
+    )
+    assert json.loads((tmp_path / "b" / "sim.json").read_text())["options"]["friction"] == 1.0
+    capsys.readouterr()
+    both = ["--friction", "0.3", "--friction-scale", "2"]
+    assert main(["simulate", str(path), *both, *out, "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--friction-scale" in err
+    assert not (tmp_path / "c").exists()
+
+
 def test_pd_controller_holds_with_its_gains(stand):
     r = fs.simulate(stand, strides=1, controller="pd", push=(0.3, 0.5))
     assert not r.fell
@@ -262,6 +295,7 @@ def test_torque_stays_within_the_urdf_limit(sway):
     [
         ({"contact": "magic"}, "contact model"),
         ({"friction": -1.0}, "friction"),
+        ({"friction_scale": 0.0}, "friction_scale"),
         ({"mass_error": -2.0}, "mass error"),
         ({"controller": "mpc"}, "controller"),
         ({"strides": 0}, "strides"),

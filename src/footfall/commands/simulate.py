@@ -56,10 +56,17 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--friction",
+        "--mu",
         type=float,
-        default=1.0,
+        dest="friction",
+        metavar="MU",
+        help="simulated Coulomb friction coefficient mu [-] (default: the plan's)",
+    )
+    p.add_argument(
+        "--friction-scale",
+        type=float,
         metavar="SCALE",
-        help="simulated friction = SCALE x the plan's mu [-]",
+        help="simulated mu = SCALE x the plan's mu [-] (instead of --friction)",
     )
     p.add_argument(
         "--mass-error",
@@ -117,6 +124,7 @@ def run(args) -> int:
         contact=args.contact,
         push=args.push,
         friction=args.friction,
+        friction_scale=args.friction_scale,
         mass_error=args.mass_error,
         controller=args.controller,
         gains=gains,

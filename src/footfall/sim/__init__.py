@@ -54,6 +54,8 @@ def simulate(
     push: Push | tuple[float, float] | None = None,
     friction: float | None = None,
     mass_error: float = 0.0,
+    *,
+    friction_scale: float | None = None,
     **options,
 ) -> SimResult:
     """Simulate ``plan`` in Drake and measure how well the robot follows it.
@@ -64,8 +66,9 @@ def simulate(
         contact: "point" or "hydroelastic" (rigid ground, compliant feet).
         push: (time [s], impulse [N s]) -- a horizontal push on the body,
             forward if positive, spread over 0.01 s; or a :class:`Push`.
-        friction: friction *scale*: the simulated mu is plan.friction * friction
-            (default 1: the plan's mu). The controller still assumes the plan's mu.
+        friction: the simulated Coulomb mu [-] (default: the plan's mu).
+        friction_scale: or the simulated mu as a multiple of the plan's [-]
+            (not with ``friction``). The controller still assumes the plan's mu.
         mass_error: fractional error of every link's mass and inertia in the
             simulated robot (0.1 = 10 % heavier than the controller believes).
 
@@ -100,6 +103,7 @@ def simulate(
         contact=contact,
         push=push,
         friction=friction,
+        friction_scale=friction_scale,
         mass_error=mass_error,
         **options,
     )

@@ -124,6 +124,7 @@ def run(
     contact: str = "point",
     push: Push | tuple[float, float] | None = None,
     friction: float | None = None,
+    friction_scale: float | None = None,
     mass_error: float = 0.0,
     controller: str = "lqr",
     time_step: float = 1e-3,
@@ -146,9 +147,7 @@ def run(
     gains = controller_gains(controller, gains)
     if strides is None:
         strides = 5 if plan.periodic else 1
-    scale = 1.0 if friction is None else float(friction)
-    if not np.isfinite(scale) or scale <= 0:
-        raise ParameterError(f"friction scale must be a positive number, got {friction}")
+    mu, scale = simulated_friction(plan, friction, friction_scale)
     if not np.isfinite(mass_error) or not -0.9 < mass_error < 10:
         raise ParameterError(
             f"mass error must be a fraction in (-0.9, 10), e.g. 0.1 for +10%, got {mass_error}"
@@ -177,7 +176,7 @@ def run(
         ref,
         model,
         contact=contact,
-        friction=plan.friction * scale,
+        friction=mu,
         time_step=time_step,
         discrete_approximation=discrete_approximation,
         controller=controller,
@@ -231,6 +230,31 @@ def run(
         plan_residual=built.residual,
     )
     return ref, recorder.log(), info
+
+
+def simulated_friction(
+    plan: Plan, friction: float | None, friction_scale: float | None
+) -> tuple[float, float]:
+    """The simulated Coulomb mu [-] and its ratio to the plan's: ``friction``
+    is mu itself, ``friction_scale`` a multiple of the plan's mu; neither
+    given is the plan's mu, both given is refused."""
+    if friction is not None and friction_scale is not None:
+        raise ParameterError(
+            f"friction={friction} and friction_scale={friction_scale} contradict each other: "
+            "give the simulated mu (--friction) or a multiple of the plan's (--friction-scale)"
+        )
+    for name, value in (("friction", friction), ("friction_scale", friction_scale)):
+        if value is not None and (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not value > 0
+            or not np.isfinite(value)
+        ):
+            raise ParameterError(f"{name} must be a positive number, got {value!r}")
+    if friction is not None:
+        return float(friction), float(friction) / float(plan.friction)
+    scale = 1.0 if friction_scale is None else float(friction_scale)
+    return plan.friction * scale, scale
 
 
 def _checked_push(push: Push | tuple[float, float] | None) -> Push | None:

@@ -52,7 +52,6 @@ from footfall.nlp.solve import SolveResult
 from footfall.sim import simulate
 from footfall.sim.controller import ControllerStats, controller_system
 from footfall.sim.lqr import LqrGains
-from footfall.sim.plant import ground_height
 from footfall.sim.reference import make_reference
 from footfall.terrain import get_terrain
 
@@ -159,11 +158,11 @@ class Nominal:
 class Replanning:
     """A controller core: the LQR of the latest re-plan."""
 
-    def __init__(self, nominal, terrain, from_nominal, replan, model, ref, gains, dt, delay, seg):
+    def __init__(self, nominal, terrain, from_nominal, replan, model, ref, gains, dt, delay):
         self.nominal, self.terrain = nominal, terrain
         self.from_nominal, self.enabled = from_nominal, replan
-        self.args = (model, gains, dt, delay, seg)
-        self.inner = lqr.PlanLQR(model, ref, gains, dt, delay, seg)
+        self.args = (model, gains, dt, delay)
+        self.inner = lqr.PlanLQR(model, ref, gains, dt, delay, terrain)
         self.offset = 0.0
         self.stats = ControllerStats()
         self.last = self.inner.last
@@ -185,9 +184,9 @@ class Replanning:
         return u
 
     def _replan(self, tau, knot, s, k, q, v):
-        nom, (model, gains, dt, delay, seg) = self.nominal, self.args
+        nom, (model, gains, dt, delay) = self.nominal, self.args
         d = model.update(q, v)
-        down = [bool(p[2] - ground_height(seg, p[0]) < TOUCH) for p in d["p"]]
+        down = [bool(p[2] - self.terrain.height(p[0]) < TOUCH) for p in d["p"]]
         if down != [bool(x) for x in nom.problem.stance[:, k]]:
             self.events.append((tau, knot, "contacts differ from the plan; kept", 0.0))
             return
@@ -201,7 +200,7 @@ class Replanning:
         if not result.success:
             return
         plan = replace(result.to_plan(), terrain=self.terrain)
-        new = lqr.PlanLQR(model, make_reference(plan, 1), gains, dt, delay, seg)
+        new = lqr.PlanLQR(model, make_reference(plan, 1), gains, dt, delay, self.terrain)
         new._pinned = list(self.inner._pinned)
         mode = tuple(self.inner.last.get("mode", new.tables.modes[0]))
         new.last["u"] = self.inner.last["u"].copy()
@@ -231,10 +230,10 @@ def main() -> None:
     args = ap.parse_args()
 
     nominal = Nominal(args.start_x, args.knots, args.max_step)
-    terrain = get_terrain(args.terrain).to_dict()
+    terrain = get_terrain(args.terrain)
     cores = []
 
-    def make(model, ref, gains, control_period, time_step, segments):
+    def make(model, ref, gains, control_period, time_step, ground):
         delay = time_step  # as make_lqr_controller: one plant step
         core = Replanning(
             nominal,
@@ -246,7 +245,6 @@ def main() -> None:
             gains,
             control_period,
             delay,
-            segments,
         )
         cores.append(core)
         return controller_system(core, model, ref.t[0], control_period)

@@ -57,6 +57,7 @@ from footfall.gaits import Gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import GaitProblem, stance_runs
 from footfall.plan import Plan
+from footfall.terrain import Terrain
 
 #: NLP options a retimed gait asks for (``Gait.nlp_options``): rigid contact
 #: (the schedule has double support at every hand-over for exactly this).
@@ -103,7 +104,7 @@ class Retimed:
         footholds: [feet, N] foothold x per stance knot [m], nan in swing;
             each stance phase keeps the reference's foothold.
         start_x: COM x at knot 0 [m] (the reference's).
-        terrain: the reference's terrain (plan-file form).
+        terrain: the reference's terrain.
         steps: the swings in order.
         serialized: how many of the reference's swings overlapped in time
             with the swing before them (they are one after the other here).
@@ -115,7 +116,7 @@ class Retimed:
     gait: Gait
     footholds: np.ndarray
     start_x: float
-    terrain: dict
+    terrain: Terrain
     steps: tuple[Step, ...]
     serialized: int
     knot_time: float
@@ -302,7 +303,7 @@ def retime(
         gait=gait,
         footholds=footholds,
         start_x=float(reference.com[0, 0]),
-        terrain=dict(reference.terrain),
+        terrain=reference.terrain,
         steps=tuple(steps),
         serialized=serialized,
         knot_time=float(knot_time),
@@ -443,7 +444,7 @@ def cycle_guess(timed: Retimed, cycle: Plan) -> Plan:
         angular_momentum=H,
         periodic=False,
         method="guess",
-        terrain=dict(timed.terrain),
+        terrain=timed.terrain,
         gait=timed.gait.to_dict(),
         solver={},
         extra={"cycle_guess": {"cycle": cycle.gait.get("name"), "stride": stride}},

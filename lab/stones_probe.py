@@ -62,7 +62,7 @@ def amble(knots: int, max_step: float, start_x: float):
 
 def walk(plan, terrain: str, thresholds, strides: int):
     gains = LqrGains(touch_height=thresholds[0], release_height=thresholds[1])
-    plan = replace(plan, terrain=get_terrain(terrain).to_dict())
+    plan = replace(plan, terrain=get_terrain(terrain))
     return simulate(plan, strides=strides, gains=gains)
 
 

@@ -25,6 +25,7 @@ import footfall
 from footfall.checks import DEFAULT_TOLERANCES, check_plan
 from footfall.errors import ParameterError, PlanFileError
 from footfall.plan import FLAT_TERRAIN, FootTrajectory, Plan
+from footfall.terrain import Region, Terrain
 
 ROBOT = footfall.get_robot("planar_littledog")
 G = np.array([0.0, 0.0, -9.81])
@@ -486,13 +487,15 @@ def test_swing_clearance_and_gaps():
     r = _assert_fails(plan, {"swing_clearance"}, "swing_clearance", None)
     assert r.flight_knots == []
     # the same plan over a wide gap: no surface, no clearance requirement
-    plan.terrain = {
-        "name": "chasm",
-        "regions": [
-            {"x_min": -10, "x_max": -1, "height": 0.0},
-            {"x_min": 1, "x_max": 10, "height": 0.0},
-        ],
-    }
+    plan.terrain = Terrain.from_dict(
+        {
+            "name": "chasm",
+            "regions": [
+                {"x_min": -10, "x_max": -1, "height": 0.0},
+                {"x_min": 1, "x_max": 10, "height": 0.0},
+            ],
+        }
+    )
     r = check_plan(plan)
     assert r.ok and r.flight_knots == list(range(11))
     assert "over a gap" in r["swing_clearance"].detail
@@ -501,7 +504,7 @@ def test_swing_clearance_and_gaps():
 def test_swing_foot_inside_the_ground():
     plan = flight()
     low = min(f.position[:, 2].min() for f in plan.feet)
-    plan.terrain = {"name": "high", "regions": [{"x_min": -10, "x_max": 10, "height": low + 0.005}]}
+    plan.terrain = Terrain("high", (Region(-10.0, 10.0, low + 0.005),))
     r = check_plan(plan, body_clearance_tol=1.0)
     assert "swing_clearance" in failed(r)
     assert "inside the ground" in r["swing_clearance"].detail
@@ -554,10 +557,10 @@ def test_saved_plan_checks_the_same(tmp_path: Path):
 
 
 def test_bad_plans_raise_footfall_errors():
-    plan = standing()
-    plan.terrain = {"name": "nothing", "regions": []}
-    with pytest.raises(PlanFileError, match="no contact regions"):
-        check_plan(plan)
+    data = standing().to_dict()
+    data["terrain"] = {"name": "nothing", "regions": []}
+    with pytest.raises(PlanFileError, match="terrain: needs a non-empty list 'regions'"):
+        Plan.from_dict(data)
     plan = standing()
     plan.feet[0].frame = "front_paw"
     with pytest.raises(PlanFileError, match="front_leg"):

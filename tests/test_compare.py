@@ -206,7 +206,7 @@ def test_compare_quick_writes_a_report_of_this_run(quick_run):
         if td["worst_error"] is not None:
             worst = max(abs(e["error"]) for e in td["events"] if e["error"] is not None)
             assert cells["landings"].endswith(f"({1000 * worst:.0f})")
-        assert sim["plan"]["terrain"] == plan.terrain
+        assert sim["plan"]["terrain"] == plan.terrain.to_dict()
 
 
 @pytest.mark.slow

@@ -56,9 +56,9 @@ def _leftover_temp_files(folder) -> list:
 @pytest.mark.parametrize("name", sorted(TERRAINS))
 def test_simulated_ground_is_the_terrain(name):
     terrain = TERRAINS[name]
-    ok, note = verify_ground(terrain.to_dict())
+    ok, note = verify_ground(terrain)
     assert ok, note
-    boxes = simulated_ground(terrain.to_dict())
+    boxes = simulated_ground(terrain)
     # probe the ground the way a foot meets it: the top surface under x
     for x in np.linspace(terrain.x_range[0] + 0.01, min(terrain.x_range[1], 1.0) - 0.01, 301):
         tops = [top for lo, hi, top in boxes if lo <= x <= hi]
@@ -70,9 +70,9 @@ def test_simulated_ground_is_the_terrain(name):
 
 
 def test_ground_boxes_have_the_gaps_and_steps():
-    gap = simulated_ground(TERRAINS["gap"].to_dict())
+    gap = simulated_ground(TERRAINS["gap"])
     assert [(round(lo, 9), round(hi, 9)) for lo, hi, _ in gap] == [(-1.0, 0.17), (0.32, 2.0)]
-    step = simulated_ground(TERRAINS["step_up"].to_dict())
+    step = simulated_ground(TERRAINS["step_up"])
     assert [round(top, 9) for *_, top in step] == [0.0, 0.03]
     assert step[1][0] == pytest.approx(0.2, abs=1e-12)
 
@@ -80,7 +80,7 @@ def test_ground_boxes_have_the_gaps_and_steps():
 def test_verify_ground_notices_a_mismatch(monkeypatch):
     import footfall.pipeline as pipeline
 
-    terrain = TERRAINS["gap"].to_dict()
+    terrain = TERRAINS["gap"]
     shifted = [(lo, hi + 0.05, top) for lo, hi, top in simulated_ground(terrain)]
     monkeypatch.setattr(pipeline, "simulated_ground", lambda _t: shifted)
     ok, note = pipeline.verify_ground(terrain)
@@ -274,11 +274,11 @@ def test_cross_refine_simulate_writes_every_stage(gap_run):
     ready, _ = nlp_ready(miqp_plan)
     for a, b in zip(nlp_plan.feet, ready.feet):
         assert np.array_equal(a.in_stance, b.in_stance), "the NLP keeps the MIQP's schedule"
-    assert nlp_plan.terrain == miqp_plan.terrain == get_terrain("gap").to_dict()
+    assert nlp_plan.terrain == miqp_plan.terrain == get_terrain("gap")
     assert json.loads((out / "nlp" / "check.json").read_text())["ok"] is True
 
     sim = json.loads((out / "sim" / "sim.json").read_text())
-    assert sim["plan"]["terrain"] == nlp_plan.terrain, "simulated on the plan's terrain"
+    assert sim["plan"]["terrain"] == nlp_plan.terrain.to_dict(), "simulated on the plan's terrain"
     assert sim["plan"]["method"] == "nlp"
     m = sim["metrics"]
     assert stages["sim"]["numbers"]["fell"] == m["fell"]

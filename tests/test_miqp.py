@@ -40,7 +40,7 @@ def check_plan_constraints(plan: Plan) -> None:
     """Every constraint of the formulation, recomputed from the plan."""
     s = plan.gait["settings"]
     model = CentroidalModel.from_robot(plan.robot)
-    terrain = Terrain.from_dict(plan.terrain)
+    terrain = plan.terrain
     N, h = plan.knots, float(plan.gait["time_step"])
     assert np.allclose(np.diff(plan.t), h)
     m, g, mu = plan.mass, -plan.gravity[2], plan.friction
@@ -258,7 +258,7 @@ def test_plan_round_trips_through_a_file(gap_plan, tmp_path):
     path = gap_plan.save(tmp_path / "plan.json")
     back = Plan.load(path)
     assert back.method == "miqp"
-    assert back.terrain == get_terrain("gap").to_dict()
+    assert back.terrain == get_terrain("gap")
     assert np.allclose(back.extra["reach_error"], gap_plan.extra["reach_error"])
     assert back.gait["schedule"] == gap_plan.gait["schedule"]
     check_plan_constraints(back)

@@ -41,7 +41,7 @@ def test_step_down_crossing_passes_physics(step_down_plan):
 
 
 def test_stance_feet_stand_on_the_terrain_at_its_height(step_down_plan):
-    terrain = get_terrain(step_down_plan.terrain["name"])
+    terrain = get_terrain(step_down_plan.terrain.name)
     heights = set()
     for foot in step_down_plan.feet:
         p = foot.position[foot.in_stance]
@@ -53,7 +53,7 @@ def test_stance_feet_stand_on_the_terrain_at_its_height(step_down_plan):
 
 
 def test_swing_feet_and_body_clear_the_terrain(step_down_plan):
-    terrain = get_terrain(step_down_plan.terrain["name"])
+    terrain = get_terrain(step_down_plan.terrain.name)
     for foot in step_down_plan.feet:
         p = foot.position[~foot.in_stance]
         assert (p[:, 2] - terrain.height(p[:, 0]) >= step_down_plan.clearance - 1e-6).all()

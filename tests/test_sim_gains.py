@@ -15,7 +15,6 @@ from footfall.cli import main
 from footfall.errors import ParameterError
 from footfall.sim.lqr import PlanLQR
 from footfall.sim.model import RobotModel
-from footfall.sim.plant import ground_segments
 from footfall.sim.qp import WholeBodyQP
 from footfall.sim.reference import make_reference, standing_plan
 
@@ -110,7 +109,7 @@ def test_lqr_touch_and_release_heights_are_the_contact_hysteresis(stand, lqr_def
     ref = make_reference(stand, 1)
 
     def modes(gains, heights):
-        lqr = PlanLQR(model, ref, gains, 2e-3, delay=1e-3, segments=ground_segments(stand.terrain))
+        lqr = PlanLQR(model, ref, gains, 2e-3, delay=1e-3, terrain=stand.terrain)
         out = []
         for z in heights:  # both feet at height z [m] above the flat ground
             d = {"p": [np.array([0.1, 0.0, z]), np.array([-0.1, 0.0, z])]}
@@ -152,7 +151,7 @@ def flight_qp(gains):
         f.position[:, 2] += 0.05
     model = RobotModel(_robot())
     ref = make_reference(plan, 1)
-    return WholeBodyQP(model, ref, gains, 1.0, ground_segments(plan.terrain)), model, ref
+    return WholeBodyQP(model, ref, gains, 1.0, plan.terrain), model, ref
 
 
 @pytest.mark.parametrize("joint_kp, joint_kd", [(400.0, 40.0), (100.0, 40.0), (400.0, 10.0)])
@@ -180,13 +179,12 @@ def test_qp_phase_clock_follows_the_robot_progress():
     plan = double_support_plan(lambda s: 0.03 * s, 1.0, periodic=False)  # 0.03 m/s
     model = RobotModel(_robot())
     ref = make_reference(plan, 1)
-    segments = ground_segments(plan.terrain)
     q = ref.positions(0.5).copy()
     q[0] += 0.001  # [m] ahead
     for t_phase in (0.1, 0.2):
-        qp = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=t_phase), 1.0, segments)
+        qp = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=t_phase), 1.0, plan.terrain)
         assert qp.rate(0.5, q) == pytest.approx(1 + 0.001 / (0.03 * t_phase), rel=1e-3)
-    timed = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=0.0), 1.0, segments)
+    timed = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=0.0), 1.0, plan.terrain)
     assert timed.rate(0.5, q) == 1.0
 
 

@@ -75,8 +75,29 @@ def test_plan_file_form_round_trips():
 
 
 def test_reads_the_plan_flat_terrain():
-    t = Terrain.from_dict(FLAT_TERRAIN)
+    t = Terrain.from_dict(FLAT_TERRAIN.to_dict())
+    assert t == FLAT_TERRAIN
     assert t.height(0.0) == 0.0 and t.height(-99.0) == 0.0
+
+
+def test_height_of_an_array_is_the_height_of_each_x():
+    """The array form agrees with the scalar one: over a gap, on a step's
+    edge (the higher segment), and in the array's shape."""
+    t = Terrain.from_dict(
+        {
+            "regions": [
+                {"x_min": -1.0, "x_max": 0.1, "height": 0.0},
+                {"x_min": 0.2, "x_max": 0.5, "height": 0.05},
+                {"x_min": 0.5, "x_max": 1.0, "height": 0.02},
+            ]
+        }
+    )
+    xs = np.array([[-1.0, 0.0, 0.1, 0.15], [0.2, 0.5, 0.7, 2.0]])
+    hs = t.height(xs)
+    assert hs.shape == xs.shape
+    want = [t.height(float(x)) for x in xs.ravel()]
+    np.testing.assert_array_equal(hs.ravel(), want)
+    assert np.isnan(hs[0, 3]) and hs[1, 1] == 0.05 and np.isnan(hs[1, 3])
 
 
 def test_regions_are_sorted_and_validated():

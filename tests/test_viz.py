@@ -151,22 +151,6 @@ def test_snapshot_rejects_knots_outside_the_plan(plan, tmp_path):
     assert not (tmp_path / "s.png").exists()
 
 
-def test_terrain_with_a_gap():
-    from footfall.viz.figures import terrain_height, terrain_regions
-
-    regions = terrain_regions(
-        {
-            "name": "gap",
-            "regions": [
-                {"x_min": -1.0, "x_max": 0.1, "height": 0.0},
-                {"x_min": 0.2, "x_max": 1.0, "height": 0.05},
-            ],
-        }
-    )
-    z = terrain_height(regions, np.array([0.0, 0.15, 0.3]))
-    assert z[0] == 0.0 and np.isnan(z[1]) and z[2] == 0.05
-
-
 def _unpack(b: bytes, i: int = 0):
     """Just enough of msgpack to read Meshcat's commands: (value, next index)."""
     c = b[i]

@@ -118,7 +118,7 @@ def test_timing_start_and_plan_settings_are_carried_over(miqp_like):
     assert (g.friction, g.clearance) == (0.8, 0.012)
     assert retime(miqp_like, clearance=0.02).gait.clearance == 0.02
     assert r.start_x == 0.0
-    assert r.terrain["name"] == "gap"
+    assert r.terrain.name == "gap"
     assert g.nlp_options["force_gating"] == "both"
 
 
@@ -233,7 +233,7 @@ def test_cycle_guess_lies_on_the_retimed_grid_and_footholds(amble_cycle):
         np.testing.assert_allclose(g.foot(name).position[S, 0], r.footholds[i, S])
     # the body follows the steps: it ends near the middle of the last footholds
     assert g.com[-1, 0] == pytest.approx(0.5 * (0.87 + 0.827), abs=0.03)
-    assert g.terrain["name"] == "stepping_stones"
+    assert g.terrain.name == "stepping_stones"
 
 
 def test_cycle_guess_starts_the_nlp_much_closer_to_feasible(amble_cycle):

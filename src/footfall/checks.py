@@ -1132,7 +1132,7 @@ def check_plan(plan, **tolerances: float) -> CheckReport:
     """
     tol = _tolerances(tolerances)
     model = _load_model(str(resolve_urdf(plan)))
-    terrain = _Terrain(plan.terrain)
+    terrain = _Terrain(plan.terrain.to_dict())  # read in the plan file's form, as the rest
     d = _evaluate(plan, model, terrain, tol)
     checks = []
     for name, (fn, tol_key, unit, needs_state) in _CHECKS.items():

@@ -648,7 +648,7 @@ def foothold_shift(reference: Plan, refined: Plan) -> float:
     return worst
 
 
-def simulated_ground(terrain: dict[str, Any]) -> list[tuple[float, float, float]]:
+def simulated_ground(terrain: Terrain) -> list[tuple[float, float, float]]:
     """The ground the simulator builds for `terrain`, read back from Drake's
     SceneGraph: one (x_min, x_max, top height) [m] per collision geometry
     (a half-space reads as x from -inf to +inf)."""
@@ -679,14 +679,12 @@ def simulated_ground(terrain: dict[str, Any]) -> list[tuple[float, float, float]
     return sorted(out)
 
 
-def verify_ground(terrain: dict[str, Any], tol: float = 1e-9) -> tuple[bool, str]:
+def verify_ground(terrain: Terrain, tol: float = 1e-9) -> tuple[bool, str]:
     """Check that the simulator's ground is the plan's terrain: every contact
     segment is one box with its top at the segment's height over exactly the
     segment's x-range (so gaps are open and steps are where they should be).
     Returns (matches, one line)."""
-    regions = sorted(
-        (float(r["x_min"]), float(r["x_max"]), float(r["height"])) for r in terrain["regions"]
-    )
+    regions = sorted((r.x_min, r.x_max, r.height) for r in terrain.regions)
     built = simulated_ground(terrain)
     if len(built) == 1 and math.isinf(built[0][0]):
         ok = len(regions) == 1 and abs(built[0][2] - regions[0][2]) <= tol

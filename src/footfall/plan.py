@@ -47,10 +47,12 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import PlanFileError
+from footfall.terrain import Region, Terrain, TerrainError
 
 FORMAT = "footfall-plan"
 VERSION = 1
-FLAT_TERRAIN = {"name": "flat", "regions": [{"x_min": -100.0, "x_max": 100.0, "height": 0.0}]}
+#: The ground of a plan that names none: flat at z = 0 over x in [-100, 100] m.
+FLAT_TERRAIN = Terrain("flat", (Region(-100.0, 100.0, 0.0),))
 
 
 @dataclass
@@ -67,7 +69,12 @@ class FootTrajectory:
 
 @dataclass
 class Plan:
-    """A motion plan at the knots, plus everything needed to check it."""
+    """A motion plan at the knots, plus everything needed to check it.
+
+    ``terrain`` is a :class:`~footfall.terrain.Terrain` (given in the plan
+    file's dict form, it is read into one); the other fields are as in the
+    file (see the module docstring).
+    """
 
     robot: str
     urdf: str
@@ -86,10 +93,14 @@ class Plan:
     clearance: float
     periodic: bool
     method: str = "nlp"
-    terrain: dict[str, Any] = field(default_factory=lambda: dict(FLAT_TERRAIN))
+    terrain: Terrain = FLAT_TERRAIN
     gait: dict[str, Any] = field(default_factory=dict)
     solver: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not isinstance(self.terrain, Terrain):
+            self.terrain = Terrain.from_dict(self.terrain, source="plan terrain")
 
     @classmethod
     def for_robot(cls, robot, **fields) -> Plan:
@@ -192,7 +203,7 @@ class Plan:
             "friction": float(self.friction),
             "clearance": float(self.clearance),
             "periodic": bool(self.periodic),
-            "terrain": _jsonable(self.terrain),
+            "terrain": self.terrain.to_dict(),
             "gait": _jsonable(self.gait),
             "solver": _jsonable(self.solver),
             "extra": _jsonable(self.extra),
@@ -256,13 +267,17 @@ class Plan:
                 clearance=float(data["clearance"]),
                 periodic=bool(data["periodic"]),
                 method=str(data.get("method", "nlp")),
-                terrain=dict(data.get("terrain", FLAT_TERRAIN)),
+                terrain=Terrain.from_dict(
+                    data.get("terrain", FLAT_TERRAIN.to_dict()), source=f"{source}: terrain"
+                ),
                 gait=dict(data.get("gait", {})),
                 solver=dict(data.get("solver", {})),
                 extra=dict(data.get("extra", {})),
             )
         except PlanFileError:
             raise
+        except TerrainError as e:
+            raise PlanFileError(str(e)) from None
         except KeyError as e:
             raise PlanFileError(f"{source}: missing field {e.args[0]!r}") from None
         except (TypeError, ValueError) as e:

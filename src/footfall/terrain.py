@@ -7,11 +7,13 @@ file stores under ``terrain``::
 
     {"name": "gap", "regions": [{"x_min": -1.0, "x_max": 0.15, "height": 0.0}, ...]}
 
-Planners use it three ways: a stance foot stands at ``height(x)`` (``nan``
-over a gap), the mixed-integer planner picks one of :attr:`Terrain.regions`
-per stance foot, and a swing foot stays in the union of
-:meth:`Terrain.free_regions` (convex boxes above the ground). The simulator
-builds one box per segment.
+It is the one terrain type of planners, simulation and figures (a plan
+holds one in ``Plan.terrain``; only the independent checker reads the plan
+file's form itself). Planners use it three ways: a stance foot stands at
+``height(x)`` (``nan`` over a gap), the mixed-integer planner picks one of
+:attr:`Terrain.regions` per stance foot, and a swing foot stays in the union
+of :meth:`Terrain.free_regions` (convex boxes above the ground). The
+simulator builds one box per segment; the figures draw them.
 
     >>> from footfall.terrain import get_terrain
     >>> t = get_terrain("gap")
@@ -129,12 +131,17 @@ class Terrain:
         return best
 
     def height(self, x):
-        """Ground height at x [m]; ``nan`` over a gap. Accepts a float or an array."""
+        """Ground height at x [m]; ``nan`` over a gap. Accepts a float or an
+        array (then an array of the same shape)."""
         if np.ndim(x) == 0:
             k = self.region_index(float(x))
             return float("nan") if k is None else float(self.regions[k].height)
         xs = np.asarray(x, dtype=float)
-        return np.array([self.height(float(v)) for v in xs.ravel()]).reshape(xs.shape)
+        out = np.full(xs.shape, np.nan)
+        for r in self.regions:  # where two segments touch (a step) the higher wins
+            inside = (xs >= r.x_min) & (xs <= r.x_max)
+            out[inside] = np.fmax(out[inside], r.height)
+        return out
 
     def gaps(self) -> list[tuple[float, float]]:
         """The gaps between consecutive segments, as (x_start, x_end) [m]."""

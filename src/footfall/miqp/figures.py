@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from footfall.plan import Plan, write_atomic
-from footfall.terrain import Terrain
 
 FOOT_COLORS = {"front": "#e6731a", "back": "#2673d9"}
 GROUND = "#b9ad9c"
@@ -37,7 +36,7 @@ def _figure(width: float, height: float, rows: int):
 
 def plot_crossing(plan: Plan, path: str | os.PathLike) -> Path:
     """Write the terrain + footholds + errors figure of a MIQP plan (PNG)."""
-    terrain = Terrain.from_dict(plan.terrain, source="plan terrain")
+    terrain = plan.terrain
     fig, (ax, ax_err) = _figure(10.0, 6.0, 2)
     com = plan.com
     xs = np.concatenate([com[:, 0]] + [f.position[:, 0] for f in plan.feet])

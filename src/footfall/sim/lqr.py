@@ -69,8 +69,8 @@ import numpy as np
 from footfall.errors import ParameterError
 from footfall.sim.controller import EARLY_CONTACT, ControllerStats, Gains, controller_system
 from footfall.sim.model import RobotModel
-from footfall.sim.plant import ground_height
 from footfall.sim.reference import Reference
+from footfall.terrain import Terrain
 
 # Fixed settings of the gain tables (not tuning knobs).
 TOUCHDOWN_WEIGHT = (1.0e4, 1.0e4)  # [1/m^2] (x, z) landing-foot error just before touchdown
@@ -173,8 +173,8 @@ class PlanLQR:
         gains: the :class:`LqrGains`.
         dt: step of the linearisation and of the gain table [s].
         delay: a torque reaches the plant this long after it is computed [s].
-        segments: the ground, ``(x_min, x_max, height)`` [m] each (the
-            plan's terrain if None).
+        terrain: the ground the feet are measured against (the plan's if
+            None).
     """
 
     def __init__(
@@ -184,7 +184,7 @@ class PlanLQR:
         gains: LqrGains,
         dt: float,
         delay: float = 0.0,
-        segments=None,
+        terrain: Terrain | None = None,
     ):
         if model.nq != model.nv:
             raise ParameterError(
@@ -205,11 +205,7 @@ class PlanLQR:
         self.delay = float(delay)
         self.n_feet = len(model.feet)
         self.stats = ControllerStats()
-        if segments is None:
-            from footfall.sim.plant import ground_segments
-
-            segments = ground_segments(ref.plan.terrain)
-        self.segments = segments
+        self.terrain = ref.plan.terrain if terrain is None else terrain
         self._pinned = [True] * self.n_feet  # contact hysteresis state
         self.mismatch = 0  # control steps whose contact mode was not the plan's
         self.last = {"u": np.zeros(model.nu), "du": np.zeros(model.nu), "rate": 1.0}
@@ -510,7 +506,7 @@ class PlanLQR:
         mode = []
         for i in range(self.n_feet):
             p = d["p"][i]
-            z = p[2] - ground_height(self.segments, p[0])
+            z = p[2] - self.terrain.height(p[0])
             limit = g.release_height if self._pinned[i] else g.touch_height
             down = bool(z < limit)
             self._pinned[i] = down
@@ -550,11 +546,11 @@ def make_lqr_controller(
     gains: LqrGains,
     control_period: float,
     time_step: float,
-    segments,
+    terrain: Terrain,
 ):
     """A Drake LeafSystem around :class:`PlanLQR` (see
     :func:`~footfall.sim.controller.controller_system`); its clock is
     simulated time, and its gains are tabulated every ``control_period`` [s]."""
     # The torque computed at an update reaches the plant one plant step later.
-    core = PlanLQR(model, ref, gains, control_period, delay=time_step, segments=segments)
+    core = PlanLQR(model, ref, gains, control_period, delay=time_step, terrain=terrain)
     return controller_system(core, model, ref.t[0], control_period)

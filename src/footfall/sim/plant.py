@@ -1,10 +1,10 @@
 """The simulated world: the robot's URDF in a discrete MultibodyPlant, plus the
 ground the plan was made for.
 
-Ground: ``plan.terrain`` holds horizontal contact segments. A single segment
-wider than :data:`HALF_SPACE_WIDTH` becomes a half-space at its height;
-anything else (gaps, steps) becomes one box per segment, top face at the
-segment's height, 1 m deep and 1 m wide in y.
+Ground: the plan's :class:`~footfall.terrain.Terrain` (horizontal contact
+segments). A single segment wider than :data:`HALF_SPACE_WIDTH` becomes a
+half-space at its height; anything else (gaps, steps) becomes one box per
+segment, top face at the segment's height, 1 m deep and 1 m wide in y.
 
 Contact models (Drake's names in brackets):
 
@@ -31,6 +31,7 @@ import numpy as np
 
 from footfall.errors import ParameterError
 from footfall.robot import Robot
+from footfall.terrain import Terrain
 
 CONTACT_MODELS = {"point": "point", "hydroelastic": "hydroelastic_with_fallback"}
 DISCRETE_APPROXIMATIONS = ("lagged", "sap", "similar")
@@ -56,6 +57,7 @@ class World:
     contact: str  # "point" | "hydroelastic" as asked
     drake_contact_model: str  # the plant's contact model name
     friction: float  # Coulomb mu of every contact pair [-]
+    terrain: Terrain  # the ground it was built from
     foot_geometries: dict[str, object] = field(default_factory=dict)  # foot name -> GeometryId
     body_geometries: list = field(default_factory=list)  # non-foot robot geometries
     ground_geometries: list = field(default_factory=list)
@@ -77,38 +79,9 @@ def quiet_drake(level: int = logging.ERROR):
         logger.setLevel(old)
 
 
-def ground_segments(terrain: dict) -> list[tuple[float, float, float]]:
-    """(x_min, x_max, height) of every contact segment, checked."""
-    try:
-        regions = terrain["regions"]
-        segs = [(float(r["x_min"]), float(r["x_max"]), float(r["height"])) for r in regions]
-    except (KeyError, TypeError, ValueError) as e:
-        raise ParameterError(
-            f"terrain {terrain!r:.80} is malformed ({e}); expected "
-            "{'regions': [{'x_min', 'x_max', 'height'}, ...]}"
-        ) from None
-    if not segs:
-        raise ParameterError("terrain has no regions: there would be no ground to stand on")
-    for lo, hi, h in segs:
-        if not (np.isfinite(lo) and np.isfinite(hi) and np.isfinite(h)) or hi <= lo:
-            raise ParameterError(
-                f"terrain region x=[{lo}, {hi}] height {h} is invalid; need x_min < x_max, finite"
-            )
-    return segs
-
-
-def ground_height(segments: list[tuple[float, float, float]], x: float) -> float:
-    """Height of the ground under world x [m]; -inf over a gap."""
-    best = -np.inf
-    for lo, hi, h in segments:
-        if lo <= x <= hi:
-            best = max(best, h)
-    return best
-
-
 def build_world(
     robot: Robot,
-    terrain: dict,
+    terrain: Terrain,
     *,
     contact: str = "point",
     friction: float = 1.0,
@@ -122,7 +95,7 @@ def build_world(
 
     Args:
         robot: the robot (its URDF is parsed as is).
-        terrain: the plan's terrain dict.
+        terrain: the ground (the plan's terrain).
         contact: "point" or "hydroelastic".
         friction: Coulomb coefficient mu for every pair [-] (both static and
             dynamic; the same mu on both geometries, so Drake's combination
@@ -168,7 +141,6 @@ def build_world(
         raise ParameterError(f"friction mu must be positive, got {friction}")
     if not np.isfinite(time_step) or not 1e-5 <= time_step <= 1e-2:
         raise ParameterError(f"time step must be within [1e-5, 1e-2] s, got {time_step}")
-    segments = ground_segments(terrain)
 
     builder = builder or DiagramBuilder()
     config = MultibodyPlantConfig(
@@ -218,8 +190,9 @@ def build_world(
     world = plant.world_body()
     ground_geoms = []
     colour = np.array([0.55, 0.6, 0.5, 1.0])
-    if len(segments) == 1 and segments[0][1] - segments[0][0] >= HALF_SPACE_WIDTH:
-        h = segments[0][2]
+    regions = terrain.regions
+    if len(regions) == 1 and regions[0].width >= HALF_SPACE_WIDTH:
+        h = regions[0].height
         X = RigidTransform([0.0, 0.0, h])
         with quiet_drake():
             ground_geoms.append(
@@ -228,14 +201,14 @@ def build_world(
         plant.RegisterVisualGeometry(
             world,
             RigidTransform([0.0, 0.0, h - 0.005]),
-            Box(min(segments[0][1] - segments[0][0], 20.0), GROUND_WIDTH_Y, 0.01),
+            Box(min(regions[0].width, 20.0), GROUND_WIDTH_Y, 0.01),
             "ground_visual",
             colour,
         )
     else:
-        for k, (lo, hi, h) in enumerate(segments):
-            X = RigidTransform([0.5 * (lo + hi), 0.0, h - 0.5 * GROUND_DEPTH])
-            shape = Box(hi - lo, GROUND_WIDTH_Y, GROUND_DEPTH)
+        for k, r in enumerate(regions):
+            X = RigidTransform([0.5 * (r.x_min + r.x_max), 0.0, r.height - 0.5 * GROUND_DEPTH])
+            shape = Box(r.width, GROUND_WIDTH_Y, GROUND_DEPTH)
             ground_geoms.append(
                 plant.RegisterCollisionGeometry(world, X, shape, f"ground_{k}", ground_props)
             )
@@ -263,6 +236,7 @@ def build_world(
         contact=contact,
         drake_contact_model=CONTACT_MODELS[contact],
         friction=float(friction),
+        terrain=terrain,
         foot_geometries=foot_geoms,
         body_geometries=body_geoms,
         ground_geometries=ground_geoms,

@@ -37,8 +37,8 @@ import numpy as np
 from footfall.errors import ParameterError
 from footfall.sim.controller import EARLY_CONTACT, ControllerStats, Gains, controller_system
 from footfall.sim.model import RobotModel
-from footfall.sim.plant import ground_height
 from footfall.sim.reference import Reference
+from footfall.terrain import Terrain
 
 # The QP's fixed weights and limits (not tuning knobs: the controller is
 # built around them).
@@ -119,11 +119,11 @@ class WholeBodyQP:
         ref: the reference to track.
         gains: the :class:`QpGains`.
         friction: the plan's Coulomb mu [-] (the QP assumes it).
-        terrain_segments: the ground, ``(x_min, x_max, height)`` [m] each.
+        terrain: the ground the feet are measured against.
     """
 
     def __init__(
-        self, model: RobotModel, ref: Reference, gains: QpGains, friction: float, terrain_segments
+        self, model: RobotModel, ref: Reference, gains: QpGains, friction: float, terrain: Terrain
     ):
         from pydrake.solvers import OsqpSolver, SolverOptions
 
@@ -133,7 +133,7 @@ class WholeBodyQP:
                 "the QP controller expects a planar base (3 unactuated velocities)"
             )
         self.model, self.ref, self.gains = model, ref, gains
-        self.segments = terrain_segments
+        self.terrain = terrain
         self.n_feet = len(model.feet)
         self.mu = friction * FRICTION_MARGIN
         self.kp = np.concatenate([np.asarray(gains.base_kp), np.full(nv - 3, gains.joint_kp)])
@@ -217,7 +217,7 @@ class WholeBodyQP:
         touching = []
         for i in range(self.n_feet):
             p = d["p"][i]
-            touching.append(p[2] - ground_height(self.segments, p[0]) < CONTACT_HEIGHT)
+            touching.append(p[2] - self.terrain.height(p[0]) < CONTACT_HEIGHT)
         mode = [
             bool(touching[i] and (planned[i] or frac[i] >= EARLY_CONTACT))
             for i in range(self.n_feet)
@@ -306,7 +306,7 @@ class WholeBodyQP:
                 continue
             # a released lift-off foot may only rise (the ground cannot pull)
             zmin = 0.0 if planned[i] else min(SWING_CLEARANCE, 0.5 * planned_h[i])
-            z = d["p"][i][2] - ground_height(self.segments, d["p"][i][0])
+            z = d["p"][i][2] - self.terrain.height(d["p"][i][0])
             if not np.isfinite(z):
                 continue
             A_in[r + i, :nv] = d["J"][i][2]
@@ -350,7 +350,7 @@ class WholeBodyQP:
         for i in range(self.n_feet):
             if mode[i] or self._released(i, n_int):
                 continue
-            z = d["p"][i][2] - ground_height(self.segments, d["p"][i][0])
+            z = d["p"][i][2] - self.terrain.height(d["p"][i][0])
             if not np.isfinite(z):
                 continue
             zd = d["vfoot"][i][2]
@@ -406,11 +406,11 @@ def make_qp_controller(
     ref: Reference,
     gains: QpGains,
     friction: float,
-    terrain_segments,
+    terrain: Terrain,
     control_period: float,
 ):
     """A Drake LeafSystem around :class:`WholeBodyQP` (see
     :func:`~footfall.sim.controller.controller_system`); ``friction`` is the
     plan's mu [-], ``control_period`` the QP's update period [s]."""
-    qp = WholeBodyQP(model, ref, gains, friction, terrain_segments)
+    qp = WholeBodyQP(model, ref, gains, friction, terrain)
     return controller_system(qp, model, ref.t[0], control_period)

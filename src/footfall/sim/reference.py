@@ -26,6 +26,7 @@ import numpy as np
 
 from footfall.errors import ParameterError
 from footfall.plan import FLAT_TERRAIN, FootTrajectory, Plan
+from footfall.terrain import Terrain
 
 
 @dataclass
@@ -243,7 +244,7 @@ def standing_plan(
     duration: float = 1.0,
     knots: int = 11,
     height: float | None = None,
-    terrain: dict | None = None,
+    terrain: Terrain | None = None,
 ) -> Plan:
     """A synthetic plan: stand still on all feet, each carrying an equal share
     of the weight. Periodic with zero stride, so it can be repeated.
@@ -296,7 +297,7 @@ def standing_plan(
         clearance=0.0,
         periodic=True,
         method="synthetic",
-        terrain=dict(terrain or FLAT_TERRAIN),
+        terrain=terrain or FLAT_TERRAIN,
         gait={"name": "stand", "speed": 0.0, "stride": 0.0, "period": duration, "knots": knots},
         solver={"solver": "none", "status": "synthetic", "success": True},
     )

@@ -5,7 +5,8 @@
 
     format        "footfall-sim"
     version       1
-    plan          {gait, method, robot, knots, duration [s], stride [m], friction}
+    plan          {gait, method, robot, knots, duration [s], stride [m], friction,
+                   terrain (the plan file's form)}
     options       how the run was set up (contact, controller, push, ...)
     metrics       see :func:`footfall.sim.metrics.compute_metrics`
     trajectory    {t [K] [s], position_names, velocity_names, q [K][nq], v [K][nv],
@@ -117,7 +118,7 @@ class SimResult:
                 "duration": plan.duration,
                 "stride": ref.shift,
                 "friction": plan.friction,
-                "terrain": plan.terrain,
+                "terrain": plan.terrain.to_dict(),
             },
             "options": _jsonable(asdict(self.info)),
             "metrics": _jsonable(self.metrics),

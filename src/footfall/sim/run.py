@@ -18,14 +18,7 @@ from footfall.sim.controller import Gains
 from footfall.sim.lqr import LqrGains, make_lqr_controller
 from footfall.sim.model import RobotModel, feedforward_table
 from footfall.sim.pd import PdGains, add_pd_controller
-from footfall.sim.plant import (
-    World,
-    build_world,
-    ground_height,
-    ground_segments,
-    quiet_drake,
-    scale_masses,
-)
+from footfall.sim.plant import World, build_world, quiet_drake, scale_masses
 from footfall.sim.qp import QpGains, make_qp_controller
 from footfall.sim.reference import Reference, make_reference
 
@@ -192,7 +185,7 @@ def run(
     pctx = plant.GetMyMutableContextFromRoot(context)
     if mass_error != 0.0:
         scale_masses(plant, pctx, 1.0 + mass_error)
-    q0, v0, start_lift = initial_state(plan, ref, model, built.segments)
+    q0, v0, start_lift = initial_state(plan, ref, model)
     plant.SetPositions(pctx, inst, q0)
     plant.SetVelocities(pctx, inst, v0)
 
@@ -281,7 +274,6 @@ class Built:
     diagram: Any
     world: World
     controller: Any  # the controller LeafSystem (None for the PD, which runs in the plant)
-    segments: list  # the ground, (x_min, x_max, height) [m] each
     residual: dict  # the plan's inverse-dynamics residual (RunInfo.plan_residual)
 
 
@@ -306,7 +298,6 @@ def build_diagram(
     ``end_time`` [s] and beyond)."""
     from pydrake.systems.framework import DiagramBuilder
 
-    segments = ground_segments(plan.terrain)
     builder = DiagramBuilder()
     world = build_world(
         model.robot,
@@ -338,9 +329,11 @@ def build_diagram(
         add_pd_controller(builder, plant, inst, model, ref, times, u_ff, time_step)
     else:
         if controller == "lqr":
-            system = make_lqr_controller(model, ref, gains, control_period, time_step, segments)
+            system = make_lqr_controller(model, ref, gains, control_period, time_step, plan.terrain)
         else:
-            system = make_qp_controller(model, ref, gains, plan.friction, segments, control_period)
+            system = make_qp_controller(
+                model, ref, gains, plan.friction, plan.terrain, control_period
+            )
         system = builder.AddSystem(system)
         builder.Connect(plant.get_state_output_port(inst), system.state_port)
         builder.Connect(system.actuation_port, plant.get_actuation_input_port(inst))
@@ -349,7 +342,7 @@ def build_diagram(
     with quiet_drake():
         diagram = builder.Build()
     world.diagram = diagram
-    return Built(diagram, world, system, segments, residual)
+    return Built(diagram, world, system, residual)
 
 
 def _add_push(builder, plant, robot, push: Push, end_time: float) -> None:
@@ -373,7 +366,7 @@ def _add_push(builder, plant, robot, push: Push, end_time: float) -> None:
 
 
 def initial_state(
-    plan: Plan, ref: Reference, model: RobotModel, segments
+    plan: Plan, ref: Reference, model: RobotModel
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Where the run starts: the plan's knot 0 with the plan's own knot
     velocity (not the interpolant's slope, which smooths over the plan's
@@ -384,14 +377,8 @@ def initial_state(
     q0 = plan.q[0].copy()
     v0 = model.contact_consistent_velocity(q0, plan.v[0], ref.stance[:, 0])
     d0 = model.update(q0, v0)
-    depth = max(
-        [
-            ground_height(segments, p[0]) - p[2]
-            for p in d0["p"]
-            if np.isfinite(ground_height(segments, p[0]))
-        ]
-        + [0.0]
-    )
+    ground = [plan.terrain.height(p[0]) for p in d0["p"]]
+    depth = max([g - p[2] for g, p in zip(ground, d0["p"]) if np.isfinite(g)] + [0.0])
     q0[model.robot.position_names.index("base_y")] += depth
     return q0, v0, depth
 
@@ -421,7 +408,7 @@ class Recorder:
         }
         self.body_geoms = set(world.body_geometries)
         self.n_feet = len(robot.feet)
-        self.lowest = min(h for _, _, h in built.segments)
+        self.lowest = min(r.height for r in built.world.terrain.regions)
         self.iy = robot.position_names.index("base_y")
         self.ith = robot.position_names.index("base_qz")
         self.cr_port = self.plant.get_contact_results_output_port()

@@ -38,7 +38,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from footfall.errors import ParameterError
 from footfall.plan import Plan, write_atomic
-from footfall.viz.figures import PlanKinematics, check_drawable, terrain_regions
+from footfall.terrain import Terrain
+from footfall.viz.figures import PlanKinematics, check_drawable
 
 FORCE_SCALE = 0.1  # arrow length per body weight m*g [m]
 REACH_TOLERANCE = 1e-3  # a planned foot farther than this from its leg's tip is out of reach [m]
@@ -120,7 +121,7 @@ class Scene:
 
 def write_html(
     kin: PlanKinematics,
-    terrain,
+    terrain: Terrain,
     scene: Scene,
     path: str | os.PathLike,
     *,
@@ -130,9 +131,8 @@ def write_html(
 ) -> Path:
     """The one Meshcat writer: record ``scene`` at ``fps`` [1/s] into a
     self-contained, looping HTML file at ``path`` (atomically), for the robot
-    of ``kin`` over ``terrain`` (``(x_min, x_max, height)`` [m] segments,
-    drawn as boxes). Arrows are ``force_scale`` [m/N] long per newton. Returns
-    the path written."""
+    of ``kin`` over ``terrain`` (its segments drawn as boxes). Arrows are
+    ``force_scale`` [m/N] long per newton. Returns the path written."""
     ts, qs = scene.t, scene.q
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
@@ -154,8 +154,9 @@ def write_html(
             x_body = np.concatenate([x_body, scene.ghost[:, names.index("base_x")]])
         x_lo, x_hi = float(x_body.min()) - 0.35, float(x_body.max()) + 0.35
         thickness = 0.05
-        for k, (x0, x1, h) in enumerate(terrain):
-            a, b = max(x0, x_lo - 0.5), min(x1, x_hi + 0.5)
+        for k, r in enumerate(terrain.regions):
+            h = r.height
+            a, b = max(r.x_min, x_lo - 0.5), min(r.x_max, x_hi + 0.5)
             if b <= a:
                 continue
             name = f"/footfall/terrain/region_{k}"
@@ -314,7 +315,7 @@ def save_animation(
     )
     return write_html(
         kin,
-        terrain_regions(plan.terrain),
+        plan.terrain,
         scene,
         path,
         fps=fps,
@@ -343,7 +344,7 @@ def save_sim_animation(result, path: str | os.PathLike, fps: float = 30.0) -> Pa
     )
     return write_html(
         kin,
-        terrain_regions(plan.terrain),
+        plan.terrain,
         scene,
         path,
         fps=fps,

@@ -23,8 +23,9 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import PlanFileError
-from footfall.plan import FLAT_TERRAIN, Plan, write_atomic
+from footfall.plan import Plan, write_atomic
 from footfall.robot import Robot, get_robot
+from footfall.terrain import Terrain
 
 # Colours of the URDF materials, so figures and the 3D view agree.
 FOOT_COLORS = {"front": "#e6731a", "back": "#2673d9"}
@@ -47,30 +48,10 @@ def foot_color(name: str, index: int = 0) -> str:
 
 
 # --------------------------------------------------------------------- terrain
-def terrain_regions(terrain: dict[str, Any] | None) -> list[tuple[float, float, float]]:
-    """The contact segments ``(x_min, x_max, height)`` [m] of a plan's terrain,
-    sorted by x. Parsed by :class:`footfall.terrain.Terrain`, so a malformed
-    terrain raises its :class:`~footfall.terrain.TerrainError`."""
-    from footfall.terrain import Terrain
-
-    parsed = Terrain.from_dict(FLAT_TERRAIN if terrain is None else terrain, source="plan terrain")
-    return [(r.x_min, r.x_max, r.height) for r in parsed.regions]
-
-
-def terrain_height(regions: Sequence[tuple[float, float, float]], x: np.ndarray) -> np.ndarray:
-    """Ground height under each x [m]; NaN over a gap. Where segments overlap the highest wins."""
-    x = np.asarray(x, dtype=float)
-    z = np.full(x.shape, np.nan)
-    for x0, x1, h in regions:
-        inside = (x >= x0) & (x <= x1)
-        z[inside] = np.fmax(z[inside], h)
-    return z
-
-
-def _is_flat(regions: Sequence[tuple[float, float, float]], x_lo: float, x_hi: float) -> bool:
+def _is_flat(terrain: Terrain, x_lo: float, x_hi: float) -> bool:
     """True when one height covers [x_lo, x_hi] without a gap."""
     xs = np.linspace(x_lo, x_hi, 400)
-    z = terrain_height(regions, xs)
+    z = terrain.height(xs)
     return bool(np.all(np.isfinite(z)) and np.ptp(z) < 1e-9)
 
 
@@ -163,15 +144,13 @@ class PlanKinematics:
 
 def check_drawable(plan: Plan) -> PlanKinematics:
     """Refuse a plan the viewers cannot draw: knot times that do not increase,
-    positions or feet that do not match the robot's URDF (:class:`PlanFileError`),
-    a malformed terrain (:class:`~footfall.terrain.TerrainError`). Returns the
-    plan's kinematics."""
+    positions or feet that do not match the robot's URDF (:class:`PlanFileError`).
+    Returns the plan's kinematics."""
     if plan.knots < 2 or not np.all(np.diff(plan.t) > 0):
         raise PlanFileError(
             f"plan knot times must increase strictly (got {plan.knots} knots, smallest step "
             f"{np.diff(plan.t).min() if plan.knots > 1 else float('nan'):.3g} s); re-plan"
         )
-    terrain_regions(plan.terrain)
     kin = PlanKinematics(plan)
     if sorted(f.name for f in plan.feet) != sorted(kin.robot.foot_names):
         raise PlanFileError(
@@ -208,7 +187,7 @@ def _save(fig, path: Path, dpi: int = DPI) -> Path:
 
 def _title(plan: Plan) -> str:
     gait = plan.gait.get("name", "plan")
-    terrain = plan.terrain.get("name", "?") if isinstance(plan.terrain, dict) else "?"
+    terrain = plan.terrain.name
     speed = plan.stride / max(plan.duration, 1e-12)
     return (
         f"{gait} ({plan.method}) on {terrain} terrain: {plan.knots} knots, "
@@ -480,13 +459,13 @@ def plot_feet(plan: Plan, path: str | os.PathLike) -> Path:
     for ax in (ax_z, ax_x):
         _style(ax)
     t = plan.t
-    regions = terrain_regions(plan.terrain)
+    terrain = plan.terrain
     xs = np.concatenate([f.position[:, 0] for f in plan.feet])
-    flat = _is_flat(regions, xs.min(), xs.max())
+    flat = _is_flat(terrain, xs.min(), xs.max())
     # Dense times, to draw the ground under a foot between knots.
     td = np.linspace(t[0], t[-1], 20 * len(t))
     if flat:
-        g = float(terrain_height(regions, np.array([xs.mean()]))[0])
+        g = float(terrain.height(float(xs.mean())))
         ax_z.axhspan(g - 1.0, g, color=GROUND_COLOR, alpha=0.5, linewidth=0)
         ax_z.axhline(g, color=GROUND_EDGE, linewidth=1.2, label="ground")
         ax_z.axhline(
@@ -502,7 +481,7 @@ def plot_feet(plan: Plan, path: str | os.PathLike) -> Path:
         z, x = foot.position[:, 2], foot.position[:, 0]
         st = foot.in_stance
         if not flat:
-            gz = terrain_height(regions, np.interp(td, t, x))
+            gz = terrain.height(np.interp(td, t, x))
             ax_z.plot(
                 td, gz, color=color, linewidth=1.0, alpha=0.6, label=f"ground under {foot.name}"
             )
@@ -553,11 +532,14 @@ def save_figures(plan: Plan, out_dir: str | os.PathLike) -> list[Path]:
 
 
 # ------------------------------------------------------------------ snapshot
-def _draw_ground(ax, regions, x_lo: float, x_hi: float, depth: float, ruler: float | None):
+def _draw_ground(ax, terrain: Terrain, x_lo: float, x_hi: float, depth: float, ruler):
+    """The terrain's segments between x_lo and x_hi [m], filled ``depth`` [m]
+    down, with a tick every ``ruler`` [m] (None: no ticks)."""
     from matplotlib.patches import Rectangle
 
-    for x0, x1, h in regions:
-        a, b = max(x0, x_lo), min(x1, x_hi)
+    for r in terrain.regions:
+        h = r.height
+        a, b = max(r.x_min, x_lo), min(r.x_max, x_hi)
         if b <= a:
             continue
         ax.add_patch(
@@ -730,13 +712,13 @@ def plot_snapshot(
             f"knots {bad or knots} are outside 0..{n - 1} of this plan; "
             "pick at least one knot in range"
         )
-    regions = terrain_regions(plan.terrain)
+    terrain = plan.terrain
     poses = {k: kin.pose(plan.q[k]) for k in knots}
     all_z = np.concatenate(
         [np.r_[p.body[:, 1], [c[1] for c in p.foot_centres.values()]] for p in poses.values()]
     )
     half_w = kin.robot.body_box[0] + 0.09
-    under = terrain_height(regions, np.concatenate([f.position[:, 0] for f in plan.feet]))
+    under = terrain.height(np.concatenate([f.position[:, 0] for f in plan.feet]))
     ground = float(np.nanmin(under)) if np.isfinite(under).any() else 0.0
     z_lo = min(ground, all_z.min()) - 0.035
     z_hi = max(all_z.max(), ground + 0.16) + 0.03
@@ -763,7 +745,7 @@ def plot_snapshot(
         )
         xc = float(plan.com[k, 0])
         x_lo, x_hi = xc - half_w, xc + half_w
-        _draw_ground(ax, regions, x_lo, x_hi, depth=ground - z_lo + 0.01, ruler=0.05)
+        _draw_ground(ax, terrain, x_lo, x_hi, depth=ground - z_lo + 0.01, ruler=0.05)
         ax.plot(plan.com[:, 0], plan.com[:, 2], ":", color="#444444", linewidth=1.0, zorder=2)
         _draw_robot(ax, poses[k], plan, k, force_scale, forces=forces, radius=kin.robot.foot_radius)
         stance = [f.name for f in plan.feet if f.in_stance[k]]

@@ -1,5 +1,6 @@
-"""Each controller's gains: validated, reachable (API and CLI), and each one
-changing what the simulated robot does in the way its doc says.
+"""Each controller's gains, and the run's settings: validated, reachable
+(API and CLI), and each one changing what the simulated robot does in the way
+its doc says.
 
 The physical tests push a short standing plan (0.3 s, repeated 3 times) with
 0.5 N s forward at 0.3 s and compare a gain against its default.
@@ -206,3 +207,38 @@ def test_cli_gain_sets_the_chosen_controllers_gains(stand, tmp_path, capsys):
     assert main(["simulate", str(path), "--controller", "pd", "--gain", "q=1", *out]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "kp, kd" in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------- run settings
+def test_time_step_and_contact_approximation_set_the_plant(stand):
+    coarse = fs.simulate(stand, strides=1, controller="pd", time_step=2e-3)
+    assert coarse.info.time_step == 2e-3
+    assert np.allclose(np.diff(coarse.log.t), 2e-3)  # one record per plant step [s]
+    sap = fs.simulate(
+        stand, strides=1, controller="pd", discrete_approximation="sap", push=(0.1, 0.3)
+    )
+    assert sap.info.discrete_approximation == "sap" and not sap.fell
+    assert sap.metrics["torque"]["front_hip"]["peak"] > 0.1  # [N m]: SAP honours the PD gains
+    with pytest.raises(ParameterError, match="TAMSI"):
+        fs.simulate(stand, discrete_approximation="tamsi")
+    with pytest.raises(ParameterError, match="time step"):
+        fs.simulate(stand, time_step=0.1)
+
+
+def test_control_period_is_the_controllers_update_rate(stand):
+    r = fs.simulate(stand, strides=3, controller="qp", control_period=4e-3)
+    assert r.info.control_period == 4e-3
+    assert r.metrics["qp"]["solves"] == pytest.approx(r.metrics["sim_time"] / 4e-3, abs=2)
+    with pytest.raises(ParameterError, match="control period"):
+        fs.simulate(stand, control_period=0.5)
+
+
+def test_fall_criteria_decide_what_counts_as_a_fall(stand):
+    standing = fs.simulate(stand, strides=1, controller="pd")
+    assert not standing.fell
+    low = fs.simulate(stand, strides=1, controller="pd", fall=fs.FallCriteria(min_height=0.2))
+    assert low.fell and "body height" in low.metrics["fall_reason"]
+    assert low.metrics["fall_time"] < 0.01  # [s]: the body stands at about 0.1 m
+    pushed_over = pushed(stand, controller="pd", fall=fs.FallCriteria(max_pitch=1e-4))
+    assert pushed_over.fell and "pitch" in pushed_over.metrics["fall_reason"]  # it tips 0.3 mrad
+    assert pushed_over.metrics["fall_time"] > 0.3  # [s] after the push, not before

@@ -38,7 +38,6 @@ from pydrake.systems.framework import DiagramBuilder
 
 from footfall.errors import ParameterError
 from footfall.plan import Plan, write_atomic
-from footfall.terrain import Terrain
 from footfall.viz.figures import PlanKinematics, check_drawable
 
 FORCE_SCALE = 0.1  # arrow length per body weight m*g [m]
@@ -121,19 +120,19 @@ class Scene:
 
 def write_html(
     kin: PlanKinematics,
-    terrain: Terrain,
     scene: Scene,
     path: str | os.PathLike,
     *,
     fps: float,
-    force_scale: float,
     show_forces: bool = True,
 ) -> Path:
     """The one Meshcat writer: record ``scene`` at ``fps`` [1/s] into a
     self-contained, looping HTML file at ``path`` (atomically), for the robot
-    of ``kin`` over ``terrain`` (its segments drawn as boxes). Arrows are
-    ``force_scale`` [m/N] long per newton. Returns the path written."""
+    and over the terrain of ``kin.plan`` (its segments drawn as boxes), force
+    arrows ``FORCE_SCALE`` long per body weight. Returns the path written."""
     ts, qs = scene.t, scene.q
+    terrain = kin.plan.terrain
+    force_scale = FORCE_SCALE / (kin.plan.mass * float(np.linalg.norm(kin.plan.gravity)))  # [m/N]
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     kin.robot.add_to(plant)
@@ -313,15 +312,7 @@ def save_animation(
         reach=_reach_frames(plan, ts, reach) if off_reach else None,
         caption=reach_caption(plan, reach) if off_reach else None,
     )
-    return write_html(
-        kin,
-        plan.terrain,
-        scene,
-        path,
-        fps=fps,
-        force_scale=FORCE_SCALE / _weight(plan),
-        show_forces=show_forces,
-    )
+    return write_html(kin, scene, path, fps=fps, show_forces=show_forces)
 
 
 def save_sim_animation(result, path: str | os.PathLike, fps: float = 30.0) -> Path:
@@ -342,19 +333,7 @@ def save_sim_animation(result, path: str | os.PathLike, fps: float = 30.0) -> Pa
         com_path=ref.com,
         ghost=np.array([ref.positions(float(t)) for t in ts]),
     )
-    return write_html(
-        kin,
-        plan.terrain,
-        scene,
-        path,
-        fps=fps,
-        force_scale=FORCE_SCALE / _weight(plan),
-    )
-
-
-def _weight(plan: Plan) -> float:
-    """The plan's body weight m |g| [N]."""
-    return plan.mass * float(np.linalg.norm(plan.gravity))
+    return write_html(kin, scene, path, fps=fps)
 
 
 def reach_errors(plan: Plan, kin: PlanKinematics | None = None) -> np.ndarray:

@@ -19,25 +19,26 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   ``force_gating="both"``: a foot may push only over intervals with stance at
   both ends, so nothing pushes on a foot that is leaving the ground, as rigid
   contact demands (eq. (8) allows that push; the checker's ``liftoff_impulse``
-  measures it). A straight leg
-  cannot push along its axis, so the walk and run schedules above are then
-  infeasible. These two hand the front foot over with three intervals of
-  double support around the wrap (knots 19-1), so it can unload before it
-  lifts. rigid-walk: back alone on 2-10, front alone on 11-18. rigid-run: the
-  same with a flight on knots 11-12 between back and front stance; its lift
-  comes from the legs swinging up while the body is ballistic. Both need the
-  COM down to 0.05 m (``min_com_height``).
+  measures it). A straight leg cannot push along its axis, so the walk and
+  run schedules above are then infeasible. These two hand the front foot
+  over with three intervals of double support around the wrap (knots 19-1),
+  so it can unload before it lifts. rigid-walk: back alone on 2-10, front
+  alone on 11-18. rigid-run: the same with a flight on knots 11-12 between
+  back and front stance; its lift comes from the legs swinging up while the
+  body is ballistic. Both need the COM down to 0.05 m (``min_com_height``).
 * **amble** -- a slower rigid-contact walk (0.3 m/s, 0.15 m stride) with
   double support at both hand-overs (knots 10-11 and 19-1), so no foot lifts
   off before the other one carries the body. The simulation follows it for
   5 strides (time-varying LQR, see :mod:`footfall.sim`). It keeps the body
   box 1 cm off the ground (``body_clearance``), as does the shuffle.
 * **shuffle** -- the amble's schedule at 0.4 m/s with a 0.1 m stride
-  (period 0.25 s): the walk speed with short steps, because at a 0.2 m
-  stride a rigid-contact walk vaults its hip over a straight stance leg
-  faster than sqrt(g L) = 0.99 m/s, where the ground would have to pull
-  (``lab/notebook.md`` has the measurements). The simulation follows it for
-  5 strides.
+  (period 0.25 s): the walk speed with short steps, with the COM at least
+  0.07 m up and a smooth motion (``SHUFFLE``). The simulation follows it for
+  20 strides. The walk speed needs short steps on straight legs: at a 0.2 m
+  stride every rigid-contact walk vaults its hip over the stance leg faster
+  than sqrt(g L) = 0.99 m/s, where the ground would have to pull
+  (``NlpOptions(stance_hip_speed=1)`` imposes that limit; no 0.2 m-stride
+  walk solves with it).
 * **bound** -- back stance 1-6, flight 7-9, front stance 10-15, flight 16-0:
   two flights per stride.
 * **pronk** -- both feet together on 0-6 and 14-20, flight on 7-13.
@@ -265,18 +266,17 @@ def _gait(name, rows, description, **params) -> Gait:
 
 
 #: NLP settings of the rigid-contact gaits: a foot pushes only over intervals
-#: with stance at both ends, and the COM may come down to 0.05 m, which the
-#: rigid run needs to solve.
+#: with stance at both ends, and the COM may come down to 0.05 m (a higher
+#: bound made the rigid run infeasible; lab/notebook.md, 2026-12-20).
 RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
 #: The walks with double support at both hand-overs (amble, shuffle) also keep
-#: the body box 1 cm off the ground, which their plans otherwise graze, and are
-#: solved without time-step scaling, which sends SNOPT to local optima the
-#: simulation does not follow (lab/notebook.md, 2026-12-20).
-RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01, "scale_time_steps": False}
-#: The shuffle (0.4 m/s) also keeps its stance hips from being pulled round
-#: the top of their arcs (``stance_hip_speed``): of the settings measured, the
-#: only one whose plan the simulation follows (lab/notebook.md, 2026-12-20).
-SHUFFLE = {**RIGID_WALK, "stance_hip_speed": 1.0}
+#: the body box 1 cm off the ground (without it their plans graze it).
+RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01}
+#: The shuffle (0.4 m/s, short steps) also keeps its COM at 0.07 m and its
+#: motion smooth (10x the accel weight): the simulation then follows it under
+#: pushes, friction and mass errors, where its plan of least cost falls
+#: (lab/notebook.md, 2026-12-20).
+SHUFFLE = {**RIGID_WALK, "min_com_height": 0.07, "weights": {"accel": 1e-3}}
 
 GAITS: dict[str, Gait] = {
     g.name: g

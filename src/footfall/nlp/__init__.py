@@ -8,8 +8,9 @@ from __future__ import annotations
 from footfall.gaits import GAITS, Gait, get_gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import FAMILIES, GaitProblem
-from footfall.nlp.solve import SOLVERS, SolveResult, require_success, solve
+from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS, SolveResult, require_success, solve
 from footfall.plan import Plan
+from footfall.robot import get_robot
 
 __all__ = ["FAMILIES", "GaitProblem", "NlpOptions", "SOLVERS", "SolveResult", "plan_gait", "solve"]
 
@@ -25,7 +26,7 @@ def plan_gait(
     clearance: float | None = None,
     schedule=None,
     cost: str = "shaped",
-    solver: str = "snopt",
+    solver: str = DEFAULT_SOLVER,
     solver_options: dict | None = None,
     keep_failed: bool = False,
     options: NlpOptions | None = None,
@@ -41,7 +42,8 @@ def plan_gait(
         cost: "shaped" (default) or "paper" (eq. 5 exactly).
         options: the formulation settings (default: the gait's
             ``nlp_options`` with ``cost``).
-        solver: "snopt" (default) or "ipopt"; solver_options: passed through.
+        solver: "ipopt" (default: CasADi's, exact Hessians) or "snopt" (Drake's);
+            solver_options: passed through.
         keep_failed: return the plan of a failed solve instead of raising.
 
     Raises:
@@ -70,7 +72,7 @@ def plan_gait(
         changes["knots"] = knots
     if changes:
         g = g.with_(**changes)
-    opts = options or NlpOptions.for_gait(g, cost=cost)
+    opts = options or NlpOptions.for_gait(g, get_robot(robot), cost=cost)
     problem = GaitProblem(g, robot=robot, options=opts)
     result = problem.solve(solver=solver, solver_options=solver_options)
     return require_success(result, keep_failed=keep_failed)

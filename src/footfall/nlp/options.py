@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from footfall.errors import ParameterError
 
 COSTS = ("shaped", "paper")
-KINEMATICS = ("symbolic", "planar", "drake")
 FORCE_GATINGS = ("start", "both")
 
 
@@ -28,17 +27,10 @@ class NlpOptions:
         body_clearance: margin between the body box and the ground [m].
         max_force: normal-force bound as a multiple of m g (eq. 8 uses 4).
         step_bounds: (low, high) multiples of T/(N-1) for each time step h[n].
-        duration_bounds: (low, high) multiples of T for sum(h).
+        period_slack: the cycle lasts T (1 +- period_slack) [-]; 0 (the
+            default) fixes it to T, so a plan moves at the speed asked; the
+            paper's eq. (2) allows 0.1.
         forward_velocity_nonnegative: keep COMdot_x >= 0 (eq. 15).
-        kinematics: how the nonlinear rows (kinematics, hip torques, stance
-            hip speed) are evaluated. "symbolic" (default): the planar
-            kinematics model written as Drake symbolic expressions, which Drake
-            evaluates and differentiates in C++ with no Python call during the
-            solve; "planar": the same model in Python closures with
-            hand-written Jacobians; "drake": Drake's AutoDiff MultibodyPlant
-            in a Python closure per knot (the straightforward way, any robot,
-            slowest). All three give the same rows to rounding; SNOPT's path,
-            and so the local optimum it finds, can differ with that rounding.
         force_gating: when a foot may push over interval n (knots n to n+1):
             "start" (default, the paper's eq. (8)): if it is in stance at knot
             n; "both": if it is in stance at knots n and n+1. With "start" the
@@ -61,13 +53,6 @@ class NlpOptions:
             fraction of the URDF effort limit [-] (1: the full limit; less
             leaves the tracking controller headroom).
         velocity_fraction: the same for the hip joints' velocity limits [-].
-        scale_time_steps: let SNOPT see each time step as h / (T/(N-1)),
-            O(1) like the other variables, through Drake's variable scaling
-            (values stay in seconds; IPOPT does not take it). Measured on 24
-            variants of walk, run, bound and pronk: the median solve 1.3x
-            faster, faster in 18 of 24. It changes which local optimum SNOPT
-            finds, and the rigid walks' presets turn it off: with it, the
-            0.1 m/s amble and the shuffle fall in simulation (measured).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -76,29 +61,26 @@ class NlpOptions:
     body_clearance: float = 0.0
     max_force: float = 4.0
     step_bounds: tuple[float, float] = (0.5, 2.0)
-    duration_bounds: tuple[float, float] = (0.9, 1.1)
+    period_slack: float = 0.0
     forward_velocity_nonnegative: bool = True
-    kinematics: str = "symbolic"
     force_gating: str = "start"
     touchdown_speed: float | None = None
     stance_hip_speed: float | None = None
     effort_fraction: float = 1.0
     velocity_fraction: float = 1.0
-    scale_time_steps: bool = True
     weights: dict = field(default_factory=dict)
 
     @classmethod
-    def for_gait(cls, gait, **overrides) -> NlpOptions:
-        """The options a gait asks for (``Gait.nlp_options``), then ``overrides``."""
-        return cls(**{**getattr(gait, "nlp_options", {}), **overrides})
+    def for_gait(cls, gait, robot=None, **overrides) -> NlpOptions:
+        """The options for planning `gait` on `robot`: the robot's defaults
+        (``Robot.nlp_options``), then the gait's preset (``Gait.nlp_options``),
+        then ``overrides``."""
+        base = dict(getattr(robot, "nlp_options", {}) or {})
+        return cls(**{**base, **getattr(gait, "nlp_options", {}), **overrides})
 
     def __post_init__(self):
         if self.cost not in COSTS:
             raise ParameterError(f"unknown cost {self.cost!r}; choose one of {', '.join(COSTS)}")
-        if self.kinematics not in KINEMATICS:
-            raise ParameterError(
-                f"unknown kinematics {self.kinematics!r}; choose one of {', '.join(KINEMATICS)}"
-            )
         if self.force_gating not in FORCE_GATINGS:
             raise ParameterError(
                 f"unknown force_gating {self.force_gating!r}; choose one of "
@@ -122,11 +104,8 @@ class NlpOptions:
             raise ParameterError(
                 f"step_bounds must satisfy 0 < low <= 1 <= high, got {self.step_bounds}"
             )
-        lo, hi = self.duration_bounds
-        if not 0 < lo <= 1 <= hi:
-            raise ParameterError(
-                f"duration_bounds must satisfy 0 < low <= 1 <= high, got {self.duration_bounds}"
-            )
+        if not 0 <= self.period_slack < 1:
+            raise ParameterError(f"period_slack must be in [0, 1), got {self.period_slack}")
         if self.max_force <= 0:
             raise ParameterError(
                 f"max_force must be positive (multiples of m g), got {self.max_force}"

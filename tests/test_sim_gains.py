@@ -42,9 +42,11 @@ def lqr_default(stand):
 @pytest.mark.parametrize(
     "make, field",
     [
-        (lambda: fs.LqrGains(r=(0.0, 1.0)), "r"),
-        (lambda: fs.LqrGains(q=(1.0, -1.0, 1.0, 1.0, 1.0)), "q"),
-        (lambda: fs.LqrGains(qd="fast"), "qd"),
+        (lambda: fs.LqrGains(r=0.0), "r"),
+        (lambda: fs.LqrGains(base_q=(1.0, -1.0, 1.0)), "base_q"),
+        (lambda: fs.LqrGains(base_qd="fast"), "base_qd"),
+        (lambda: fs.LqrGains(joint_q=(1.0, 2.0)), "joint_q"),
+        (lambda: fs.LqrGains(joint_qd=-0.1), "joint_qd"),
         (lambda: fs.LqrGains(touch_height=0.01), "release_height"),
         (lambda: fs.LqrGains(release_height=float("nan")), "release_height"),
         (lambda: fs.QpGains(base_kp=(1.0, 2.0)), "base_kp"),
@@ -66,18 +68,21 @@ def test_gains_of_another_controller_are_refused(stand):
         fs.simulate(stand, controller="pd", gains={"kp": 3.0})
 
 
-def test_lqr_weights_must_match_the_robot(stand):
-    with pytest.raises(ParameterError, match="5 positions"):
-        fs.simulate(stand, strides=1, gains=fs.LqrGains(q=(1.0, 1.0, 1.0)))
-    with pytest.raises(ParameterError, match="2 actuators"):
-        fs.simulate(stand, strides=1, gains=fs.LqrGains(r=(1.0, 1.0, 1.0)))
+def test_lqr_weights_fit_any_planar_robot():
+    """The base's three weights, then one per joint, one per actuator: the
+    shipped robot's 2 hips and the knee robot's 4 joints alike."""
+    g = fs.LqrGains(base_q=(1.0, 2.0, 3.0), joint_q=4.0, base_qd=(5.0, 6.0, 7.0), joint_qd=8.0)
+    q, qd, r = g.weights(5, 2)
+    assert q.tolist() == [1, 2, 3, 4, 4] and qd.tolist() == [5, 6, 7, 8, 8] and r.tolist() == [1, 1]
+    q, qd, r = g.weights(7, 4)
+    assert q.tolist() == [1, 2, 3, 4, 4, 4, 4] and len(qd) == 7 and r.tolist() == [1] * 4
 
 
 def test_gains_from_text_name_value_pairs():
     g = fs.QpGains.from_text(["joint_kp=100", "base_kd=1,2,3", "phase-time-constant=0"])
     assert g == fs.QpGains(joint_kp=100.0, base_kd=(1.0, 2.0, 3.0), phase_time_constant=0.0)
     assert fs.LqrGains.from_text([]) == fs.LqrGains()
-    with pytest.raises(ParameterError, match="touch_height, release_height"):
+    with pytest.raises(ParameterError, match="r, touch_height, release_height"):
         fs.LqrGains.from_text(["touch=0"])
     with pytest.raises(ParameterError, match="not a number"):
         fs.PdGains.from_text(["kp=stiff"])
@@ -91,15 +96,14 @@ def test_lqr_weights_trade_torque_against_tracking(stand, lqr_default):
     controller; a heavier torque weight lowers the peak torque, heavier
     position weights raise it, heavier velocity weights slow the body."""
     d = fs.LqrGains()
-    times10 = fs.LqrGains(
-        q=tuple(10 * w for w in d.q), qd=tuple(10 * w for w in d.qd), r=(10.0, 10.0)
-    )
-    same = pushed(stand, gains=times10)
+    heavier_q = {"base_q": tuple(10 * w for w in d.base_q), "joint_q": 10 * d.joint_q}
+    heavier_qd = {"base_qd": tuple(10 * w for w in d.base_qd), "joint_qd": 10 * d.joint_qd}
+    same = pushed(stand, gains=fs.LqrGains(**heavier_q, **heavier_qd, r=10.0))
     np.testing.assert_allclose(same.log.q, lqr_default.log.q, atol=1e-9)
     base_u = peak_torque(lqr_default)
-    assert peak_torque(pushed(stand, gains=fs.LqrGains(r=(10.0, 10.0)))) < 0.8 * base_u
-    assert peak_torque(pushed(stand, gains=fs.LqrGains(q=times10.q))) > 1.1 * base_u
-    slow = pushed(stand, gains=fs.LqrGains(qd=times10.qd))
+    assert peak_torque(pushed(stand, gains=fs.LqrGains(r=10.0))) < 0.8 * base_u
+    assert peak_torque(pushed(stand, gains=fs.LqrGains(**heavier_q))) > 1.1 * base_u
+    slow = pushed(stand, gains=fs.LqrGains(**heavier_qd))
     assert slow.log.v[:, 0].max() < 0.8 * lqr_default.log.v[:, 0].max()  # [m/s]
 
 

@@ -89,7 +89,7 @@ def register(sub) -> None:
         default=[],
         metavar="NAME=VALUE",
         help="a gain of the chosen controller, repeatable; a tuple takes comma-separated "
-        "numbers (e.g. --gain touch_height=0 --gain r=2,2). "
+        "numbers (e.g. --gain touch_height=0 --gain base_q=400,4e4,400). "
         + "; ".join(f"{name}: {', '.join(cls.names())}" for name, cls in CONTROLLERS.items())
         + " (units: footfall.sim.LqrGains, QpGains, PdGains)",
     )

@@ -83,13 +83,16 @@ class LqrGains(Gains):
     """Gains of the time-varying LQR (``controller="lqr"``, the default).
 
     The weights are per second of the running cost, in SI units of the
-    state; ``q`` and ``qd`` take one entry per position / velocity (x, z,
-    pitch, then the hips for the shipped robot), ``r`` one per actuator.
+    state: the base's (x, z, pitch), one weight for every joint's angle and
+    rate, one for every actuator's torque, so the same gains serve any robot
+    with a planar base (:meth:`weights`).
 
     Attributes:
-        q: position error weights [1/m^2, 1/rad^2].
-        qd: velocity error weights [s^2/m^2, s^2/rad^2].
-        r: torque weights [1/(N m)^2], > 0.
+        base_q: base position error weights (x, z, pitch) [1/m^2, 1/m^2, 1/rad^2].
+        joint_q: each joint's angle error weight [1/rad^2].
+        base_qd: base velocity error weights [s^2/m^2, s^2/m^2, s^2/rad^2].
+        joint_qd: each joint's rate error weight [s^2/rad^2].
+        r: each actuator's torque weight [1/(N m)^2], > 0.
         touch_height: a foot whose lowest point comes within this of the
             ground is taken as pinned [m] ...
         release_height: ... and as off the ground again above this [m]
@@ -98,16 +101,20 @@ class LqrGains(Gains):
 
     controller = "lqr"
 
-    q: tuple[float, ...] = (400.0, 4.0e4, 400.0, 100.0, 100.0)
-    qd: tuple[float, ...] = (25.0, 100.0, 1.0, 0.25, 0.25)
-    r: tuple[float, ...] = (1.0, 1.0)
+    base_q: tuple[float, float, float] = (400.0, 4.0e4, 400.0)
+    joint_q: float = 100.0
+    base_qd: tuple[float, float, float] = (25.0, 100.0, 1.0)
+    joint_qd: float = 0.25
+    r: float = 1.0
     touch_height: float = 2e-3
     release_height: float = 5e-3
 
     def __post_init__(self):
-        self._numbers("q")
-        self._numbers("qd")
-        self._numbers("r", positive=True)
+        self._numbers("base_q", 3)
+        self._number("joint_q")
+        self._numbers("base_qd", 3)
+        self._number("joint_qd")
+        self._number("r", positive=True)
         self._number("touch_height", signed=True)
         self._number("release_height", signed=True)
         if self.release_height < self.touch_height:
@@ -115,6 +122,14 @@ class LqrGains(Gains):
                 f"LqrGains.release_height ({self.release_height} m) must be at least "
                 f"touch_height ({self.touch_height} m)"
             )
+
+    def weights(self, nq: int, nu: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The diagonal weights of positions [nq], velocities [nq] and
+        actuators [nu]: the base's three, then one per joint."""
+        joints = nq - 3
+        q = np.concatenate([np.asarray(self.base_q, float), np.full(joints, self.joint_q)])
+        qd = np.concatenate([np.asarray(self.base_qd, float), np.full(joints, self.joint_qd)])
+        return q, qd, np.full(nu, self.r)
 
 
 @dataclass
@@ -149,10 +164,13 @@ def _cache_key(model: RobotModel, ref: Reference, gains: LqrGains, dt: float, de
         h.update(np.ascontiguousarray(f.force, dtype=float).tobytes())
         h.update(np.ascontiguousarray(f.in_stance, dtype=bool).tobytes())
     strides = 1 if plan.periodic else ref.strides
-    h.update(
-        repr((plan.robot, plan.periodic, strides, gains.q, gains.qd, gains.r, dt, delay)).encode()
-    )
+    h.update(repr((plan.robot, plan.periodic, strides, _table_weights(gains), dt, delay)).encode())
     return h.hexdigest()
+
+
+def _table_weights(gains: LqrGains) -> tuple:
+    """The gains the tables depend on (not the contact thresholds)."""
+    return (gains.base_q, gains.joint_q, gains.base_qd, gains.joint_qd, gains.r)
 
 
 def _null_basis(J: np.ndarray, n: int) -> np.ndarray:
@@ -189,17 +207,6 @@ class PlanLQR:
         if model.nq != model.nv:
             raise ParameterError(
                 "the LQR controller needs v = qdot (a planar base); use controller='qp' or 'pd'"
-            )
-        for name, n, what in (("q", model.nq, "positions"), ("qd", model.nv, "velocities")):
-            if len(getattr(gains, name)) != n:
-                raise ParameterError(
-                    f"LqrGains.{name} has {len(getattr(gains, name))} weights; robot "
-                    f"{model.robot.name} has {n} {what}"
-                )
-        if len(gains.r) != model.nu:
-            raise ParameterError(
-                f"LqrGains.r has {len(gains.r)} weights; robot {model.robot.name} has "
-                f"{model.nu} actuators"
             )
         self.model, self.ref, self.gains = model, ref, gains
         self.delay = float(delay)
@@ -364,8 +371,9 @@ class PlanLQR:
         times = t0 + dt * np.arange(N)
         planned = [self._mode(t) for t in times]
         all_modes = list(itertools.product((False, True), repeat=self.n_feet))
-        Q = dt * np.diag(np.concatenate([np.asarray(g.q, float), np.asarray(g.qd, float)]))
-        R = dt * np.diag(np.asarray(g.r, float))
+        w_q, w_qd, w_r = g.weights(nq, nu)
+        Q = dt * np.diag(np.concatenate([w_q, w_qd]))
+        R = dt * np.diag(w_r)
         W_td = np.diag(np.asarray(TOUCHDOWN_WEIGHT, float))
         old = min(max(self.delay / dt, 0.0), 1.0)
 

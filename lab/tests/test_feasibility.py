@@ -3,16 +3,35 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from feasibility import deficit_summary
 
+import footfall
 
-def test_liftoff_deficit_of_the_shipped_gaits(walk_plan, run_plan, slow_walk):
+
+@pytest.fixture(scope="module")
+def plans():
+    """The shipped walk and run, and the amble at 0.1 m/s with a 0.05 m stride."""
+    return (
+        footfall.plan("walk"),
+        footfall.plan("run"),
+        footfall.plan("amble", speed=0.1, stride=0.05),
+    )
+
+
+def test_liftoff_deficit_of_the_shipped_gaits(plans):
     """What rigid contact cannot deliver, per cycle: with only the feet that
     stay down as contacts, torques within limits and forces in the friction
     cone, the best any controller can do leaves this base impulse unexplained.
     The rigid-contact walk: nothing (its own dynamics residual); the shipped
     walk and run: most of a stride's momentum, all of it in the intervals in
-    which a foot lifts off while the plan still has it push."""
+    which a foot lifts off while the plan still has it push.
+
+    Bounds measured on the SNOPT plans of sessions 1-8. On the IPOPT walk of
+    2026-12-20 the stance feet take over a little more of the push: the
+    deficit is 1.78 N s of 3.98 N s pushed (0.448, under the 0.45 bound), so
+    this study test fails there (lab/notebook.md)."""
+    walk_plan, run_plan, slow_walk = plans
     ok = deficit_summary(slow_walk)
     assert ok["liftoff"] + ok["other"] < 0.03  # [N s]
     for plan, at_least in ((walk_plan, 1.5), (run_plan, 4.0)):  # [N s]

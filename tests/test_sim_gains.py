@@ -33,9 +33,12 @@ def peak_torque(r) -> float:
     return max(t["peak"] for t in r.metrics["torque"].values())  # [N m]
 
 
+LQR_PERIOD = 4e-3  # [s] the LQR tests' control period: half the gain-table steps of the default
+
+
 @pytest.fixture(scope="module")
 def lqr_default(stand):
-    return pushed(stand)
+    return pushed(stand, control_period=LQR_PERIOD)
 
 
 # ------------------------------------------------------------- validation
@@ -98,12 +101,16 @@ def test_lqr_weights_trade_torque_against_tracking(stand, lqr_default):
     d = fs.LqrGains()
     heavier_q = {"base_q": tuple(10 * w for w in d.base_q), "joint_q": 10 * d.joint_q}
     heavier_qd = {"base_qd": tuple(10 * w for w in d.base_qd), "joint_qd": 10 * d.joint_qd}
-    same = pushed(stand, gains=fs.LqrGains(**heavier_q, **heavier_qd, r=10.0))
+
+    def run(**gains):
+        return pushed(stand, gains=fs.LqrGains(**gains), control_period=LQR_PERIOD)
+
+    same = run(**heavier_q, **heavier_qd, r=10.0)
     np.testing.assert_allclose(same.log.q, lqr_default.log.q, atol=1e-9)
     base_u = peak_torque(lqr_default)
-    assert peak_torque(pushed(stand, gains=fs.LqrGains(r=10.0))) < 0.8 * base_u
-    assert peak_torque(pushed(stand, gains=fs.LqrGains(**heavier_q))) > 1.1 * base_u
-    slow = pushed(stand, gains=fs.LqrGains(**heavier_qd))
+    assert peak_torque(run(r=10.0)) < 0.8 * base_u
+    assert peak_torque(run(**heavier_q)) > 1.1 * base_u
+    slow = run(**heavier_qd)
     assert slow.log.v[:, 0].max() < 0.8 * lqr_default.log.v[:, 0].max()  # [m/s]
 
 
@@ -114,7 +121,7 @@ def test_lqr_touch_and_release_heights_are_the_contact_hysteresis(stand, lqr_def
     ref = make_reference(stand, 1)
 
     def modes(gains, heights):
-        lqr = PlanLQR(model, ref, gains, 2e-3, delay=1e-3, terrain=stand.terrain)
+        lqr = PlanLQR(model, ref, gains, LQR_PERIOD, delay=1e-3, terrain=stand.terrain)
         out = []
         for z in heights:  # both feet at height z [m] above the flat ground
             d = {"p": [np.array([0.1, 0.0, z]), np.array([-0.1, 0.0, z])]}

@@ -111,27 +111,14 @@ def test_reference_repeats_strides_shifted_by_the_stride():
     plan.q[:, ix] = np.linspace(0.0, 0.1, 6)  # 0.1 m per cycle
     for f in plan.feet:
         f.position[:, 0] += np.linspace(0.0, 0.1, 6)
-    for method in ("spline", "hermite", "foh"):
-        ref = make_reference(plan, strides=3, interpolation=method)
-        assert ref.duration == pytest.approx(1.5)
-        assert ref.distance == pytest.approx(0.3)
-        for k in range(3):
-            for n in range(6):
-                q = ref.positions(k * 0.5 + plan.t[n])
-                assert q[ix] == pytest.approx(plan.q[n, ix] + 0.1 * k, abs=1e-9), (method, k, n)
-        assert ref.foot_x(1.25)[0] == pytest.approx(plan.feet[0].position[0, 0] + 0.25, abs=1e-9)
-
-
-def test_reference_velocity_and_acceleration_are_derivatives():
-    plan = double_support_plan(lambda s: 0.02 * np.sin(2 * np.pi * s), 1.0, periodic=True)
-    ref = make_reference(plan, strides=2, interpolation="spline")
-    t, dt = 0.73, 1e-5
-    q0, v0, a0 = ref.state(t)
-    q1, v1, _ = ref.state(t + dt)
-    np.testing.assert_allclose((q1 - q0) / dt, v0, atol=1e-3)
-    np.testing.assert_allclose((v1 - v0) / dt, a0, atol=1e-2)
-    # the periodic spline carries the velocity across the stride boundary
-    np.testing.assert_allclose(ref.state(1.0 - 1e-9)[1], ref.state(1.0 + 1e-9)[1], atol=1e-5)
+    ref = make_reference(plan, strides=3)
+    assert ref.duration == pytest.approx(1.5)
+    assert ref.distance == pytest.approx(0.3)
+    for k in range(3):
+        for n in range(6):
+            q = ref.positions(k * 0.5 + plan.t[n])
+            assert q[ix] == pytest.approx(plan.q[n, ix] + 0.1 * k, abs=1e-9), (k, n)
+    assert ref.foot_x(1.25)[0] == pytest.approx(plan.feet[0].position[0, 0] + 0.25, abs=1e-9)
 
 
 def test_euler_reference_is_the_backward_euler_reading_of_the_plan():
@@ -140,7 +127,7 @@ def test_euler_reference_is_the_backward_euler_reading_of_the_plan():
     that interval produces), positions through the knots."""
     plan = double_support_plan(lambda s: 0.02 * np.sin(2 * np.pi * s), 1.0, periodic=True)
     plan.v[7] += 0.3  # a kink the spline would smooth over
-    ref = make_reference(plan, strides=1, interpolation="euler")
+    ref = make_reference(plan, strides=1)
     for n in (3, 6, 7, 20):
         t0, t1 = plan.t[n], plan.t[n + 1]
         h = t1 - t0
@@ -255,6 +242,39 @@ def test_low_friction_makes_the_feet_slip(sway):
     assert slip_ice > 10 * max(slip_grip, 1e-4)
 
 
+def test_friction_is_mu_and_friction_scale_multiplies_the_plans(stand, tmp_path, capsys):
+    """`friction` means mu in every command; `friction_scale` is the multiple
+    of the plan's mu; giving both is refused."""
+    import dataclasses
+
+    plan = dataclasses.replace(stand, friction=0.5)
+    mu = fs.simulate(plan, strides=1, controller="pd", friction=0.3).info
+    assert (mu.friction, mu.friction_plan, mu.friction_scale) == pytest.approx((0.3, 0.5, 0.6))
+    scaled = fs.simulate(plan, strides=1, controller="pd", friction_scale=0.5).info
+    assert (scaled.friction, scaled.friction_scale) == pytest.approx((0.25, 0.5))
+    assert fs.simulate(plan, strides=1, controller="pd").info.friction == pytest.approx(0.5)
+    with pytest.raises(ParameterError, match="contradict"):
+        fs.simulate(plan, friction=0.3, friction_scale=0.5)
+    path = plan.save(tmp_path / "p.json")
+    out = ["--strides", "1", "--controller", "pd", "--no-animation", "--no-figures"]
+    assert (
+        main(["simulate", str(path), "--friction", "0.3", *out, "--out", str(tmp_path / "a")]) == 0
+    )
+    options = json.loads((tmp_path / "a" / "sim.json").read_text())["options"]
+    assert options["friction"] == pytest.approx(0.3)
+    assert (
+        main(["simulate", str(path), "--friction-scale", "2", *out, "--out", str(tmp_path / "b")])
+        == 0
+    )
+    assert json.loads((tmp_path / "b" / "sim.json").read_text())["options"]["friction"] == 1.0
+    capsys.readouterr()
+    both = ["--friction", "0.3", "--friction-scale", "2"]
+    assert main(["simulate", str(path), *both, *out, "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--friction-scale" in err
+    assert not (tmp_path / "c").exists()
+
+
 def test_pd_controller_holds_with_its_gains(stand):
     r = fs.simulate(stand, strides=1, controller="pd", push=(0.3, 0.5))
     assert not r.fell
@@ -275,9 +295,9 @@ def test_torque_stays_within_the_urdf_limit(sway):
     [
         ({"contact": "magic"}, "contact model"),
         ({"friction": -1.0}, "friction"),
+        ({"friction_scale": 0.0}, "friction_scale"),
         ({"mass_error": -2.0}, "mass error"),
         ({"controller": "mpc"}, "controller"),
-        ({"interpolation": "slerp"}, "interpolation"),
         ({"strides": 0}, "strides"),
         ({"push": (-1.0, 1.0)}, "push"),
     ],
@@ -416,18 +436,6 @@ def test_rigid_contact_walk_keeps_walking_for_twenty_strides(slow_walk):
     assert_walks(r, strides=20)
 
 
-@pytest.mark.slow
-def test_impact_invariance_is_what_keeps_the_walk_up(slow_walk):
-    """The mechanism, as a physical outcome: feeding back the whole velocity
-    error (also the part a touchdown impact is removing) makes the LQR answer
-    the first touchdown with saturated torques, and the walk falls in its
-    first stride; the QP (no impact handling) falls too."""
-    plain = fs.simulate(slow_walk, strides=5, gains=fs.Gains(lqr_impact_invariant=False))
-    assert plain.fell and plain.metrics["fall_time"] < slow_walk.duration
-    qp = fs.simulate(slow_walk, strides=5, controller="qp")
-    assert qp.fell or qp.metrics["distance"] < 0.5 * qp.metrics["planned_distance"]
-
-
 # -------------------------------------------------------- the planner's gaits
 @pytest.mark.slow
 @pytest.mark.parametrize("gait", ["walk_plan", "run_plan"])
@@ -443,47 +451,47 @@ def test_planned_gait_contact_model_runs(gait, request):
 def test_euler_reading_explains_the_planned_forces(gait, request):
     """Inverse dynamics of the reference with the planned forces: the base
     force left unexplained (0 for an exact plan) is small when the plan is
-    read as backward Euler, and large for a spline through the knots."""
-    from footfall.sim.controller import RobotModel, feedforward_table
+    read as backward Euler (the simulation's reference), and large for a C2
+    spline through the knot positions (built here for the comparison)."""
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from footfall.sim.model import RobotModel, feedforward_table
 
     plan = request.getfixturevalue(gait)
     model = RobotModel(ROBOT)
-    rms = {}
-    for interp in ("euler", "spline"):
-        _, _, res = feedforward_table(model, make_reference(plan, 1, interp), 1e-3)
-        rms[interp] = float(np.sqrt(np.mean(res[:, :2] ** 2)))  # x and z [N]
-    assert rms["euler"] < 3.0  # [N], against m g = 26.9 N
-    assert rms["euler"] < 0.2 * rms["spline"]
-
-
-@pytest.mark.slow
-def test_liftoff_push_is_what_the_walk_misses(walk_plan):
-    """Diagnosis, as a physical outcome: the NLP lets a foot push over the
-    interval in which it lifts off (while it rises and moves forward), which
-    real contact cannot do. Apply exactly that planned force from outside
-    (Gains.liftoff_assist, an oracle) and the walk covers at least a whole
-    stride; the assist's impulse is the plan's lift-off impulse."""
-    assisted = fs.simulate(walk_plan, strides=5, gains=fs.Gains(liftoff_assist=True))
-    m = assisted.metrics
-    assert m["distance"] > 0.9 * walk_plan.stride
-    # planned lift-off impulse of every lift-off the run went through, x [N s]
-    per_cycle = 0.0
-    for f in walk_plan.feet:
-        for n in range(walk_plan.knots - 1):
-            if f.in_stance[n] and not f.in_stance[n + 1]:
-                per_cycle += f.force[n, 0] * walk_plan.h[n]
-    assert per_cycle > 0.5  # [N s]: the plan does push while lifting off
-    assert m["qp"]["assist_impulse"][0] >= 0.5 * per_cycle
+    ref = make_reference(plan, 1)
+    times, _, res = feedforward_table(model, ref, 1e-3)
+    euler = float(np.sqrt(np.mean(res[:, :2] ** 2)))  # x and z [N]
+    # the spline, periodic: padded with a stride on each side, so that its end
+    # conditions fall outside the cycle
+    ix = plan.position_names.index("base_x")
+    q_pre, q_post = plan.q[:-1].copy(), plan.q[1:].copy()
+    q_pre[:, ix] -= plan.q[-1, ix] - plan.q[0, ix]
+    q_post[:, ix] += plan.q[-1, ix] - plan.q[0, ix]
+    tp = np.concatenate([plan.t[:-1] - plan.t[-1], plan.t, plan.t[-1] + plan.t[1:]])
+    pp = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        tp, np.concatenate([q_pre, plan.q, q_post]).T, False
+    )
+    spline = []
+    for t in times:
+        tc = min(max(float(t), plan.t[0]), plan.t[-1])
+        a = pp.EvalDerivative(tc, 2).ravel() if tc == t else np.zeros(len(plan.velocity_names))
+        _, r = model.inverse_dynamics(
+            pp.value(tc).ravel(), pp.EvalDerivative(tc, 1).ravel(), a, ref.forces(tc)
+        )
+        spline.append(r[:2])
+    spline = float(np.sqrt(np.mean(np.array(spline) ** 2)))
+    assert euler < 3.0  # [N], against m g = 26.9 N
+    assert euler < 0.2 * spline
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    strict=False,
-    reason="not met with the shipped plans (default force gating): the LQR falls in the first "
-    "stride (walk 0.11 s, run 0.94 s; the QP stalls at ~0.15 m of 1.0 / 1.25 m): in each "
-    "lift-off interval the NLP lets the rising foot push (1.95 N s on the walk, 3.0 N s on the "
-    "run), which rigid contact cannot deliver; see test_liftoff_push_is_what_the_walk_misses "
-    "and test_liftoff_deficit_of_the_shipped_gaits",
+    strict=True,
+    reason="a known limit of the shipped walk and run (default force gating): the LQR falls in "
+    "the first stride, because in each lift-off interval the NLP lets the rising foot push, "
+    "which rigid contact cannot deliver (the checker's liftoff_impulse note; "
+    "lab/tests/test_feasibility.py measures the deficit)",
 )
 @pytest.mark.parametrize("gait", ["walk_plan", "run_plan"])
 def test_planned_gait_walks_five_strides_at_speed(gait, request):
@@ -494,28 +502,6 @@ def test_planned_gait_walks_five_strides_at_speed(gait, request):
     assert m["finished"]
     assert m["distance"] > 0.8 * m["planned_distance"]
     assert 0.8 <= m["speed_ratio"] <= 1.2
-
-
-def test_liftoff_deficit_of_the_shipped_gaits(walk_plan, run_plan, slow_walk):
-    """What rigid contact cannot deliver, per cycle: with only the feet that
-    stay down as contacts, torques within limits and forces in the friction
-    cone, the best any controller can do leaves this base impulse unexplained.
-    The rigid-contact walk: nothing (its own dynamics residual); the shipped
-    walk and run: most of a stride's momentum, all of it in the intervals in
-    which a foot lifts off while the plan still has it push."""
-    from footfall.sim.feasibility import deficit_summary
-
-    ok = deficit_summary(slow_walk)
-    assert ok["liftoff"] + ok["other"] < 0.03  # [N s]
-    for plan, at_least in ((walk_plan, 1.5), (run_plan, 4.0)):  # [N s]
-        s = deficit_summary(plan)
-        assert s["liftoff"] > at_least
-        assert s["liftoff"] > 10 * s["other"]
-        assert s["liftoff"] > 0.4 * s["momentum"]
-        # it is what the plan has the lifting feet push (the feet that stay
-        # down can take over part of that push, here never more than half)
-        pushed = sum(np.hypot(*r.planned_lift_impulse) for r in s["intervals"] if r.lifting)
-        assert 0.45 * pushed < s["liftoff"] < 1.05 * pushed
 
 
 class _Feet:

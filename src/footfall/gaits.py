@@ -19,19 +19,17 @@ The shipped schedules (N = 21, knot 0 first) and why they look like this:
   ``force_gating="both"``: a foot may push only over intervals with stance at
   both ends, so nothing pushes on a foot that is leaving the ground, as rigid
   contact demands (eq. (8) allows that push; the checker's ``liftoff_impulse``
-  measures it: 1.95 N s on the walk, 3.0 N s on the run). A straight leg
-  cannot push along its axis, so the walk and run schedules above are then
-  infeasible. These two hand the front foot over with three intervals of
-  double support around the wrap (knots 19-1), so it can unload before it
-  lifts. rigid-walk: back alone on 2-10, front alone on 11-18. rigid-run: the
-  same with a flight on knots 11-12 between back and front stance; its lift
-  comes from the legs swinging up while the body is ballistic. Both need the
-  COM down to 0.05 m (``min_com_height``).
+  measures it). A straight leg cannot push along its axis, so the walk and
+  run schedules above are then infeasible. These two hand the front foot
+  over with three intervals of double support around the wrap (knots 19-1),
+  so it can unload before it lifts. rigid-walk: back alone on 2-10, front
+  alone on 11-18. rigid-run: the same with a flight on knots 11-12 between
+  back and front stance; its lift comes from the legs swinging up while the
+  body is ballistic. Both need the COM down to 0.05 m (``min_com_height``).
 * **amble** -- a slower rigid-contact walk (0.3 m/s, 0.15 m stride) with
   double support at both hand-overs (knots 10-11 and 19-1), so no foot lifts
-  off before the other one carries the body. It is the fastest walk of this
-  kind found: at 0.4 m/s the schedule is infeasible. The simulation follows it
-  for 5 strides (time-varying LQR, see :mod:`footfall.sim`). It keeps the body
+  off before the other one carries the body. The simulation follows it for
+  5 strides (time-varying LQR, see :mod:`footfall.sim`). It keeps the body
   box 1 cm off the ground (``body_clearance``), as does the shuffle.
 * **shuffle** -- the amble's schedule at 0.4 m/s with a 0.1 m stride
   (period 0.25 s): the walk speed with short steps, with the COM at least
@@ -273,8 +271,8 @@ def _gait(name, rows, description, **params) -> Gait:
 
 
 #: NLP settings of the rigid-contact gaits: a foot pushes only over intervals
-#: with stance at both ends, and the COM may come down to 0.05 m (measured: at
-#: 0.06 m the rigid walk needs 6 s and the rigid run does not solve).
+#: with stance at both ends, and the COM may come down to 0.05 m (a higher
+#: bound made the rigid run infeasible; lab/notebook.md, 2026-12-20).
 RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
 #: The walks with double support at both hand-overs (amble, shuffle) also keep
 #: the body box 1 cm off the ground (without it their plans graze it).

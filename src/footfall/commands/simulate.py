@@ -8,6 +8,7 @@ from pathlib import Path
 
 from footfall.commands import DefaultsHelpFormatter, writable_folder
 from footfall.errors import ParameterError
+from footfall.sim.run import CONTROLLERS
 
 
 def _push(text: str) -> tuple[float, float]:
@@ -55,10 +56,17 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--friction",
+        "--mu",
         type=float,
-        default=1.0,
+        dest="friction",
+        metavar="MU",
+        help="simulated Coulomb friction coefficient mu [-] (default: the plan's)",
+    )
+    p.add_argument(
+        "--friction-scale",
+        type=float,
         metavar="SCALE",
-        help="simulated friction = SCALE x the plan's mu [-]",
+        help="simulated mu = SCALE x the plan's mu [-] (instead of --friction)",
     )
     p.add_argument(
         "--mass-error",
@@ -70,18 +78,20 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--controller",
-        choices=["lqr", "qp", "pd"],
+        choices=list(CONTROLLERS),
         default="lqr",
         help="time-varying LQR around the plan (default), whole-body QP, or "
         "inverse-dynamics feed-forward + joint PD",
     )
     p.add_argument(
-        "--interpolation",
-        choices=["euler", "spline", "hermite", "foh"],
-        default="euler",
-        help="interpolation of the plan between knots: euler = velocity linear between knot "
-        "velocities, acceleration their difference quotient (how the NLP's backward Euler "
-        "means it); spline, hermite = cubics through the knot positions; foh = linear",
+        "--gain",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a gain of the chosen controller, repeatable; a tuple takes comma-separated "
+        "numbers (e.g. --gain touch_height=0 --gain base_q=400,4e4,400). "
+        + "; ".join(f"{name}: {', '.join(cls.names())}" for name, cls in CONTROLLERS.items())
+        + " (units: footfall.sim.LqrGains, QpGains, PdGains)",
     )
     p.add_argument(
         "--settle",
@@ -102,6 +112,7 @@ def run(args) -> int:
 
     if args.strides is not None and args.strides < 1:
         raise ParameterError(f"--strides must be at least 1, got {args.strides}")
+    gains = CONTROLLERS[args.controller].from_text(args.gain) if args.gain else None
     plan = Plan.load(args.plan)
     out = writable_folder(args.out or args.plan.parent / "sim")
     result = run_and_save(
@@ -113,9 +124,10 @@ def run(args) -> int:
         contact=args.contact,
         push=args.push,
         friction=args.friction,
+        friction_scale=args.friction_scale,
         mass_error=args.mass_error,
         controller=args.controller,
-        interpolation=args.interpolation,
+        gains=gains,
         settle=args.settle,
     )
     print(result.summary())

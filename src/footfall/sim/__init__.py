@@ -2,8 +2,15 @@
 
 plan -> Reference (K strides, interpolated) -> discrete MultibodyPlant with
 ground from plan.terrain -> controller (time-varying LQR, whole-body QP, or
-feed-forward + PD)
--> per-step log -> metrics, sim.json, HTML animation, plots
+feed-forward + PD) -> per-step log -> metrics, sim.json (and, from
+:mod:`footfall.viz`, the HTML animation and the tracking plot)
+
+Modules: :mod:`~footfall.sim.reference` (the plan in continuous time),
+:mod:`~footfall.sim.plant` (the world), :mod:`~footfall.sim.model` (the
+controllers' robot model), one module per controller with its gains
+(:mod:`~footfall.sim.lqr`, :mod:`~footfall.sim.qp`, :mod:`~footfall.sim.pd`),
+:mod:`~footfall.sim.run` (diagram, start state, recording),
+:mod:`~footfall.sim.metrics` and :mod:`~footfall.sim.result`.
 
 >>> import footfall, footfall.sim
 >>> result = footfall.sim.simulate(footfall.plan("walk"), strides=5)   # doctest: +SKIP
@@ -15,19 +22,22 @@ from __future__ import annotations
 from pathlib import Path
 
 from footfall.plan import Plan
-from footfall.sim.controller import CONTROLLERS, Gains
+from footfall.sim.lqr import LqrGains
+from footfall.sim.pd import PdGains
 from footfall.sim.plant import CONTACT_MODELS
-from footfall.sim.reference import INTERPOLATIONS, Reference, make_reference, standing_plan
+from footfall.sim.qp import QpGains
+from footfall.sim.reference import Reference, make_reference, standing_plan
 from footfall.sim.result import SimResult
-from footfall.sim.run import FallCriteria, Push
+from footfall.sim.run import CONTROLLERS, FallCriteria, Push
 
 __all__ = [
     "CONTACT_MODELS",
     "CONTROLLERS",
     "FallCriteria",
-    "Gains",
-    "INTERPOLATIONS",
+    "LqrGains",
+    "PdGains",
     "Push",
+    "QpGains",
     "Reference",
     "SimResult",
     "make_reference",
@@ -44,6 +54,8 @@ def simulate(
     push: Push | tuple[float, float] | None = None,
     friction: float | None = None,
     mass_error: float = 0.0,
+    *,
+    friction_scale: float | None = None,
     **options,
 ) -> SimResult:
     """Simulate ``plan`` in Drake and measure how well the robot follows it.
@@ -54,39 +66,35 @@ def simulate(
         contact: "point" or "hydroelastic" (rigid ground, compliant feet).
         push: (time [s], impulse [N s]) -- a horizontal push on the body,
             forward if positive, spread over 0.01 s; or a :class:`Push`.
-        friction: friction *scale*: the simulated mu is plan.friction * friction
-            (default 1: the plan's mu). The controller still assumes the plan's mu.
+        friction: the simulated Coulomb mu [-] (default: the plan's mu).
+        friction_scale: or the simulated mu as a multiple of the plan's [-]
+            (not with ``friction``). The controller still assumes the plan's mu.
         mass_error: fractional error of every link's mass and inertia in the
             simulated robot (0.1 = 10 % heavier than the controller believes).
 
     Keyword-only options (their defaults live in :func:`footfall.sim.run.run`):
         controller: "lqr" (the default: time-varying LQR around the plan,
             impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
-            QP with a phase clock) or "pd" (inverse-dynamics feed-forward +
-            joint PD).
-        interpolation: "euler" (the backward-Euler reading of the plan:
-            velocity linear between knot velocities, the acceleration their
-            difference quotient; see :mod:`footfall.sim.reference`), "spline"
-            (C2 cubic through the knots), "hermite" (cubic with the knot
-            velocities) or "foh" (first-order hold).
+            QP with a phase clock, :mod:`footfall.sim.qp`) or "pd"
+            (inverse-dynamics feed-forward + joint PD, :mod:`footfall.sim.pd`).
+        gains: the controller's gains: :class:`LqrGains`, :class:`QpGains`
+            or :class:`PdGains` (default: that class's defaults); gains of
+            another controller are refused.
         time_step: discrete plant step [s].
         discrete_approximation: "lagged" or "sap" (both honour actuator gains).
-        gains: controller gains and weights (see :class:`Gains`).
         fall: fall criteria (see :class:`FallCriteria`).
         settle: extra simulated time after the reference ends [s] (the last
             reference state is held).
         stop_on_fall: stop the run when the robot falls.
         control_period: the QP's / LQR's update period [s] (the torque is
             held in between).
-        time_limit_factor: the QP controller's phase clock may run slow; the
-            run stops at this many times the reference duration [s/s].
 
     Returns:
         :class:`SimResult` with ``metrics`` and the per-step ``log``.
     """
     from footfall.robot import get_robot
-    from footfall.sim.controller import RobotModel
     from footfall.sim.metrics import compute_metrics
+    from footfall.sim.model import RobotModel
     from footfall.sim.run import run
 
     ref, log, info = run(
@@ -95,6 +103,7 @@ def simulate(
         contact=contact,
         push=push,
         friction=friction,
+        friction_scale=friction_scale,
         mass_error=mass_error,
         **options,
     )
@@ -124,11 +133,11 @@ def run_and_save(
     out.mkdir(parents=True, exist_ok=True)
     result.files.append(result.save(out / "sim.json"))
     if plots:
-        from footfall.sim.plots import plot_tracking
+        from footfall.viz.tracking import plot_tracking
 
         result.files.append(plot_tracking(result, out / "sim_tracking.png"))
     if html:
-        from footfall.sim.animate import write_animation
+        from footfall.viz.animation import save_sim_animation
 
-        result.files.append(write_animation(result, out / "sim.html"))
+        result.files.append(save_sim_animation(result, out / "sim.html"))
     return result

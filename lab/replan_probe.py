@@ -27,11 +27,16 @@ measured one: it must reproduce the run without re-planning. It does to
 0.4 mm over the first stride; later strides drift apart, as small
 differences grow in these walks.
 
-    python scripts/replan_probe.py --terrain flat --strides 4
-    python scripts/replan_probe.py --terrain flat --strides 4 --no-replan
+    python lab/replan_probe.py --terrain flat --strides 4
+    python lab/replan_probe.py --terrain flat --strides 4 --no-replan
 """
 
 from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))  # footfall from this checkout
 
 import argparse
 import time
@@ -41,18 +46,19 @@ import numpy as np
 from stones_probe import amble_problem  # this folder's sibling probe
 
 import footfall.sim.lqr as lqr
+import footfall.sim.run as sim_run
 from footfall.nlp.problem import GaitProblem
 from footfall.nlp.solve import SolveResult
 from footfall.sim import simulate
-from footfall.sim.controller import Gains, QPStats, controller_system
-from footfall.sim.plant import ground_height
+from footfall.sim.controller import ControllerStats, controller_system
+from footfall.sim.lqr import LqrGains
 from footfall.sim.reference import make_reference
 from footfall.terrain import get_terrain
 
 START_WEIGHTS = (1e7, 1e4)  # pull of the re-plan's start to the measured q, v
 TRACK_WEIGHTS = {"q": 1e3, "v": 10.0, "f": 1.0, "h": 1e4}  # pull to the nominal
 RELAXED_KNOTS = 2  # knots on which a swing foot may be below the clearance
-TOUCH = Gains().lqr_touch_height  # [m] a foot this close to the ground counts as down
+TOUCH = LqrGains().touch_height  # [m] a foot this close to the ground counts as down
 
 
 class Nominal:
@@ -152,13 +158,13 @@ class Nominal:
 class Replanning:
     """A controller core: the LQR of the latest re-plan."""
 
-    def __init__(self, nominal, terrain, from_nominal, replan, model, ref, gains, dt, delay, seg):
+    def __init__(self, nominal, terrain, from_nominal, replan, model, ref, gains, dt, delay):
         self.nominal, self.terrain = nominal, terrain
         self.from_nominal, self.enabled = from_nominal, replan
-        self.args = (model, gains, dt, delay, seg)
-        self.inner = lqr.PlanLQR(model, ref, gains, dt, delay, seg)
+        self.args = (model, gains, dt, delay)
+        self.inner = lqr.PlanLQR(model, ref, gains, dt, delay, terrain)
         self.offset = 0.0
-        self.stats = QPStats()
+        self.stats = ControllerStats()
         self.last = self.inner.last
         self.next_knot = 1
         self.strides = ref.strides
@@ -178,9 +184,9 @@ class Replanning:
         return u
 
     def _replan(self, tau, knot, s, k, q, v):
-        nom, (model, gains, dt, delay, seg) = self.nominal, self.args
+        nom, (model, gains, dt, delay) = self.nominal, self.args
         d = model.update(q, v)
-        down = [bool(p[2] - ground_height(seg, p[0]) < TOUCH) for p in d["p"]]
+        down = [bool(p[2] - self.terrain.height(p[0]) < TOUCH) for p in d["p"]]
         if down != [bool(x) for x in nom.problem.stance[:, k]]:
             self.events.append((tau, knot, "contacts differ from the plan; kept", 0.0))
             return
@@ -194,7 +200,7 @@ class Replanning:
         if not result.success:
             return
         plan = replace(result.to_plan(), terrain=self.terrain)
-        new = lqr.PlanLQR(model, make_reference(plan, 1), gains, dt, delay, seg)
+        new = lqr.PlanLQR(model, make_reference(plan, 1), gains, dt, delay, self.terrain)
         new._pinned = list(self.inner._pinned)
         mode = tuple(self.inner.last.get("mode", new.tables.modes[0]))
         new.last["u"] = self.inner.last["u"].copy()
@@ -224,11 +230,11 @@ def main() -> None:
     args = ap.parse_args()
 
     nominal = Nominal(args.start_x, args.knots, args.max_step)
-    terrain = get_terrain(args.terrain).to_dict()
+    terrain = get_terrain(args.terrain)
     cores = []
 
-    def make(model, ref, gains, control_period, time_step, segments):
-        delay = time_step if gains.lqr_delay else 0.0
+    def make(model, ref, gains, control_period, time_step, ground):
+        delay = time_step  # as make_lqr_controller: one plant step
         core = Replanning(
             nominal,
             terrain,
@@ -239,16 +245,15 @@ def main() -> None:
             gains,
             control_period,
             delay,
-            segments,
         )
         cores.append(core)
         return controller_system(core, model, ref.t[0], control_period)
 
-    lqr.make_lqr_controller = make  # run() looks it up at call time
+    sim_run.make_lqr_controller = make  # the run looks it up at call time
     t0 = time.perf_counter()
-    gains = Gains()
+    gains = LqrGains()
     if args.touch:
-        gains = Gains(lqr_touch_height=args.touch[0], lqr_release_height=args.touch[1])
+        gains = LqrGains(touch_height=args.touch[0], release_height=args.touch[1])
     plan = replace(nominal.result.to_plan(), terrain=terrain)
     result = simulate(plan, strides=args.strides, gains=gains)
     for tau, knot, status, wall in cores[0].events:

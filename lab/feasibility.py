@@ -1,5 +1,8 @@
 """Can rigid contact deliver a plan's motion at all? The lift-off deficit.
 
+A study, not a product path (formerly ``footfall.sim.feasibility``); its
+test is ``lab/tests/test_feasibility.py``.
+
 The NLP's eq. (8) (``force_gating="start"``) lets the ground push on a foot
 over the interval in which it lifts off. With rigid contact a rising foot
 carries no force. This module asks, for every interval of a plan, the
@@ -58,12 +61,12 @@ def rigid_contact_deficit(plan: Plan, dt: float = 2e-3) -> list[IntervalDeficit]
     from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
     from footfall.robot import get_robot
-    from footfall.sim.controller import RobotModel
+    from footfall.sim.model import RobotModel
     from footfall.sim.reference import make_reference
 
     robot = get_robot(plan.robot)
     model = RobotModel(robot)
-    ref = make_reference(plan, 1, "euler")
+    ref = make_reference(plan, 1)
     names = [f.name for f in plan.feet]
     st = ref.stance
     mu = plan.friction

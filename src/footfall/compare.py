@@ -317,9 +317,8 @@ def reach_error(plan: Plan) -> np.ndarray:
     """[N, feet] distance of each planned foot from the foot of the plan's
     own q on the multibody model, |p_foot - FK(q)| [m] (Drake). For a straight
     leg this is how far the foot is off its leg's arc."""
-    from footfall.robot import get_robot
 
-    robot = get_robot(plan.robot)
+    robot = plan.robot_model()
     plant = robot.make_plant()
     ctx = plant.CreateDefaultContext()
     names = list(plant.GetPositionNames(add_model_instance_prefix=False))

@@ -95,7 +95,7 @@
       <material name="front_orange"/>
     </visual>
     <collision name="front_shank">
-      <origin xyz="-0.0265 0 -0.043" rpy="0 0 0"/>
+      <origin xyz="-0.0265 0.07 -0.043" rpy="0 0 0"/>
       <geometry><capsule radius="0.012" length="0.08"/></geometry>
     </collision>
     <collision name="front_foot">
@@ -148,7 +148,7 @@
       <material name="back_blue"/>
     </visual>
     <collision name="back_shank">
-      <origin xyz="0.0265 0 -0.043" rpy="0 0 0"/>
+      <origin xyz="0.0265 0.07 -0.043" rpy="0 0 0"/>
       <geometry><capsule radius="0.012" length="0.08"/></geometry>
     </collision>
     <collision name="back_foot">

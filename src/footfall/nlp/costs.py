@@ -38,6 +38,7 @@ SHAPED_WEIGHTS = {
     "force_rate": 1.0,
     "time_step": 1.0,
     "foothold": 1e3,
+    "torque": 0.0,
 }
 
 
@@ -71,13 +72,15 @@ def knot_cost(w: dict, c1, c2, q, q0, v, feet, targets, target_weights):
     return cost
 
 
-def interval_cost(w: dict, v0, v1, h, h0):
-    """An interval's terms: |v[n+1] - v[n]|^2 / h0^2 and ((h - h0) / h0)^2,
-    with h0 = T/(N-1) the nominal time step [s]."""
+def interval_cost(w: dict, v0, v1, h, h0, effort):
+    """An interval's terms: |v[n+1] - v[n]|^2 / h0^2, ((h - h0) / h0)^2 with
+    h0 = T/(N-1) the nominal time step [s], and the joint torques as
+    fractions of their effort limits, squared (`effort`: one per joint)."""
     import casadi as ca
 
     dv = (v1 - v0) / h0
-    return w["accel"] * ca.dot(dv, dv) + w["time_step"] * ((h - h0) / h0) ** 2
+    cost = w["accel"] * ca.dot(dv, dv) + w["time_step"] * ((h - h0) / h0) ** 2
+    return cost + w["torque"] * sum(e * e for e in effort)
 
 
 def force_rate_cost(w: dict, forces):

@@ -33,8 +33,8 @@ measured family by family without solving:
   H[n] = f_H(q[n], v[n]), r_i[n] = FK_i(q[n]); and the lower corners of the body
   box above the ground.
 * ``leg_clearance`` -- not in the paper: the legs' collision spheres (from the
-  URDF's collision geometry) stay below the body box and apart from each
-  other, so that a knee cannot fold into the body or cross the other leg.
+  URDF's collision geometry) stay apart from each other, so that the legs
+  cannot cross, and a shank stays off the ground.
 * ``contact_forces`` -- friction cone eq. (7) and normal-force bounds eq. (8);
   ``NlpOptions.force_gating`` says over which intervals a foot may push.
 * ``torque_limits`` -- not in the paper, which plans torques the motors cannot
@@ -71,6 +71,7 @@ from footfall.robot import GRAVITY, Robot, get_robot
 
 PITCH_LIMIT = np.pi / 3  # [rad]; keeps the box's lower corners its lowest points
 LEG_GAP = 0.005  # [m] between the collision spheres of two legs
+SHANK_CLEARANCE = 0.02  # [m] a leg's parts other than the foot keep this far off the ground
 STEP_BOUNDS = (0.5, 2.0)  # each time step within these multiples of T/(N-1) (eq. 2)
 
 FAMILIES = (
@@ -391,10 +392,22 @@ class GaitProblem:
         self._rows("corners", self.ground + self.options.body_clearance, np.inf)
 
     def _add_leg_clearance(self):
-        """The legs' collision spheres (from the URDF) stay below the body box
-        and clear of each other: legs may not fold into the body or cross."""
-        self._rows("below_body", -np.inf, -self.robot.body_box[2])
+        """The legs' collision spheres (from the URDF) stay clear of each other
+        (legs may not cross), and those that are not a foot (a shank) stay off
+        the ground."""
         self._rows("legs_apart", LEG_GAP, np.inf)
+        # a swinging leg's shank keeps SHANK_CLEARANCE off the ground, a
+        # standing one LEG_GAP (on a tilted stance shank more cannot be had)
+        ground = self.ground if self.flat else 0.0  # the terrain's rows measure from its profile
+        counts = [self.structure.shank_spheres(f) for f in self.robot.feet]
+        margin = np.concatenate(
+            [
+                np.where(self.stance[i], LEG_GAP, SHANK_CLEARANCE)[:, None].repeat(c, axis=1)
+                for i, c in enumerate(counts)
+            ],
+            axis=1,
+        )
+        self._rows("above_ground", ground + margin, np.inf)
 
     def _add_contact_forces(self):
         V, loaded = self.vars, self.loaded

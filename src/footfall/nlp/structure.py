@@ -316,11 +316,15 @@ class Structure:
         cols.add("kinematics", "kinematics", self.d + self.a + self.nf * self.d)
         rows += [c[2] for c in corners]
         cols.add("corners", "kinematics", len(corners))
-        below, apart = self._leg_clearance(q)
-        rows += below
-        cols.add("below_body", "leg_clearance", len(below))
+        apart, shins = self._leg_clearance(q)
         rows += apart
         cols.add("legs_apart", "leg_clearance", len(apart))
+        # the legs' other parts (a shank) above the ground: their lowest points
+        ground = [
+            (lambda x: 0.0) if spec.profile is None else (lambda x: _profile(spec.profile, x))
+        ]
+        rows += [p[2] - r - ground[0](p[0]) for p, r in shins]
+        cols.add("above_ground", "leg_clearance", len(shins))
         if spec.profile is not None:
             rows += [ri[UP] - _profile(spec.profile, ri[0]) for ri in r]
             rows += [c[2] - _profile(spec.profile, c[0]) for c in corners]
@@ -348,10 +352,11 @@ class Structure:
         return ca.vertcat(*c1), ca.vertcat(*c2)
 
     def _leg_clearance(self, q):
-        """The legs' collision spheres in the body frame: each sphere's top
-        (z + r, to stay below the body box), and for each pair of legs next
-        to each other along the body (by their hips) the gaps between their
-        spheres along x (x_a - x_b - r_a - r_b, to stay >= LEG_GAP)."""
+        """The legs' collision spheres: for each pair of legs next to each other
+        along the body (by their hips), the gaps between their spheres along
+        the body's x (x_a - x_b - r_a - r_b, to stay >= LEG_GAP); and in the
+        world, the spheres that are not a foot (centre, radius), to stay above
+        the ground."""
         import casadi as ca
 
         m, robot = self.model, self.robot
@@ -365,7 +370,12 @@ class Structure:
             f.name: [(in_body(link, c), r) for link, c, r in m.leg_spheres[f.name]]
             for f in robot.feet
         }
-        below = [p[2] + r for s in spheres.values() for p, r in s]
+        shins = [
+            (m.point(link, c)(q), r)
+            for f in robot.feet
+            for link, c, r in m.leg_spheres[f.name]
+            if not (link == f.frame and np.allclose(c, f.centre, atol=1e-9))
+        ]
         hip_x = {
             f.name: float(np.asarray(m.hip_point(f)(robot.nominal_q() * 0)).ravel()[0])
             for f in robot.feet
@@ -377,7 +387,14 @@ class Structure:
             for pa, ra in spheres[ahead]
             for pb, rb in spheres[behind]
         ]
-        return below, apart
+        return apart, shins
+
+    def shank_spheres(self, foot) -> int:
+        """How many of `foot`'s leg collision spheres are not the foot itself."""
+        return sum(
+            not (link == foot.frame and np.allclose(c, foot.centre, atol=1e-9))
+            for link, c, _ in self.model.leg_spheres[foot.name]
+        )
 
     def _contact(self, foot, q):
         """Where `foot` touches the ground, in the plane [m], and for a rolling
@@ -465,7 +482,8 @@ class Structure:
                 rows += [b - a - s * h, a - b - s * h]
             cols.add("touchdown", "touchdown", 2 * self.d * self.nf)
         w = dict(zip(WEIGHT_NAMES, ca.vertsplit(P["weights"])))
-        cost = interval_cost(w, v0, v1, h, P["h_nominal"])
+        effort = [tau[j] / m.effort[j] for j in actuated]
+        cost = interval_cost(w, v0, v1, h, P["h_nominal"], effort)
         return ca.Function(
             "interval",
             [z0, z1, zi, pc],

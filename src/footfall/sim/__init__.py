@@ -92,7 +92,6 @@ def simulate(
     Returns:
         :class:`SimResult` with ``metrics`` and the per-step ``log``.
     """
-    from footfall.robot import get_robot
     from footfall.sim.metrics import compute_metrics
     from footfall.sim.model import RobotModel
     from footfall.sim.run import run
@@ -107,7 +106,7 @@ def simulate(
         mass_error=mass_error,
         **options,
     )
-    metrics = compute_metrics(ref, log, info, RobotModel(get_robot(plan.robot)))
+    metrics = compute_metrics(ref, log, info, RobotModel(plan.robot_model()))
     return SimResult(plan=plan, reference=ref, log=log, info=info, metrics=metrics)
 
 

@@ -94,7 +94,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
         d = model.update(log.q[k], log.v[k])
         foot_speed[k] = [abs(vf[0]) for vf in d["vfoot"]]
         foot_x[k] = [p[0] for p in d["p"]]
-    for j, (name, _, _) in enumerate(model.feet):
+    for j, (name, *_) in enumerate(model.feet):
         loaded = log.foot_force[:, j, 2] > CONTACT_FORCE_THRESHOLD
         slip[name] = {
             "distance": float(np.sum(foot_speed[loaded, j] * dt[loaded])),
@@ -185,7 +185,7 @@ def touchdowns(ref, t, normal_force, foot_x, model: RobotModel) -> dict:
         that the run did not reach (it fell or stopped first) has time, x,
         delay and error None.
     """
-    names = [name for name, _, _ in model.feet]
+    names = [name for name, *_ in model.feet]
     loaded = np.asarray(normal_force) > CONTACT_FORCE_THRESHOLD
     events = []
     for j, name in enumerate(names):

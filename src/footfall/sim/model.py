@@ -41,12 +41,13 @@ class RobotModel:
         self.actuator_v = np.array([a.joint().velocity_start() for a in acts])
         self.actuator_names = [a.joint().name() for a in acts]
         self.unactuated = np.flatnonzero(np.abs(self.B).sum(axis=1) == 0)
-        # A foot is a sphere of radius r whose bottom, with the leg straight
-        # down, is the robot's foot point; its centre is r above that point.
-        # With the leg tilted, the ground touches the sphere's lowest point,
-        # not the foot point (which is then up to r (1 - cos(tilt)) higher).
-        self.foot_radius = float(robot.foot_radius)
-        self.feet = [(f.name, self.plant.GetFrameByName(f.frame), f.centre) for f in robot.feet]
+        # A foot is a sphere (Foot.centre, Foot.radius); the ground touches its
+        # lowest point, which moves on the sphere as the leg tilts.
+        self.feet = [
+            (f.name, self.plant.GetFrameByName(f.frame), f.centre, f.radius) for f in robot.feet
+        ]
+        # Per foot: the velocity indices of the joints between the body and it.
+        self.leg_joints = [self._chain(f.frame) for f in robot.feet]
         self.effort = self.plant.GetEffortUpperLimits()
         self.q_lower = self.plant.GetPositionLowerLimits()
         self.q_upper = self.plant.GetPositionUpperLimits()
@@ -69,11 +70,10 @@ class RobotModel:
             "J": [],
             "Jdv": [],
         }
-        down = np.array([0.0, 0.0, -self.foot_radius])
-        for _, frame, centre in self.feet:
+        for _, frame, centre, radius in self.feet:
             # the material point of the sphere that is lowest right now
             R_WF = frame.CalcRotationMatrixInWorld(c)
-            point = centre + R_WF.inverse() @ down
+            point = centre + R_WF.inverse() @ np.array([0.0, 0.0, -radius])
             out["p"].append(p.CalcPointsPositions(c, frame, point, self.world).ravel())
             out["J"].append(
                 p.CalcJacobianTranslationalVelocity(
@@ -87,6 +87,21 @@ class RobotModel:
             )
         out["vfoot"] = [J @ v for J in out["J"]]
         return out
+
+    def _chain(self, frame: str) -> list[int]:
+        """Velocity indices of the joints from the robot's body down to `frame`."""
+        plant, body = self.plant, self.plant.GetFrameByName(frame).body()
+        root = self.plant.GetBodyByName(self.robot.body).index()
+        joints = {
+            plant.get_joint(j).child_body().index(): plant.get_joint(j)
+            for j in plant.GetJointIndices()
+        }
+        chain = []
+        while body.index() != root and body.index() in joints:
+            joint = joints[body.index()]
+            chain += [joint.velocity_start() + k for k in range(joint.num_velocities())]
+            body = joint.parent_body()
+        return sorted(chain)
 
     def contact_consistent_velocity(self, q: np.ndarray, v: np.ndarray, stance) -> np.ndarray:
         """The velocity closest to v (in the kinetic-energy metric) at which

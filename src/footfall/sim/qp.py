@@ -138,10 +138,8 @@ class WholeBodyQP:
         self.mu = friction * FRICTION_MARGIN
         self.kp = np.concatenate([np.asarray(gains.base_kp), np.full(nv - 3, gains.joint_kp)])
         self.kd = np.concatenate([np.asarray(gains.base_kd), np.full(nv - 3, gains.joint_kd)])
-        # The hip velocity index of each foot's leg.
-        self.foot_hip_v = [
-            model.plant.GetJointByName(f.hip_joint).velocity_start() for f in model.robot.feet
-        ]
+        # The velocity indices of each foot's leg joints.
+        self.leg_v = model.leg_joints
         self.emax = np.concatenate([np.asarray(MAX_ERROR[:3]), np.full(nv - 3, MAX_ERROR[3])])
         self.f_max = MAX_FORCE_WEIGHTS * model.robot.mass * 9.81
         self.solver = OsqpSolver()
@@ -328,7 +326,7 @@ class WholeBodyQP:
         wa = np.full(nv, STANCE_JOINT_WEIGHT)
         wa[:3] = BASE_WEIGHT if k >= 2 else SINGLE_SUPPORT_WEIGHT if k == 1 else FLIGHT_BASE_WEIGHT
         for i in range(self.n_feet):
-            wa[self.foot_hip_v[i]] = STANCE_JOINT_WEIGHT if mode[i] else SWING_JOINT_WEIGHT
+            wa[self.leg_v[i]] = STANCE_JOINT_WEIGHT if mode[i] else SWING_JOINT_WEIGHT
         Q = np.zeros((n, n))
         b = np.zeros(n)
         Q[:nv, :nv] += np.diag(wa)

@@ -271,14 +271,17 @@ def standing_plan(
     feet = []
     for f in robot.feet:
         p = plant.CalcPointsPositions(ctx, plant.GetFrameByName(f.frame), np.array(f.point), world)
+        p = p.ravel() - ([0.0, 0.0, f.radius] if f.rolling else 0.0)  # where it touches
         feet.append(
             FootTrajectory(
                 name=f.name,
                 frame=f.frame,
                 point=np.array(f.point, dtype=float),
                 in_stance=np.ones(knots, dtype=bool),
-                position=np.tile(p.ravel(), (knots, 1)),
+                position=np.tile(p, (knots, 1)),
                 force=np.tile(-GRAVITY * mass / len(robot.feet), (knots - 1, 1)),
+                radius=f.radius,
+                rolling=f.rolling,
             )
         )
     com = plant.CalcCenterOfMassPositionInWorld(ctx)

@@ -143,10 +143,9 @@ class SimResult:
         }
 
     def _model(self):
-        from footfall.robot import get_robot
         from footfall.sim.model import RobotModel
 
-        return RobotModel(get_robot(self.plan.robot))
+        return RobotModel(self.plan.robot_model())
 
     def save(self, path: str | Path) -> Path:
         """Write ``sim.json`` (atomically). Returns the path."""

@@ -13,7 +13,6 @@ import numpy as np
 
 from footfall.errors import ParameterError
 from footfall.plan import Plan
-from footfall.robot import get_robot
 from footfall.sim.controller import Gains
 from footfall.sim.lqr import LqrGains, make_lqr_controller
 from footfall.sim.model import RobotModel, feedforward_table
@@ -153,7 +152,7 @@ def run(
     if not np.isfinite(settle) or settle < 0:
         raise ParameterError(f"settle time must be >= 0 s, got {settle}")
     fall = fall or FallCriteria()
-    robot = get_robot(plan.robot)
+    robot = plan.robot_model()
     if (
         list(plan.position_names) != robot.position_names
         or list(plan.velocity_names) != robot.velocity_names
@@ -407,6 +406,12 @@ class Recorder:
             gid: k for k, gid in enumerate(world.foot_geometries[f.name] for f in robot.feet)
         }
         self.body_geoms = set(world.body_geometries)
+        self.ground_geoms = set(world.ground_geometries)
+        inspector = world.scene_graph.model_inspector()
+        self.names = {
+            gid: inspector.GetName(gid).split("::")[-1]
+            for gid in list(self.body_geoms) + list(self.foot_of) + list(self.ground_geoms)
+        }
         self.n_feet = len(robot.feet)
         self.lowest = min(r.height for r in built.world.terrain.regions)
         self.iy = robot.position_names.index("base_y")
@@ -419,37 +424,49 @@ class Recorder:
         self.fell, self.fall_reason, self.fall_time = False, "", None
         self.finished_at: float | None = None
 
-    def _contacts(self, cr) -> tuple[np.ndarray, np.ndarray, bool]:
+    def _contacts(self, cr) -> tuple[np.ndarray, np.ndarray, str]:
         """World force on each foot [n_feet, 3] [N], whether it came from a
-        hydroelastic surface, and whether a non-foot part touches."""
+        hydroelastic surface, and what else touches: "" if nothing, else which
+        part of the robot touched the ground or another part of it."""
         forces = np.zeros((self.n_feet, 3))
         hydro = np.zeros(self.n_feet, dtype=bool)
-        body_touch = False
+        pairs = []
         for i in range(cr.num_point_pair_contacts()):
             info = cr.point_pair_contact_info(i)
             pair = info.point_pair()
+            pairs.append((pair.id_A, pair.id_B))
             for gid, sign in ((pair.id_B, 1.0), (pair.id_A, -1.0)):
                 if gid in self.foot_of:
                     forces[self.foot_of[gid]] += sign * info.contact_force()
-                elif gid in self.body_geoms:
-                    body_touch = True
         for i in range(cr.num_hydroelastic_contacts()):
             info = cr.hydroelastic_contact_info(i)
             surf = info.contact_surface()
+            pairs.append((surf.id_M(), surf.id_N()))
             F = info.F_Ac_W().translational()
             for gid, sign in ((surf.id_M(), 1.0), (surf.id_N(), -1.0)):
                 if gid in self.foot_of:
                     forces[self.foot_of[gid]] += sign * F
                     hydro[self.foot_of[gid]] = True
-                elif gid in self.body_geoms:
-                    body_touch = True
-        return forces, hydro, body_touch
+        return forces, hydro, self._collision(pairs)
+
+    def _collision(self, pairs) -> str:
+        """Which non-foot part touches what, from the contact pairs ("" if none)."""
+        for a, b in pairs:
+            for part, other in ((a, b), (b, a)):
+                if part not in self.body_geoms:
+                    continue
+                if other in self.ground_geoms:
+                    return f"the {self.names.get(part, 'body')} touched the ground"
+                return (
+                    f"the {self.names.get(part, 'body')} hit the {self.names.get(other, 'robot')}"
+                )
+        return ""
 
     def record(self, root) -> None:
         """Log the state at the root context's time and check for a fall."""
         pc = self.plant.GetMyContextFromRoot(root)
         cr = self.cr_port.Eval(pc)
-        forces, hydro, body_touch = self._contacts(cr)
+        forces, hydro, collision = self._contacts(cr)
         q = self.plant.GetPositions(pc, self.inst)
         now = root.get_time()
         rec = self.rec
@@ -466,16 +483,16 @@ class Recorder:
         rec["fh"].append(hydro)
         rec["npt"].append(cr.num_point_pair_contacts())
         rec["nhy"].append(cr.num_hydroelastic_contacts())
-        rec["bc"].append(body_touch)
+        rec["bc"].append(bool(collision))
         if not self.fell:
-            reason = self._fall_reason(q, body_touch)
+            reason = self._fall_reason(q, collision)
             if reason:
                 self.fell, self.fall_reason, self.fall_time = True, reason, float(now)
 
-    def _fall_reason(self, q: np.ndarray, body_touch: bool) -> str:
+    def _fall_reason(self, q: np.ndarray, collision: str) -> str:
         fall = self.fall
-        if fall.body_contact and body_touch:
-            return "a part other than a foot touched the ground"
+        if fall.body_contact and collision:
+            return collision
         if q[self.iy] - self.lowest < fall.min_height:
             return f"body height {q[self.iy] - self.lowest:.3f} m below {fall.min_height} m"
         if abs(q[self.ith]) > fall.max_pitch:

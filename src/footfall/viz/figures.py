@@ -24,7 +24,7 @@ import numpy as np
 
 from footfall.errors import PlanFileError
 from footfall.plan import Plan, write_atomic
-from footfall.robot import Robot, get_robot
+from footfall.robot import Robot
 from footfall.terrain import Terrain
 
 # Colours of the URDF materials, so figures and the 3D view agree.
@@ -72,7 +72,7 @@ class PlanKinematics:
 
     def __init__(self, plan: Plan, robot: Robot | None = None):
         self.plan = plan
-        self.robot = robot if robot is not None else get_robot(plan.robot)
+        self.robot = robot if robot is not None else plan.robot_model()
         self.plant = self.robot.make_plant()
         self.context = self.plant.CreateDefaultContext()
         names = list(self.plant.GetPositionNames(add_model_instance_prefix=False))

@@ -28,7 +28,7 @@ from footfall.terrain import TERRAINS, Terrain, get_terrain
 
 pytest.importorskip("pyscipopt")
 
-ROOT = {"params": {"limits/nodes": 1}}
+ROOT = {"node_limit": 1}  # the MIQP's root node: the same plan on any machine
 CHASM = {
     "name": "chasm",
     "regions": [

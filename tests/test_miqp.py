@@ -23,6 +23,7 @@ from footfall.errors import (
     UnknownNameError,
 )
 from footfall.miqp.centroidal import CentroidalModel
+from footfall.miqp.geometry import min_swing_knots
 from footfall.miqp.mccormick import add_bilinear, envelope
 from footfall.miqp.program import Program
 from footfall.miqp.reach import arc_hull
@@ -33,6 +34,12 @@ from footfall.terrain import Region, Terrain, get_terrain
 pytest.importorskip("pyscipopt")
 
 TOL = 1e-5  # solver feasibility tolerance is 1e-6 (scaled); allow a little slack
+# Every solve here stops at a node limit (or its gap), never at a wall-clock
+# limit, so that it gives the same plan on any machine. NODES is far above
+# what the small solves need to reach their gap (flat and gap at N = 8 take
+# about 100 nodes).
+NODES = 2000
+SOLVE = {"node_limit": NODES, "min_swing_knots": 1}
 
 
 # ------------------------------------------------------------------ helpers
@@ -61,7 +68,10 @@ def check_plan_constraints(plan: Plan) -> None:
     # bounds on state
     assert np.all(np.abs(pitch) <= s["max_pitch"] + TOL)
     assert np.all(np.abs(H) <= model.inertia * s["max_pitch_rate"] + TOL)
-    assert np.all(vel[:, 0] >= -TOL) and np.all(vel[:, 0] <= s["max_speed"] + TOL)
+    if s["forward_only"]:
+        assert np.all(vel[:, 0] >= -TOL)
+    assert np.all(np.abs(vel[:, 0]) <= s["max_speed"] + TOL)
+    assert np.all(np.abs(vel[:, 1]) <= s["max_vertical_speed"] + TOL)
     # boundary: at rest at start and goal, standing pose at the start
     assert com[0, 0] == pytest.approx(s["start"], abs=TOL)
     assert com[-1, 0] == pytest.approx(s["goal"], abs=TOL)
@@ -98,7 +108,8 @@ def check_plan_constraints(plan: Plan) -> None:
     both = stance[:, 1:] & stance[:, :-1]
     assert np.all(np.abs(step[both]) <= TOL)
     assert np.all(np.abs(step) <= V * h + TOL)
-    assert np.all(step[..., 0] >= -TOL)
+    if s["forward_only"]:
+        assert np.all(step[..., 0] >= -TOL)
     # walking: a foot on the ground at every knot
     if not s["flight"]:
         assert stance.any(axis=0).all()
@@ -106,8 +117,18 @@ def check_plan_constraints(plan: Plan) -> None:
     if s.get("max_foot_spread") is not None:
         assert np.all(np.abs(feet[0, :, 0] - feet[1, :, 0]) <= s["max_foot_spread"] + TOL)
     # the COM height above every stance foot, when bounded
-    if s.get("min_com_height") is not None:
-        assert np.all((com[None, :, 1] - feet[..., 1])[stance] >= s["min_com_height"] - TOL)
+    if s["min_com_above_feet"] is not None:
+        assert np.all((com[None, :, 1] - feet[..., 1])[stance] >= s["min_com_above_feet"] - TOL)
+    # minimum swing and stance durations (runs cut by the ends are exempt)
+    for row in stance:
+        runs = _runs(row)
+        for down, a, b in runs:
+            if 0 < a and b < N - 1:
+                need = s["min_stance_knots"] if down else s["min_swing_knots"]
+                assert b - a + 1 >= need, runs
+    # at most max_switches lift-offs per foot
+    if s["max_switches"] is not None:
+        assert np.all(np.sum(stance[:, :-1] & ~stance[:, 1:], axis=1) <= s["max_switches"])
     # hand-overs: a foot lifts off only after K intervals with both feet down
     K = s.get("handover_knots", 0)
     for i in range(len(plan.feet)):
@@ -152,6 +173,17 @@ def check_plan_constraints(plan: Plan) -> None:
     assert np.allclose(plan.extra["torque_relaxation_error"], np.abs(tau - tau_true), atol=1e-6)
 
 
+def _runs(row) -> list[tuple[bool, int, int]]:
+    """(in stance, first knot, last knot) of each run of equal entries."""
+    row = np.asarray(row, dtype=bool)
+    runs, start = [], 0
+    for n in range(1, len(row) + 1):
+        if n == len(row) or row[n] != row[start]:
+            runs.append((bool(row[start]), start, n - 1))
+            start = n
+    return runs
+
+
 def check_pose_matches(plan: Plan) -> None:
     """q by IK: Drake's COM of q is the planned COM, and the reach error is
     the distance between the planned foot and the foot of q."""
@@ -180,17 +212,18 @@ def check_pose_matches(plan: Plan) -> None:
 # ----------------------------------------------------------------- fixtures
 @pytest.fixture(scope="module")
 def flat_plan():
-    return miqp.cross("flat", knots=8, time_limit=120, gap=0.01)
+    return miqp.cross("flat", knots=8, gap=0.01, **SOLVE)
 
 
 @pytest.fixture(scope="module")
 def gap_plan():
-    return miqp.cross("gap", knots=8, time_limit=120, gap=0.01)
+    return miqp.cross("gap", knots=8, gap=0.01, **SOLVE)
 
 
 # -------------------------------------------------------------------- tests
 def test_build_is_separate_from_solve_and_inspectable():
     cr = miqp.build_crossing("gap", knots=10)
+    assert (cr.task.knots, cr.task.min_swing_knots) == (10, 2)
     size = cr.size()
     assert size["binaries"] > 0 and size["variables"] > size["binaries"]
     fams = cr.prog.families()
@@ -216,6 +249,46 @@ def test_build_is_separate_from_solve_and_inspectable():
     cr3 = miqp.build_crossing("gap", knots=10, partitions=3)
     terms = 2 * 2 * (10 - 1)
     assert cr3.size()["binaries"] - size["binaries"] == 3 * terms
+
+
+def test_the_formulation_is_its_families_and_each_can_be_inspected():
+    """Every row and cost term belongs to exactly one family of the
+    formulation, in order, and carries that family's tag."""
+    cr = miqp.build_crossing("gap", knots=10, max_foot_spread=0.3, min_com_above_feet=0.06)
+    assert tuple(cr.parts) == miqp.FAMILIES
+    assert len(miqp.FAMILIES) == len(miqp.FORMULATION) >= 15
+    tags = {
+        "regions": {"region.one", "region.position", "region.contact", "region.free"},
+        "boundary": {"boundary"},
+        "friction_cone": {"force.contact"},
+        "linear_dynamics": {"dynamics.momentum", "dynamics.position"},
+        "torque": {"mccormick.envelope"},
+        "angular_dynamics": {"torque", "dynamics.angular"},
+        "reach": {"reach"},
+        "foot_motion": {"slip", "swing"},
+        "walking": {"walk"},
+        "foot_spread": {"spread"},
+        "com_above_feet": {"com_above_feet"},
+        "swing_count": {"swing.count"},
+        "ordering": {"order.regions", "order.travel"},
+    }
+    covered = []
+    for family, kinds in cr.parts.items():
+        covered += list(kinds["rows"])
+        got = {r.family for r in cr.rows(family)}
+        if family in tags:
+            assert got and got <= tags[family], family
+        if family in ("effort", "smoothness", "posture"):
+            assert not kinds["rows"] and (kinds["squares"] or kinds["perspectives"]), family
+    assert covered == list(range(len(cr.prog.rows))), "families tile the rows, in order"
+    # the reach family: A u <= b for every foot and knot
+    N = cr.task.knots
+    assert len(cr.rows("reach")) == 2 * N * len(cr.reach.b)
+    # optional families add nothing when not asked for
+    plain = miqp.build_crossing("gap", knots=10)
+    for family in ("foot_spread", "com_above_feet", "handover", "switches"):
+        assert not plain.parts[family]["rows"], family
+    assert not miqp.build_crossing("gap", knots=10, flight=True).parts["walking"]["rows"]
 
 
 def test_flat_ground_solves_to_the_gap_and_meets_every_constraint(flat_plan):
@@ -264,18 +337,16 @@ def test_plan_round_trips_through_a_file(gap_plan, tmp_path):
     check_plan_constraints(back)
 
 
-@pytest.mark.parametrize("compact", [False, True])
-def test_mccormick_pieces_tighten_the_envelope(compact):
+def test_mccormick_pieces_tighten_the_envelope():
     """Max minus min of w at the centre of the box: (uU-uL)(vU-vL)/2 for the
-    plain envelope (half above, half below u v), 1/M of it with M pieces.
-    The compact M = 1 envelope (no split copies) is the same set."""
+    plain envelope (half above, half below u v), 1/M of it with M pieces."""
     u_b, v_b = (-0.1, 0.3), (0.0, 50.0)
     widths = {}
     for M in (1, 2, 4):
         prog = Program()
         u = prog.var("u", (), *u_b)
         v = prog.var("v", (), *v_b)
-        w, parts = add_bilinear(prog, "w", u, v, u_b, v_b, pieces=M, compact=compact)
+        w, parts = add_bilinear(prog, "w", u, v, u_b, v_b, pieces=M)
         wv = prog.var("wv", (), -1e3, 1e3)
         prog.eq(wv, w, "def")
         um, vm = 0.5 * sum(u_b) + 0.001, 0.5 * sum(v_b)
@@ -285,7 +356,7 @@ def test_mccormick_pieces_tighten_the_envelope(compact):
         for sign in (1.0, -1.0):
             p2 = Program(**{k: getattr(prog, k) for k in prog.__dataclass_fields__})
             p2.linear_cost = sign * wv
-            sol = solve(p2, time_limit=10, gap=0.0, isolate=False)
+            sol = solve(p2, node_limit=NODES, gap=0.0, isolate=False)
             vals.append(sol.x[p2.blocks["wv"]].item())
         lo, hi = vals[0], vals[1]
         assert lo - 1e-6 <= um * vm <= hi + 1e-6
@@ -295,26 +366,24 @@ def test_mccormick_pieces_tighten_the_envelope(compact):
     assert widths[2] < 0.55 * widths[1] and widths[4] < 0.3 * widths[1]
 
 
-@pytest.mark.parametrize(("pieces", "compact"), [(3, False), (1, False), (1, True)])
+@pytest.mark.parametrize("pieces", [3, 2, 1])
 @pytest.mark.parametrize("sign", [1.0, -1.0])
-def test_mccormick_is_exact_when_the_term_is_off(pieces, compact, sign):
+def test_mccormick_is_exact_when_the_term_is_off(pieces, sign):
     prog = Program()
     u = prog.var("u", (), -0.1, 0.3)
     v = prog.var("v", (), 0.0, 50.0)
     on = prog.var("on", (), 0.0, 0.0)  # contact off
     prog.le(v, 50.0 * on, "force")
-    w, _ = add_bilinear(
-        prog, "w", u, v, (-0.1, 0.3), (0.0, 50.0), pieces=pieces, active=on, compact=compact
-    )
+    w, _ = add_bilinear(prog, "w", u, v, (-0.1, 0.3), (0.0, 50.0), pieces=pieces, active=on)
     wv = prog.var("wv", (), -1e3, 1e3)
     prog.eq(wv, w, "def")
     prog.linear_cost = sign * wv  # push w up, then down: it cannot move from 0
-    sol = solve(prog, time_limit=10, gap=0.0, isolate=False)
+    sol = solve(prog, node_limit=NODES, gap=0.0, isolate=False)
     assert abs(sol.x[prog.blocks["wv"]].item()) < 1e-9
 
 
 def test_partitions_solution_respects_its_piecewise_envelope():
-    plan = miqp.cross("flat", knots=6, partitions=2, time_limit=120, gap=0.01)
+    plan = miqp.cross("flat", knots=6, partitions=2, gap=0.01, **SOLVE)
     check_plan_constraints(plan)
     # each term within a piece of width (aU - aL) / 2: the error per term is at
     # most width * F / 4, so the torque error at most the sum over the 4 terms
@@ -351,19 +420,19 @@ def test_an_infeasible_schedule_found_by_the_solver_is_reported():
     # a gap the feet can straddle, but not in 0.6 s: passes the geometric check,
     # and SCIP proves it infeasible
     with pytest.raises(miqp.InfeasibleCrossingError, match="no crossing"):
-        miqp.cross("gap", knots=6, duration=0.6, time_limit=60)
+        miqp.cross("gap", knots=6, duration=0.6, gap=0.01, **SOLVE)
 
 
 def test_an_infeasible_request_names_the_bounds_the_user_set():
     # the COM 0.095 m above the feet leaves the 0.1 m legs no room to step
-    with pytest.raises(miqp.InfeasibleCrossingError, match="loosen min_com_height=0.095"):
-        miqp.cross("flat", knots=8, min_com_height=0.095, time_limit=60)
+    with pytest.raises(miqp.InfeasibleCrossingError, match="loosen min_com_above_feet=0.095"):
+        miqp.cross("flat", knots=8, min_com_above_feet=0.095, gap=0.01, **SOLVE)
 
 
 def test_a_foot_spread_the_start_pose_breaks_is_refused_before_solving():
     # the standing pose has the feet 0.202 m apart: a 0.2 m spread cannot hold
     with pytest.raises(miqp.InfeasibleCrossingError, match=r"below the start pose's own foot"):
-        miqp.cross("flat", knots=8, max_foot_spread=0.2, time_limit=60)
+        miqp.build_crossing("flat", knots=8, max_foot_spread=0.2)
 
 
 def test_solver_registry_messages():
@@ -401,8 +470,10 @@ def test_cli_writes_a_plan(tmp_path):
             "flat",
             "--knots",
             "6",
-            "--time-limit",
-            "60",
+            "--min-swing",
+            "1",
+            "--node-limit",
+            str(NODES),
             "--no-figures",
             "--out",
             str(tmp_path),
@@ -414,6 +485,7 @@ def test_cli_writes_a_plan(tmp_path):
     assert r.returncode == 0, r.stderr
     plan = Plan.load(tmp_path / "plan.json")
     assert plan.method == "miqp" and plan.knots == 6
+    assert plan.solver["node_limit"] == NODES
     assert "gap" in r.stdout and math.isfinite(plan.solver["gap"])
 
 
@@ -421,7 +493,7 @@ def test_cli_writes_a_plan(tmp_path):
 def test_warm_start_schedule_walks_on_the_ground(name):
     from footfall.miqp.heuristics import greedy_schedule
 
-    cr = miqp.build_crossing(name, knots=16)
+    cr = miqp.build_crossing(name, knots=16, min_swing_knots=1)
     sched = greedy_schedule(cr)
     assert sched is not None
     region, pos = sched
@@ -439,23 +511,19 @@ def test_warm_start_schedule_walks_on_the_ground(name):
 
 
 def test_minimum_swing_and_stance_durations():
-    plan = miqp.cross("flat", knots=10, min_swing_knots=2, min_stance_knots=2, time_limit=120)
-    check_plan_constraints(plan)
+    settings = {"knots": 10, "min_swing_knots": 2, "min_stance_knots": 2, "node_limit": NODES}
+    plan = miqp.cross("flat", gap=0.01, **settings)
+    check_plan_constraints(plan)  # includes: swings and stances of at least 2 knots
     for f in plan.feet:
-        s = np.asarray(f.in_stance)
-        runs, start = [], 0
-        for n in range(1, len(s) + 1):
-            if n == len(s) or s[n] != s[start]:
-                runs.append((bool(s[start]), start, n - 1))
-                start = n
+        runs = _runs(f.in_stance)
         for _stance, a, b in runs:
-            if 0 < a and b < len(s) - 1:  # runs cut by the ends are exempt
+            if 0 < a and b < plan.knots - 1:  # runs cut by the ends are exempt
                 assert b - a + 1 >= 2, (f.name, runs)
         assert any(not st for st, _, _ in runs)
 
 
 def test_hand_overs_let_a_foot_unload_before_it_lifts():
-    plan = miqp.cross("gap", knots=16, handover_knots=1, time_limit=120, gap=0.05)
+    plan = miqp.cross("gap", knots=16, handover_knots=1, gap=0.05, **SOLVE)
     check_plan_constraints(plan)  # includes: every lift-off follows double support
     stance = np.array([f.in_stance for f in plan.feet])
     lifts = [
@@ -466,21 +534,21 @@ def test_hand_overs_let_a_foot_unload_before_it_lifts():
         miqp.build_crossing("gap", knots=16, handover_knots=-1)
 
 
-def test_com_height_bound_keeps_the_body_up_over_stance_feet(gap_plan):
+def test_com_bound_keeps_the_body_up_over_stance_feet(gap_plan):
     low = float(np.min(gap_plan.com[:, 2]))
     assert low < 0.065  # without the bound the reach hull lets the COM sink
-    plan = miqp.cross("gap", knots=8, min_com_height=0.07, time_limit=120, gap=0.01)
+    plan = miqp.cross("gap", knots=8, min_com_above_feet=0.07, gap=0.01, **SOLVE)
     check_plan_constraints(plan)  # includes: COM >= 0.07 m above each stance foot
     assert plan.com[:, 2].min() >= 0.07 - TOL
     assert plan.solver["cost"] >= gap_plan.solver["dual_bound"] - 1e-6  # a restriction costs
-    with pytest.raises(ParameterError, match="min_com_height"):
-        miqp.build_crossing("gap", knots=8, min_com_height=0.2)
+    with pytest.raises(ParameterError, match="min_com_above_feet"):
+        miqp.build_crossing("gap", knots=8, min_com_above_feet=0.2)
 
 
 def test_foot_spread_bound_shortens_the_steps(flat_plan):
     wide = np.abs(flat_plan.feet[0].position[:, 0] - flat_plan.feet[1].position[:, 0]).max()
     bound = round(wide - 0.03, 3)
-    plan = miqp.cross("flat", knots=8, max_foot_spread=bound, time_limit=120, gap=0.01)
+    plan = miqp.cross("flat", knots=8, max_foot_spread=bound, gap=0.01, **SOLVE)
     check_plan_constraints(plan)  # includes: |front x - back x| <= the bound at every knot
     assert plan.solver["cost"] >= flat_plan.solver["dual_bound"] - 1e-6
     with pytest.raises(ParameterError, match="max_foot_spread"):
@@ -488,8 +556,6 @@ def test_foot_spread_bound_shortens_the_steps(flat_plan):
 
 
 def test_fewest_swing_knots_know_that_a_foot_cannot_land_in_a_gap():
-    from footfall.miqp.formulation import min_swing_knots
-
     ground = [Region(-1.0, 2.0, 0.0)]
     # 0.1 m per interval: k one-knot swings move a foot 0.2 k
     assert min_swing_knots(0.0, (0.6, 0.7), ground, 0.1) == 3
@@ -506,26 +572,17 @@ def test_fewest_swing_knots_know_that_a_foot_cannot_land_in_a_gap():
 
 def test_swing_count_cut_holds_on_a_solved_crossing(gap_plan):
     """The cut is a lower bound, never more than a solution uses."""
-    cr = miqp.build_crossing("gap", knots=8)
+    cr = miqp.build_crossing("gap", knots=8, min_swing_knots=1)
     for f in gap_plan.feet:
         assert int((~f.in_stance).sum()) >= cr.bounds["min_swings"][f.name] >= 1
 
 
-@pytest.mark.parametrize(
-    "variant",
-    [
-        {"settings": {"strengthen": False}, "solver": {"cost_form": "soc"}},
-        {"settings": {}, "solver": {"cost_form": "soc"}},
-        {"settings": {}, "solver": {}},
-    ],
-    ids=["baseline", "strengthened-soc", "default"],
-)
-def test_formulation_variants_reach_the_same_optimum(variant):
-    """The strengthening cuts are valid and the cost forms equivalent: every
-    variant proves the same optimal cost (within the gap asked for)."""
-    reference = 1.82680  # flat, N = 6, default weights: every variant, solved to a 1e-6 gap
-    cr = miqp.build_crossing("flat", knots=6, **variant["settings"])
-    plan = miqp.solve_crossing(cr, time_limit=60, gap=1e-4, **variant["solver"])
+def test_flat_ground_at_six_knots_reaches_its_known_optimum():
+    """The cuts are valid and the cost is what it says: flat ground, N = 6,
+    default weights, solved to a 1e-4 gap, proves the optimum that every
+    formulation variant measured so far agreed on (each solved to 1e-6)."""
+    reference = 1.82680
+    plan = miqp.cross("flat", knots=6, gap=1e-4, **SOLVE)
     assert plan.solver["gap"] <= 1e-4 + 1e-9
     assert plan.solver["cost"] == pytest.approx(reference, rel=2e-4)
     check_plan_constraints(plan)
@@ -626,3 +683,158 @@ def test_a_crashed_or_hung_scip_process_is_a_clear_solve_failure(monkeypatch, wa
     monkeypatch.setattr(subprocess, "Popen", FakeProcess)
     with pytest.raises(SolveFailedError, match=message):
         solvers._run_isolated(None, {"time_limit": 30.0})
+
+
+# ------------------------------------------------------- every task field
+CUSTOM = {
+    "start": 0.1,
+    "goal": 0.45,
+    "duration": 1.5,
+    "friction": 0.6,
+    "clearance": 0.02,
+    "foot_margin": 0.02,
+    "max_force": 3.0,
+    "max_pitch": 0.2,
+    "max_pitch_rate": 2.0,
+    "max_leg_angle": 0.8,
+    "swing_speed": 1.2,
+    "max_speed": 0.8,
+    "max_vertical_speed": 0.4,
+    "tangents": 9,
+    "max_switches": 2,
+    "min_stance_knots": 2,
+}
+
+
+def test_every_physical_setting_reaches_the_plan():
+    """A crossing with every limit moved off its default: the plan records
+    them and obeys each (recomputed from the plan alone)."""
+    plan = miqp.cross("flat", knots=8, gap=0.05, **SOLVE, **CUSTOM)
+    s = plan.gait["settings"]
+    for key, value in CUSTOM.items():
+        assert s[key] == value, key
+    assert plan.friction == 0.6 and plan.clearance == 0.02
+    assert plan.duration == pytest.approx(1.5)
+    check_plan_constraints(plan)
+
+
+def test_a_backward_crossing_walks_backwards():
+    plan = miqp.cross("flat", knots=8, start=0.0, goal=-0.3, forward_only=False, gap=0.05, **SOLVE)
+    check_plan_constraints(plan)
+    assert plan.com[-1, 0] == pytest.approx(-0.3, abs=TOL)
+    assert all(f.position[-1, 0] < f.position[0, 0] for f in plan.feet)
+    with pytest.raises(ParameterError, match="forward_only=False"):
+        miqp.build_crossing("flat", start=0.0, goal=-0.3)
+
+
+def test_step_costs_are_charged_per_lift_off_and_per_swing_knot():
+    weights = {"switches": 0.1, "support": 0.05}
+    plan = miqp.cross("flat", knots=8, weights=weights, gap=0.01, **SOLVE)
+    stance = np.array([f.in_stance for f in plan.feet])
+    lifts = int(np.sum(stance[:, :-1] & ~stance[:, 1:]))
+    swings = int(np.sum(~stance))
+    assert lifts >= 2 and swings >= lifts
+    linear = plan.solver["cost_terms"]["linear"]
+    assert linear == pytest.approx(0.1 * lifts + 0.05 * swings, abs=1e-5)
+    with pytest.raises(ParameterError, match="unknown cost weight"):
+        miqp.build_crossing("flat", weights={"effrot": 1.0})
+
+
+def test_speed_sets_the_duration_and_cannot_contradict_it():
+    cr = miqp.build_crossing("flat", start=0.0, goal=0.4, speed=0.4, knots=9)
+    assert cr.task.total_time == pytest.approx(1.0) and cr.h == pytest.approx(0.125)
+    default = miqp.build_crossing("flat", start=0.0, goal=0.6, knots=9)
+    assert default.task.total_time == pytest.approx(0.6 / 0.3)
+    with pytest.raises(ParameterError, match="not both"):
+        miqp.build_crossing("flat", duration=1.0, speed=0.4)
+
+
+def test_more_reach_tangents_hug_the_arc_closer():
+    few = miqp.build_crossing("flat", knots=6, tangents=3)
+    many = miqp.build_crossing("flat", knots=6, tangents=15)
+    assert many.reach.outer_error < few.reach.outer_error / 10
+    assert len(many.rows("reach")) - len(few.rows("reach")) == 12 * 2 * 6
+
+
+def test_an_unknown_robot_is_refused_with_the_known_ones():
+    with pytest.raises(UnknownNameError, match="planar_littledog"):
+        miqp.build_crossing("flat", robot="spot")
+
+
+@pytest.mark.parametrize(
+    ("setting", "value"),
+    [
+        ("knots", 3),
+        ("knots", 100000),
+        ("knots", 12.0),
+        ("knots", True),
+        ("partitions", 0),
+        ("partitions", 10**6),
+        ("duration", 0.0),
+        ("duration", 1e6),
+        ("duration", math.nan),
+        ("speed", -0.3),
+        ("speed", "fast"),
+        ("start", math.inf),
+        ("goal", "far"),
+        ("friction", 0.0),
+        ("friction", math.nan),
+        ("clearance", -0.01),
+        ("foot_margin", 1.0),
+        ("max_force", 0.0),
+        ("max_pitch", -0.1),
+        ("max_pitch_rate", math.inf),
+        ("max_leg_angle", 1.6),
+        ("swing_speed", 0.0),
+        ("max_speed", -1.0),
+        ("max_vertical_speed", 1e9),
+        ("max_foot_spread", -0.1),
+        ("min_com_above_feet", 0.2),
+        ("flight", "yes"),
+        ("forward_only", 1),
+        ("max_switches", 0),
+        ("min_swing_knots", 0),
+        ("min_stance_knots", 100),
+        ("handover_knots", -1),
+        ("tangents", 1),
+        ("weights", {"effort": -1.0}),
+        ("weights", [1.0]),
+    ],
+)
+def test_settings_that_cannot_be_meant_are_refused_before_building(setting, value):
+    with pytest.raises(ParameterError, match=setting.split("_")[0].rstrip("s")):
+        miqp.build_crossing("flat", **{setting: value})
+
+
+@pytest.mark.parametrize(
+    ("limits", "words"),
+    [
+        ({"time_limit": 0.0}, "time limit"),
+        ({"time_limit": math.nan}, "time limit"),
+        ({"time_limit": 1e7}, "time limit"),
+        ({"node_limit": 0}, "node limit"),
+        ({"node_limit": 2.5}, "node limit"),
+        ({"gap": 1.0}, "gap"),
+        ({"gap": -0.01}, "gap"),
+        ({"params": {"limits/nodes": 5}}, "node_limit as its own argument"),
+        ({"params": {"limits/time": 5}}, "time_limit as its own argument"),
+    ],
+)
+def test_solve_limits_that_cannot_be_meant_are_refused(limits, words):
+    cr = miqp.build_crossing("flat", knots=6)
+    with pytest.raises(ParameterError, match=words):
+        miqp.solve_crossing(cr, **limits)
+
+
+def test_a_node_limit_alone_stops_the_solve_and_repeats_exactly():
+    from footfall.miqp.solvers import DEFAULT_TIME_LIMIT, resolve_limits
+
+    assert resolve_limits(None, None, 0.05) == (DEFAULT_TIME_LIMIT, None)
+    assert resolve_limits(None, 10, 0.05) == (None, 10)
+    assert resolve_limits(30.0, 10, 0.05) == (30.0, 10)
+    cr = miqp.build_crossing("flat", knots=6, min_swing_knots=1)
+    a = miqp.solve_crossing(cr, node_limit=3, gap=0.0)
+    b = miqp.solve_crossing(cr, node_limit=3, gap=0.0)
+    assert a.solver["status"] == "nodelimit" and a.solver["nodes"] == 3
+    assert a.solver["time_limit"] is None and a.solver["node_limit"] == 3
+    assert a.solver["cost"] == b.solver["cost"] and a.gait["schedule"] == b.gait["schedule"]

@@ -19,7 +19,8 @@ def miqp_gap():
 
     # 20 knots (h = 0.09 s): at 12-16 knots the MIQP swings a foot for one knot
     # of 0.1-0.15 s, which the exact model cannot do (measured: SNOPT info 13).
-    return cross("gap", knots=20, time_limit=30.0, gap=0.05)
+    # The root node's plan: the same on any machine.
+    return cross("gap", knots=20, min_swing_knots=1, node_limit=1, gap=0.05)
 
 
 @pytest.mark.slow

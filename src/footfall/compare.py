@@ -474,9 +474,7 @@ def _run_miqp(task: Task, settings: Settings, folder: Path | None, methods) -> l
         foothold_mode=settings.foothold_mode,
         miqp_settings=_miqp_settings(task),
         miqp_options=(
-            {"params": {"limits/nodes": settings.node_limit}}
-            if settings.node_limit is not None
-            else None
+            {"node_limit": settings.node_limit} if settings.node_limit is not None else None
         ),
     )
     rows = []

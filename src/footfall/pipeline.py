@@ -260,9 +260,9 @@ def cross_pipeline(
         miqp_solver: "scip" or "gurobi"; nlp_solver: "snopt" or "ipopt";
             nlp_solver_options: passed to the NLP solver (e.g.
             ``{"Major iterations limit": 500}``).
-        miqp_options: more options of the MIQP solve, e.g.
-            ``{"params": {"limits/nodes": 300}}`` (raw SCIP parameters; a node
-            limit makes the result independent of the machine's speed).
+        miqp_options: more keyword arguments of the MIQP solve
+            (:func:`footfall.miqp.solve_crossing`), e.g. ``{"node_limit": 300}``
+            (a node limit makes the result independent of the machine's speed).
         sim_options: keyword arguments of :func:`footfall.sim.simulate`.
         out: output folder; None writes nothing.
         figures: also write PNG figures (crossing.png, the NLP plan's figures,

@@ -100,12 +100,6 @@ def register(subparsers) -> None:
         help="Coulomb friction coefficient (default: 1.0)",
     )
     p.add_argument(
-        "--regions",
-        choices=("hull", "bigm"),
-        default="hull",
-        help="region formulation: convex hull (perspective) or big-M (default: hull)",
-    )
-    p.add_argument(
         "--flight", action="store_true", help="allow knots with both feet off the ground"
     )
     p.add_argument(
@@ -268,7 +262,6 @@ def run(args) -> int:
         duration=args.duration,
         partitions=args.partitions,
         friction=args.friction,
-        region_formulation=args.regions,
         flight=args.flight,
         max_switches=args.max_switches,
         min_swing_knots=args.min_swing,
@@ -347,9 +340,7 @@ def _node_limit(args) -> dict:
         return {}
     if args.node_limit < 1:
         raise ParameterError(f"--node-limit must be at least 1, got {args.node_limit}")
-    if args.solver != "scip":
-        raise ParameterError("--node-limit is a SCIP parameter; use it with --solver scip")
-    return {"params": {"limits/nodes": int(args.node_limit)}}
+    return {"node_limit": int(args.node_limit)}
 
 
 def _defaults(args, **values) -> None:
@@ -385,7 +376,6 @@ def run_pipeline(args) -> int:
         "duration": args.duration,
         "partitions": args.partitions,
         "friction": args.friction,
-        "region_formulation": args.regions,
         "flight": args.flight,
         "max_switches": args.max_switches,
         "min_stance_knots": args.min_stance,

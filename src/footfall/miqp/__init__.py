@@ -8,32 +8,36 @@ separate steps so a built program can be inspected without solving::
     >>> from footfall import miqp
     >>> crossing = miqp.build_crossing("gap", knots=10)        # doctest: +SKIP
     >>> crossing.size()["binaries"]                            # doctest: +SKIP
-    60
-    >>> plan = miqp.solve_crossing(crossing, time_limit=60)     # doctest: +SKIP
-    >>> plan.solver["gap"] <= 0.01                             # doctest: +SKIP
+    120
+    >>> plan = miqp.solve_crossing(crossing, node_limit=1000)  # doctest: +SKIP
+    >>> plan.solver["gap"] <= 0.05                             # doctest: +SKIP
     True
 
-or in one call, ``miqp.cross("gap", knots=10)`` (about 10 s to a 1% gap here;
-the time grows steeply with the knots: N = 20 stops at several percent after
-a minute). See :mod:`footfall.miqp.formulation` for the formulation and
+or in one call, ``miqp.cross("gap", knots=10)``. A node limit gives the same
+plan on any machine; a time limit [s] gives the best found in that time. See
+:mod:`footfall.miqp.formulation` for the formulation (its families) and
 ``benchmarks/bench_miqp.py`` for measured times.
 """
 
 from __future__ import annotations
 
 from footfall.errors import SolveFailedError
-from footfall.miqp.formulation import (
-    CostWeights,
-    Crossing,
-    CrossingTask,
-    InfeasibleCrossingError,
-    build,
-    make_task,
+from footfall.miqp.formulation import FAMILIES, FORMULATION, Crossing, build
+from footfall.miqp.solvers import (
+    DEFAULT_GAP,
+    DEFAULT_TIME_LIMIT,
+    SOLVERS,
+    available_solvers,
+    get_solver,
 )
-from footfall.miqp.solvers import SOLVERS, available_solvers, get_solver
+from footfall.miqp.task import CostWeights, CrossingTask, InfeasibleCrossingError, make_task
 from footfall.plan import Plan
 
 __all__ = [
+    "DEFAULT_GAP",
+    "DEFAULT_TIME_LIMIT",
+    "FAMILIES",
+    "FORMULATION",
     "CostWeights",
     "Crossing",
     "CrossingTask",
@@ -44,6 +48,9 @@ __all__ = [
     "cross",
     "solve_crossing",
 ]
+
+# task fields a user tightens; an infeasible solve names those that were set
+_TIGHTENING = ("handover_knots", "max_foot_spread", "min_com_above_feet", "max_switches")
 
 
 def build_crossing(terrain="gap", **settings) -> Crossing:
@@ -56,58 +63,53 @@ def build_crossing(terrain="gap", **settings) -> Crossing:
 def solve_crossing(
     crossing: Crossing,
     solver: str = "scip",
-    time_limit: float = 60.0,
-    gap: float = 0.01,
+    *,
+    time_limit: float | None = None,
+    node_limit: int | None = None,
+    gap: float = DEFAULT_GAP,
     verbose: bool = False,
-    **solver_options,
+    params: dict | None = None,
 ) -> Plan:
     """Solve a built crossing and return its plan (method "miqp").
 
     Args:
         solver: "scip" (default) or "gurobi".
-        time_limit: wall-clock limit of the solve [s].
-        gap: relative optimality gap at which to stop (0.01 = 1%).
+        time_limit: wall-clock limit of the solve [s]; None:
+            :data:`DEFAULT_TIME_LIMIT`, or none when a node limit is given.
+        node_limit: stop after this many branch-and-bound nodes, or None.
+            Unlike a time limit, it gives the same plan on any machine.
+        gap: relative optimality gap at which to stop (0.05 = 5%).
         verbose: print the solver's log.
+        params: raw solver parameters (e.g. ``{"timing/clocktype": 1}`` for
+            SCIP); the limits have their own arguments.
 
-    The plan's ``solver`` dict reports status, gap, bounds, solve time, nodes
-    and the problem size. Raises InfeasibleCrossingError when the solver
-    proves that no crossing exists, SolveFailedError when it found none in
-    the time limit.
+    The search starts from a greedy walking schedule
+    (:mod:`footfall.miqp.heuristics`). The plan's ``solver`` dict reports
+    status, gap, bounds, solve time, nodes and the problem size. Raises
+    InfeasibleCrossingError when the solver proves that no crossing exists,
+    SolveFailedError when it found none within its limits.
     """
     from footfall.miqp.extract import to_plan
     from footfall.miqp.heuristics import warm_start
-    from footfall.miqp.solvers import solve
+    from footfall.miqp.solvers import resolve_limits, solve
 
-    if not time_limit > 0:
-        from footfall.errors import ParameterError
-
-        raise ParameterError(f"time_limit must be positive [s], got {time_limit}")
-    if not 0 <= gap < 1:
-        from footfall.errors import ParameterError
-
-        raise ParameterError(f"gap must be in [0, 1) (0.01 = 1%), got {gap}")
+    time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, params)
     backend = get_solver(solver)
-    start = solver_options.pop("warm_start", "auto")
-    if isinstance(start, str) and start == "auto":
-        start = warm_start(crossing)
     sol = solve(
         crossing.prog,
         solver=backend.name,
         time_limit=time_limit,
+        node_limit=node_limit,
         gap=gap,
         verbose=verbose,
-        warm_start=start,
-        **solver_options,
+        warm_start=warm_start(crossing),
+        params=params,
     )
     status = sol.report.get("status")
     if sol.x is None:
+        task = crossing.task
         if status == "infeasible":
-            task = crossing.task
-            tight = [
-                f"{name}={getattr(task, name)}"
-                for name in ("handover_knots", "max_foot_spread", "min_com_height", "max_switches")
-                if getattr(task, name)
-            ]
+            tight = [f"{name}={getattr(task, name)}" for name in _TIGHTENING if getattr(task, name)]
             tight += [
                 f"{name}={getattr(task, name)}"
                 for name in ("min_swing_knots", "min_stance_knots")
@@ -115,14 +117,22 @@ def solve_crossing(
             ]
             raise InfeasibleCrossingError(
                 f"the solver proved that no crossing of terrain {crossing.terrain.name!r} from "
-                f"x = {crossing.task.start} to {crossing.task.goal} m exists with "
-                f"{crossing.task.knots} knots over {crossing.task.total_time:.2f} s; try more "
+                f"x = {task.start} to {task.goal} m exists with "
+                f"{task.knots} knots over {task.total_time:.2f} s; try more "
                 "knots, a longer duration, or allow flight phases"
                 + (f", or loosen {', '.join(tight)}" if tight else "")
             )
+        limits = " and ".join(
+            text
+            for text, given in (
+                (f"{time_limit} s", time_limit is not None),
+                (f"{node_limit} nodes", node_limit is not None),
+            )
+            if given
+        )
         raise SolveFailedError(
-            f"{backend.name} found no feasible crossing within {time_limit} s (status "
-            f"{status}); give a longer time_limit, fewer knots, or a longer duration",
+            f"{backend.name} found no feasible crossing within {limits} (status "
+            f"{status}); give a longer time or node limit, fewer knots, or a longer duration",
             result=sol,
         )
     return to_plan(crossing, sol.x, sol.report)
@@ -132,23 +142,26 @@ def cross(
     terrain="gap",
     *,
     solver: str = "scip",
-    time_limit: float = 60.0,
-    gap: float = 0.01,
+    time_limit: float | None = None,
+    node_limit: int | None = None,
+    gap: float = DEFAULT_GAP,
     verbose: bool = False,
-    solver_options: dict | None = None,
+    params: dict | None = None,
     **settings,
 ) -> Plan:
     """Plan a crossing of `terrain` (a registered name, a .json file or a
-    :class:`~footfall.terrain.Terrain`): build, then solve.
+    :class:`~footfall.terrain.Terrain`): build, then solve. `settings` are
+    :class:`CrossingTask` fields; the rest as :func:`solve_crossing`.
 
-    Example: ``cross("gap", start=0.0, goal=0.5, knots=20, partitions=2)``.
+    Example: ``cross("gap", start=0.0, goal=0.5, knots=20, node_limit=100)``.
     """
     crossing = build_crossing(terrain, **settings)
     return solve_crossing(
         crossing,
         solver=solver,
         time_limit=time_limit,
+        node_limit=node_limit,
         gap=gap,
         verbose=verbose,
-        **(solver_options or {}),
+        params=params,
     )

@@ -1,89 +1,27 @@
 """The mixed-integer crossing problem: contact sequence and footholds at once.
 
 After the paper's section IV.B (Valenzuela's planar LittleDog MIQP). Side
-view, x forward, z up, angles counter-clockwise. Fixed time step h, knots
+view, x forward, z up, angles counter-clockwise. Fixed time step h [s], knots
 n = 0..N-1, intervals n = 0..N-2 (forces are constant over an interval).
 
 Variables
     c[n] = (cx, cz) COM [m], v[n] COM velocity [m/s], theta[n] pitch [rad],
     H[n] angular momentum about the COM [kg m^2/s] (counter-clockwise),
     r_i[n] foot i position [m]; region binaries z_ij[n] (one region per foot
-    and knot), force generators lambda_ie[n] >= 0 [mg].
+    and knot), force generators lambda_ie[n] >= 0 [mg], torque tau[n] [mg m].
 
-Constraint families (the ``family`` tags of the rows; see :func:`build`)
-    region.*      one region per foot and knot; the foot inside it, written as
-                  the convex hull of the regions (perspective) or with big-M.
-                  Contact regions are the terrain's segments (shrunk by a
-                  margin), free regions are boxes above the ground.
-    force.*       friction cone f = lambda_0 (mu, 1) + lambda_1 (-mu, 1),
-                  lambda >= 0, f_z <= F * contact: zero force off the ground.
-                  (Forces are variables in body weights mg, torques in mg m.)
-    dynamics.*    m (v[n+1] - v[n]) = h (sum_i f_i[n] + m g),
-                  c[n+1] = c[n] + h v[n+1],
-                  H[n+1] = H[n] + h tau[n],  theta[n+1] = theta[n] + h H[n+1] / I
-                  (semi-implicit Euler, the convention of the gait NLP).
-    torque        tau[n] = sum_ie w_ie[n], w_ie ~ lambda_ie[n] a_ie[n] with the
-                  arm a_ie = (r_i - c) x e_e = s_x - e_ex s_z (eq. 18 written in
-                  the two cone generators), relaxed by McCormick envelopes over
-                  M pieces of a_ie (eq. 19; mccormick.*).
-    reach         r_i - hip_i(c, theta) in the convex hull of the leg's arc of
-                  world angles |alpha| <= max_leg_angle; the hip is
-                  c + R(theta) d_i, linearised at theta = 0. With
-                  max_leg_angle + max_pitch <= the joint limit the hip angle
-                  stays within its limit.
-    slip          |r_i[n+1] - r_i[n]|_x <= V h (2 - contact[n] - contact[n+1]):
-                  no slip while in contact, swing speed <= V otherwise; |dz| <= V h.
-    walk          at least one foot in contact at every knot (unless flight).
-    com_height    optional: cz - r_z >= min_com_height for every stance foot.
-    spread        optional: |r_x,i - r_x,j| <= max_foot_spread.
-    timing        optional minimum swing and stance durations in knots.
-    handover      optional: a foot lifts off only after some intervals of
-                  double support (rigid contact must unload it first).
-    swing.count   each swing knot moves a foot at most 2 V h, so a foot that
-                  must travel D needs ceil(D / (2 V h)) of them; with
-                  `strengthen`, the count of :func:`min_swing_knots`, which
-                  also knows that a foot cannot land in a gap (valid cuts).
-    order.*       (forward crossings) feet and COM never move back, a foot
-                  never returns to a contact region behind the one it stood
-                  on, and it needs ceil(dist / (V h)) intervals between two
-                  regions (valid cuts).
-    boundary      start standing at rest, end at rest with both feet down.
+The formulation is the list :data:`FORMULATION` of small functions, one per
+constraint or cost family, each documented with its math; :func:`build` runs
+them in order on one :class:`~footfall.miqp.program.Program`. Every row
+carries its family's tag (``region.one``, ``dynamics.momentum``, ...), and
+:attr:`Crossing.parts` says which rows and cost terms each family added, so a
+built program can be inspected family by family without solving it.
 
-Tightness (what decides the solve time): every variable has bounds from the
-speed limits and the reach (binaries of regions out of reach at a knot are
-fixed to 0), the region and McCormick disaggregations are convex hulls, the
-effort is a perspective term, and the valid cuts above. The solver backend
-gives the node LPs dense tangent cuts of every square and perspective term
-(:mod:`footfall.miqp.solvers`): that, more than any cut here, is what made
-N = 14-16 solvable. What remains loose is inherent to time-indexed contact:
-the LP relaxation is a blend of schedules, a fraction of swing at every knot
-with the stance feet creeping along. Each knot's part of it is exact (the
-perspective is the convex hull of one knot's disjunction), but a single
-schedule has to lower the COM in single support to share the load, and pays
-for that in effort, acceleration and leg posture, while the blend keeps the
-COM level for free. Measured at N = 20 on the gap: root bound 5.63-5.69
-against an optimum of about 6.03; effort 5.81 in the best plan against 5.67
-in the relaxation, the posture and smoothness terms 0.23 against 0.01.
-
-Measured and not kept (N = 14-20, gap terrain; numbers in the benchmark's
-docstring): the convex hull of each interval's disjunction over the number of
-feet down (effort and acceleration split by support count: +0.4% root bound,
-a twice larger LP), explicit contact binaries branched first, integer
-cumulative swing counts branched first, contacts that switch only every
-second knot and minimum swing/stance of 2 knots (a higher optimum and no
-tighter bound), SCIP settings (nonlinear separation at every node,
-separation rounds, node selection, presolve off), and a separator adding
-exact tangents at every node (tighter, but slower nodes than static cuts).
-SCIP 10's diving heuristics crash on this model and are switched off.
-
-Cost (all terms dimensionless, weights in :class:`CostWeights`)
-    effort        sum |lambda / mg|^2, as a perspective term |lambda|^2 / contact
-                  (exact for integer contact, much tighter when fractional),
-    smoothness    COM acceleration in g, swing-foot speed in V,
-    posture       leg length (u_z + L)/L (pulls feet onto the leg's arc, which
-                  keeps the reach error small), pitch, angular momentum,
-    switches      optional linear cost per lift-off, optional cap; optional
-                  linear cost per foot-knot off the ground (support).
+What decides the solve time is tightness: every variable has bounds from the
+speed limits and the reach, the region and McCormick disaggregations are
+convex hulls, the effort is a perspective term, and valid cuts (swing count,
+ordering, travel time) tell the LP what it cannot see; the measurements
+behind these choices are in lab/notebook.md.
 """
 
 from __future__ import annotations
@@ -91,286 +29,84 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from footfall.errors import FootfallError, ParameterError
 from footfall.miqp.centroidal import CentroidalModel
+from footfall.miqp.geometry import Geometry, crossing_geometry, min_swing_knots
 from footfall.miqp.mccormick import add_bilinear
-from footfall.miqp.program import Lin, Program, lsum
-from footfall.miqp.reach import ReachPolygon, arc_hull
-from footfall.terrain import FreeRegion, Region, Terrain, get_terrain
+from footfall.miqp.program import Lin, Program, Row, lsum
+from footfall.miqp.reach import ReachPolygon
+from footfall.miqp.task import CrossingTask, validate
+from footfall.terrain import FreeRegion, Region, Terrain
 
 
-class InfeasibleCrossingError(FootfallError):
-    """No crossing exists for the request (e.g. a gap wider than any stride)."""
-
-
-@dataclass(frozen=True)
-class CostWeights:
-    """Weights of the dimensionless cost terms (see the module docstring).
-
-    The effort dominates on purpose: its LP relaxation is tight to a few
-    percent, while the small posture and smoothness terms are nearly free in
-    the relaxation (a creeping stance foot keeps the legs vertical), so every
-    unit of their weight is almost all optimality gap. Measured on the gap
-    terrain at N = 20 after 60 s, with the previous solver form (one cone for
-    the squares): these defaults 9.7% gap, reach error 17 mm; leg 0.05,
-    acceleration 0.02, pitch and angular momentum 0.01: 6.1%, 36 mm; effort
-    only: 4.7%, 39 mm. (Effort only, now: 1.7% after 90 s; its root gap is
-    1.7%, against about 6% with the defaults.)
-    """
-
-    effort: float = 1.0  # sum over feet and intervals of |lambda / mg|^2
-    acceleration: float = 0.05  # sum of |dv / (g h)|^2
-    swing: float = 0.001  # sum of |dr / (V h)|^2
-    leg: float = 0.1  # sum of ((u_z + L) / L)^2, leg extension
-    pitch: float = 0.02  # sum of (theta / max_pitch)^2
-    angular_momentum: float = 0.02  # sum of (H / (I * max_pitch_rate))^2
-    switches: float = 0.0  # per lift-off (linear)
-    support: float = 0.0  # per foot and knot off the ground (linear)
-
-
-@dataclass(frozen=True)
-class CrossingTask:
-    """Everything that defines a crossing problem.
-
-    Attributes:
-        terrain: the ground.
-        start: COM x at the start [m]; the robot stands there at rest.
-        goal: COM x at the end [m]; the robot ends at rest with both feet down.
-        knots: number of knots N.
-        duration: total time [s]; default (goal - start) / speed.
-        speed: nominal mean speed used for the default duration [m/s].
-        partitions: McCormick pieces M per bilinear term (1 = plain envelope).
-        friction: Coulomb coefficient mu.
-        clearance: swing feet at least this high above the ground [m].
-        foot_margin: stance feet at least this far inside a segment's ends [m].
-        max_force: normal force bound per foot, in body weights [mg].
-        max_pitch: |pitch| bound [rad].
-        max_pitch_rate: |pitch rate| bound, as |H| <= I * rate [rad/s].
-        max_leg_angle: world-frame leg angle bound of the reach relaxation [rad].
-        swing_speed: foot speed bound V in swing [m/s].
-        max_speed: COM speed bound, forward [m/s].
-        max_vertical_speed: COM vertical speed bound [m/s].
-        max_foot_spread: |front foot x - back foot x| at most this at every
-            knot [m], or None. The reach hull allows up to about 0.35 m; a
-            rigid-contact refine needs shorter steps (about 0.15 m), and a
-            bound on the spread is what keeps the steps short.
-        min_com_height: the COM at least this high above every stance foot
-            [m], or None. The reach hull alone lets it down to about 0.045 m
-            on 0.1 m legs, lower than the exact model's NLP allows (0.06-0.07
-            m): set it to the refining NLP's bound.
-        flight: allow knots with both feet off the ground.
-        region_formulation: "hull" (perspective, default) or "bigm".
-        forward_only: feet and COM never move backward (valid for a crossing
-            with goal > start; adds strong ordering cuts).
-        max_switches: cap on lift-offs per foot, or None.
-        min_swing_knots: a foot that lifts off stays off this many knots.
-        min_stance_knots: a foot that lands stays down this many knots
-            (both: 1 = no constraint; 2-3 gives swings the exact multibody
-            model can follow when h is small).
-        handover_knots: a foot lifts off only after both feet have stood
-            together for this many intervals (0 = no constraint). Rigid
-            contact needs 1 or more: a foot must unload before it leaves
-            the ground, over an interval with both feet down, or the
-            refining NLP with ``force_gating="both"`` has nothing to push
-            with (see :mod:`footfall.gaits`, the amble).
-        perspective_effort: write the effort cost as a perspective term.
-        strengthen: the gap-aware swing count (:func:`min_swing_knots`) and
-            the compact M = 1 McCormick envelope (same set at integer points,
-            half the rows); False builds the previous formulation, kept for
-            the benchmark's baseline.
-        tangents: tangent lines of the reach polygon.
-        weights: cost weights.
-        robot: robot registry name.
-    """
-
-    terrain: Terrain
-    start: float = 0.0
-    goal: float = 0.5
-    knots: int = 10
-    duration: float | None = None
-    speed: float = 0.3
-    partitions: int = 1
-    friction: float = 1.0
-    clearance: float = 0.01
-    foot_margin: float = 0.01
-    max_force: float = 2.0
-    max_pitch: float = 0.3
-    max_pitch_rate: float = 3.0
-    max_leg_angle: float = 0.9
-    swing_speed: float = 1.0
-    max_speed: float = 1.0
-    max_vertical_speed: float = 0.5
-    max_foot_spread: float | None = None
-    min_com_height: float | None = None
-    flight: bool = False
-    region_formulation: str = "hull"
-    forward_only: bool = True
-    max_switches: int | None = None
-    min_swing_knots: int = 1
-    min_stance_knots: int = 1
-    handover_knots: int = 0
-    perspective_effort: bool = True
-    strengthen: bool = True
-    tangents: int = 7
-    weights: CostWeights = field(default_factory=CostWeights)
-    robot: str = "planar_littledog"
-
-    @property
-    def total_time(self) -> float:
-        if self.duration is not None:
-            return float(self.duration)
-        return max(abs(self.goal - self.start) / self.speed, 0.5)
-
-    @property
-    def time_step(self) -> float:
-        return self.total_time / (self.knots - 1)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["terrain"] = self.terrain.name
-        d["duration"] = self.total_time
-        d["time_step"] = self.time_step
-        return d
-
-
-def make_task(terrain: str | Terrain = "gap", **settings) -> CrossingTask:
-    """A validated :class:`CrossingTask`; start and goal default to the
-    terrain's suggested crossing. Bad settings raise ParameterError."""
-    terrain = get_terrain(terrain)
-    weights = settings.pop("weights", None)
-    if isinstance(weights, dict):
-        unknown = set(weights) - set(CostWeights.__dataclass_fields__)
-        if unknown:
-            raise ParameterError(
-                f"unknown cost weight(s) {sorted(unknown)}; known: "
-                f"{', '.join(CostWeights.__dataclass_fields__)}"
-            )
-        weights = CostWeights(**weights)
-    if settings.get("start") is None:
-        settings["start"] = terrain.start if terrain.start is not None else 0.0
-    if settings.get("goal") is None:
-        settings["goal"] = terrain.goal if terrain.goal is not None else settings["start"] + 0.4
-    unknown = set(settings) - set(CrossingTask.__dataclass_fields__)
-    if unknown:
-        raise ParameterError(
-            f"unknown crossing setting(s) {sorted(unknown)}; known: "
-            f"{', '.join(sorted(f for f in CrossingTask.__dataclass_fields__ if f != 'terrain'))}"
-        )
-    task = CrossingTask(terrain=terrain, **settings)
-    if weights is not None:
-        task = replace(task, weights=weights)
-    validate(task)
-    return task
-
-
-def validate(task: CrossingTask) -> None:
-    def positive(name, value, strict=True):
-        ok = math.isfinite(value) and (value > 0 if strict else value >= 0)
-        if not ok:
-            raise ParameterError(f"{name} must be {'positive' if strict else '>= 0'}, got {value}")
-
-    if not isinstance(task.knots, int) or task.knots < 4:
-        raise ParameterError(f"knots must be an integer >= 4, got {task.knots!r}")
-    if not isinstance(task.partitions, int) or task.partitions < 1:
-        raise ParameterError(f"partitions M must be an integer >= 1, got {task.partitions!r}")
-    for name in (
-        "speed",
-        "friction",
-        "max_force",
-        "max_pitch_rate",
-        "swing_speed",
-        "max_speed",
-        "max_vertical_speed",
-        "max_leg_angle",
-    ):
-        positive(name, float(getattr(task, name)))
-    for name in ("clearance", "foot_margin", "max_pitch"):
-        positive(name, float(getattr(task, name)), strict=False)
-    if task.duration is not None:
-        positive("duration", float(task.duration))
-    for name, value in asdict(task.weights).items():
-        positive(f"cost weight {name}", float(value), strict=False)
-    for name in ("start", "goal"):
-        if not math.isfinite(float(getattr(task, name))):
-            raise ParameterError(f"{name} must be a finite position [m]")
-    if task.region_formulation not in ("hull", "bigm"):
-        raise ParameterError(
-            f"region_formulation must be 'hull' or 'bigm', got {task.region_formulation!r}"
-        )
-    if task.forward_only and task.goal < task.start:
-        raise ParameterError(
-            f"goal ({task.goal} m) is behind start ({task.start} m); forward_only crossings "
-            "need goal >= start (set forward_only=False to walk backwards)"
-        )
-    for name in ("min_swing_knots", "min_stance_knots"):
-        value = getattr(task, name)
-        if not isinstance(value, int) or not 1 <= value <= task.knots - 2:
-            raise ParameterError(f"{name} must be an integer in [1, knots - 2], got {value!r}")
-    if not isinstance(task.handover_knots, int) or not 0 <= task.handover_knots <= task.knots - 3:
-        raise ParameterError(
-            f"handover_knots must be an integer in [0, knots - 3], got {task.handover_knots!r}"
-        )
-    if task.min_com_height is not None and not (
-        math.isfinite(task.min_com_height) and 0.0 < task.min_com_height < 0.1
-    ):
-        raise ParameterError(
-            f"min_com_height must be in (0, 0.1) m for 0.1 m legs, or None; got "
-            f"{task.min_com_height!r}"
-        )
-    if task.max_foot_spread is not None and not (
-        math.isfinite(task.max_foot_spread) and task.max_foot_spread > 0
-    ):
-        raise ParameterError(
-            f"max_foot_spread must be positive [m] or None, got {task.max_foot_spread!r}"
-        )
-    if task.max_switches is not None and task.max_switches < 1:
-        raise ParameterError(f"max_switches must be >= 1 or None, got {task.max_switches}")
-    model = CentroidalModel.from_robot(task.robot)
-    for foot in model.feet:
-        lo, hi = model.joint_limits[foot]
-        if task.max_leg_angle + task.max_pitch > min(-lo, hi) + 1e-9:
-            raise ParameterError(
-                f"max_leg_angle ({task.max_leg_angle}) + max_pitch ({task.max_pitch}) exceeds "
-                f"the {foot} hip limit ({min(-lo, hi)} rad); lower one of them"
-            )
-    if abs(task.goal - task.start) > task.max_speed * task.total_time + 1e-9:
-        raise InfeasibleCrossingError(
-            f"the goal is {abs(task.goal - task.start):.3f} m away but at max_speed "
-            f"{task.max_speed} m/s the robot covers only {task.max_speed * task.total_time:.3f} m "
-            f"in {task.total_time:.2f} s; give a longer duration"
-        )
-
-
-# ---------------------------------------------------------------------------
 @dataclass
 class Crossing:
-    """A built crossing problem: the program plus what is needed to read it."""
+    """A built crossing problem: the program plus what is needed to read it.
+
+    Attributes:
+        task: the request.
+        geometry: ground, reach and start pose (:mod:`footfall.miqp.geometry`).
+        prog: the program.
+        v: variable handles by name (object arrays of affine expressions).
+        bounds: precomputed bounds and constants, for tests and reporting.
+        parts: per family of :data:`FORMULATION`, the rows, squares and
+            perspective terms it added (index ranges into the program's lists).
+        build_time: wall time of :func:`build` [s].
+    """
 
     task: CrossingTask
-    model: CentroidalModel
-    terrain: Terrain  # clipped to the task
-    contact: list[Region]  # usable stance intervals (shrunk by the margin)
-    contact_source: list[int]  # their segments' indices in task.terrain.regions
-    free: list[FreeRegion]
-    reach: ReachPolygon
-    h: float
+    geometry: Geometry
     prog: Program
-    v: dict[str, Any]  # variable handles (object arrays of Lin)
-    bounds: dict[str, Any]  # precomputed bounds, for tests and reporting
+    v: dict[str, Any] = field(default_factory=dict)
+    bounds: dict[str, Any] = field(default_factory=dict)
+    parts: dict[str, dict[str, range]] = field(default_factory=dict)
     build_time: float = 0.0
 
     @property
+    def model(self) -> CentroidalModel:
+        return self.geometry.model
+
+    @property
+    def terrain(self) -> Terrain:
+        """The task's terrain clipped to the crossing's span."""
+        return self.geometry.terrain
+
+    @property
+    def contact(self) -> list[Region]:
+        return self.geometry.contact
+
+    @property
+    def contact_source(self) -> list[int]:
+        return self.geometry.contact_source
+
+    @property
+    def free(self) -> list[FreeRegion]:
+        return self.geometry.free
+
+    @property
+    def reach(self) -> ReachPolygon:
+        return self.geometry.reach
+
+    @property
+    def h(self) -> float:
+        return self.geometry.h
+
+    @property
     def feet(self) -> tuple[str, ...]:
-        return self.model.feet
+        return self.geometry.feet
 
     def terrain_dict(self) -> dict[str, Any]:
         """The task's terrain in plan-file form (not clipped)."""
         return self.task.terrain.to_dict()
+
+    def rows(self, family: str) -> list[Row]:
+        """The linear rows one family of :data:`FORMULATION` added."""
+        return [self.prog.rows[k] for k in self.parts[family]["rows"]]
 
     def size(self) -> dict[str, int]:
         s = self.prog.size()
@@ -382,161 +118,81 @@ class Crossing:
         return s
 
 
-def _hip_terms(model: CentroidalModel, foot: str) -> tuple[np.ndarray, np.ndarray]:
-    """d and J d: hip - com ~ d + theta * J d for small pitch theta."""
-    d = model.hip_from_com(foot)
-    return d, np.array([-d[1], d[0]])
+# ------------------------------------------------------------- variables
+def add_state(cr: Crossing) -> None:
+    """The continuous state and its bounds (no rows).
 
-
-def arm_bounds(reach: ReachPolygon, d, Jd, max_pitch: float, direction) -> tuple[float, float]:
-    """Bounds of direction . (r - c) over the reach set and |theta| <= max_pitch."""
-    direction = np.asarray(direction, dtype=float)
-    lo, hi = reach.support(direction)
-    base = float(direction @ d)
-    swing = abs(float(direction @ Jd)) * max_pitch
-    return lo + base - swing, hi + base + swing
-
-
-def build(task: CrossingTask) -> Crossing:
-    """Build the mixed-integer program for a crossing (no solving).
-
-    Raises InfeasibleCrossingError when a simple geometric check shows that
-    the request cannot be met (a gap wider than the feet can straddle)."""
-    t0 = time.perf_counter()
-    validate(task)
-    model = CentroidalModel.from_robot(task.robot)
-    N, h = task.knots, task.time_step
-    feet = model.feet
-    nf = len(feet)
-    m, g, inertia = model.mass, model.gravity, model.inertia
-    mu = task.friction
-    F = task.max_force * m * g  # per-foot normal force bound [N]
-    mg = m * g
-    # forces are variables in units of the body weight mg and torques in mg m,
-    # which keeps the LP's coefficients within a few decades of 1
-    Fh = task.max_force
-    L = {f: model.leg_length[f] for f in feet}
-    reach = arc_hull(L[feet[0]], task.max_leg_angle, task.tangents)
-    if len({round(v, 9) for v in L.values()}) != 1:
-        raise ParameterError("the crossing planner assumes legs of equal length")
-    hip = {f: _hip_terms(model, f) for f in feet}
-    V, Vz = task.swing_speed, task.swing_speed
+    c[n] in the span, and with forward_only within what the speed limit
+    allows: max(x0, x1 - v_max (N-1-n) h) <= cx[n] <= min(x1, x0 + v_max n h)
+    [m]; cz within reach of the lowest and highest ground [m]; 0 <= vx <=
+    v_max (or |vx| <= v_max), |vz| <= v_max,z [m/s]; |theta| <= max_pitch
+    [rad]; |H| <= I max_pitch_rate [kg m^2/s]; r_i[n] within reach of the
+    COM's range, and with forward_only also of the start and goal footholds
+    at the swing speed V [m].
+    """
+    task, geo, prog = cr.task, cr.geometry, cr.prog
+    N, h, feet = geo.knots, geo.h, geo.feet
     x0, x1 = task.start, task.goal
-    span_lo = min(x0, x1) - 0.5
-    span_hi = max(x0, x1) + 0.5
-    terrain = task.terrain.clipped(span_lo, span_hi)
-    margin = task.foot_margin
-    contact: list[Region] = []
-    contact_source: list[int] = []  # index of each contact region in task.terrain.regions
-    for r in terrain.regions:
-        if r.x_max - r.x_min > 2 * margin + 1e-9:
-            contact.append(Region(r.x_min + margin, r.x_max - margin, r.height))
-            contact_source.append(
-                next(
-                    k
-                    for k, o in enumerate(task.terrain.regions)
-                    if o.x_min <= r.x_min + 1e-12
-                    and r.x_max <= o.x_max + 1e-12
-                    and o.height == r.height
-                )
-            )
-    if not contact:
-        raise InfeasibleCrossingError(
-            f"terrain {terrain.name!r} has no segment wider than 2 x foot_margin "
-            f"({2 * margin:.3f} m) between x = {span_lo:.2f} and {span_hi:.2f} m"
-        )
-    z_top = max(r.height for r in contact) + 2 * L[feet[0]]
-    free = terrain.free_regions(task.clearance, z_top)
-    nc, nq = len(contact), len(free)
-
-    # ----------------------------------------------------- start and goal
-    def stance_region(x: float, what: str) -> int:
-        for j, r in enumerate(contact):
-            if r.x_min - 1e-9 <= x <= r.x_max + 1e-9:
-                return j
-        raise InfeasibleCrossingError(
-            f"{what} at x = {x:.3f} m is not on usable ground of terrain {terrain.name!r} "
-            f"(segments {[(round(r.x_min, 3), round(r.x_max, 3)) for r in contact]} after a "
-            f"{margin} m margin); move the start/goal"
-        )
-
-    start_feet = {}
-    for f in feet:
-        d = hip[f][0]
-        fx = x0 + d[0]
-        j = stance_region(fx, f"the {f} foot of the start pose")
-        start_feet[f] = (fx, contact[j].height, j)
-    if task.max_foot_spread is not None:
-        xs = [start_feet[f][0] for f in feet]
-        spread = max(xs) - min(xs)
-        if task.max_foot_spread < spread - 1e-9:
-            raise InfeasibleCrossingError(
-                f"max_foot_spread {task.max_foot_spread} m is below the start pose's own "
-                f"foot spread ({spread:.3f} m: the feet stand under the hips); give at least "
-                f"{spread:.3f} m (e.g. --max-foot-spread {math.ceil(spread * 100) / 100:.2f})"
-            )
-    heights = [start_feet[f][1] for f in feet]
-    if max(heights) - min(heights) > 1e-9:
-        raise InfeasibleCrossingError(
-            f"the start pose at x = {x0} m puts the feet at different heights {heights}; "
-            "start on level ground"
-        )
-    z_stand = heights[0] + model.standing_com_height(feet[0])
-
-    # bounds of the foot relative to the COM, s = r - c
-    s_x = {f: arm_bounds(reach, *hip[f], task.max_pitch, (1, 0)) for f in feet}
-    s_z = {f: arm_bounds(reach, *hip[f], task.max_pitch, (0, 1)) for f in feet}
-    # goal feasibility: some stance position for each foot at the goal
-    for f in feet:
-        lo, hi = x1 + s_x[f][0], x1 + s_x[f][1]
-        if not any(r.x_max >= lo and r.x_min <= hi for r in contact):
-            raise InfeasibleCrossingError(
-                f"at the goal x = {x1} m the {f} foot cannot reach any ground "
-                f"(it reaches x in [{lo:.3f}, {hi:.3f}] m); move the goal"
-            )
-    _check_gaps(task, contact, s_x, feet, h, x0, x1)
-
-    # ----------------------------------------------------------- program
-    prog = Program()
-    cx_lo = np.full(N, span_lo)
-    cx_hi = np.full(N, span_hi)
+    s_x, s_z = geo.s_x, geo.s_z
+    cx_lo = np.full(N, geo.span[0])
+    cx_hi = np.full(N, geo.span[1])
     vmax = task.max_speed
     if task.forward_only:
         for n in range(N):
             cx_lo[n] = max(x0, x1 - vmax * (N - 1 - n) * h)
             cx_hi[n] = min(x1, x0 + vmax * n * h)
-    zmin = min(r.height for r in contact)
-    zmax = max(r.height for r in contact)
+    zmin = min(r.height for r in geo.contact)
+    zmax = max(r.height for r in geo.contact)
     # every foot is at or above the lowest ground, and (walking) one stands on
     # ground no higher than the highest: the COM is within reach of both
     cz_lo = zmin - max(s_z[f][1] for f in feet)
     cz_hi = zmax - min(s_z[f][0] for f in feet) + (0.5 if task.flight else 0.0)
-    cx = prog.var("cx", (N,), cx_lo, cx_hi)
-    cz = prog.var("cz", (N,), cz_lo, cz_hi)
-    vx = prog.var("vx", (N,), 0.0 if task.forward_only else -vmax, vmax)
-    vz = prog.var("vz", (N,), -task.max_vertical_speed, task.max_vertical_speed)
-    th = prog.var("theta", (N,), -task.max_pitch, task.max_pitch)
-    Hmax = inertia * task.max_pitch_rate
-    H = prog.var("H", (N,), -Hmax, Hmax)
-
-    # foot x bounds per knot
-    rx_lo = np.zeros((nf, N))
-    rx_hi = np.zeros((nf, N))
+    cr.v["cx"] = prog.var("cx", (N,), cx_lo, cx_hi)
+    cr.v["cz"] = prog.var("cz", (N,), cz_lo, cz_hi)
+    cr.v["vx"] = prog.var("vx", (N,), 0.0 if task.forward_only else -vmax, vmax)
+    cr.v["vz"] = prog.var("vz", (N,), -task.max_vertical_speed, task.max_vertical_speed)
+    cr.v["theta"] = prog.var("theta", (N,), -task.max_pitch, task.max_pitch)
+    Hmax = geo.model.inertia * task.max_pitch_rate
+    cr.v["H"] = prog.var("H", (N,), -Hmax, Hmax)
+    V = task.swing_speed
+    rx_lo = np.zeros((len(feet), N))
+    rx_hi = np.zeros((len(feet), N))
     for i, f in enumerate(feet):
         for n in range(N):
             lo = cx_lo[n] + s_x[f][0]
             hi = cx_hi[n] + s_x[f][1]
             if task.forward_only:
-                lo = max(lo, start_feet[f][0], x1 + s_x[f][0] - V * (N - 1 - n) * h)
-                hi = min(hi, start_feet[f][0] + V * n * h, x1 + s_x[f][1])
+                x_start = geo.start_feet[f][0]
+                lo = max(lo, x_start, x1 + s_x[f][0] - V * (N - 1 - n) * h)
+                hi = min(hi, x_start + V * n * h, x1 + s_x[f][1])
             rx_lo[i, n], rx_hi[i, n] = lo, hi
-    rz_lo = zmin
-    rz_hi = z_top
-    rx = prog.var("rx", (nf, N), rx_lo, rx_hi)
-    rz = prog.var("rz", (nf, N), rz_lo, rz_hi)
+    cr.v["rx"] = prog.var("rx", (len(feet), N), rx_lo, rx_hi)
+    cr.v["rz"] = prog.var("rz", (len(feet), N), zmin, geo.z_top)
+    cr.bounds.update(
+        cx_lo=cx_lo, cx_hi=cx_hi, cz_lo=cz_lo, rx_lo=rx_lo, rx_hi=rx_hi, rz=(zmin, geo.z_top)
+    )
 
-    # ----------------------------------------------------------- regions
-    # the contact sequence decides everything else: branch on it first
+
+# ------------------------------------------------------------ constraints
+def add_regions(cr: Crossing) -> None:
+    """One region per foot and knot, and the foot inside it.
+
+    sum_j zc_ij[n] + sum_k zf_ik[n] = 1 (``region.one``); contact[i, n] =
+    sum_j zc_ij[n]. The foot is in the convex hull of the regions, written
+    with one copy rho of its position per region: r_x = sum_j rho_c,j + sum_k
+    rho_f,k, r_z = sum_j height_j zc_j + sum_k rho_fz,k, each copy inside its
+    region scaled by its binary (x_min z <= rho <= x_max z; ``region.contact``,
+    ``region.free``). Contact regions are the usable segments, free regions
+    boxes above the ground [m]. Binaries of regions a foot cannot reach at a
+    knot are fixed to 0; the search branches on these binaries first.
+    """
+    geo, prog = cr.geometry, cr.prog
+    N, nf = geo.knots, len(geo.feet)
+    contact, free = geo.contact, geo.free
+    nc, nq = len(contact), len(free)
+    rx, rz = cr.v["rx"], cr.v["rz"]
+    rx_lo, rx_hi = cr.bounds["rx_lo"], cr.bounds["rx_hi"]
+    rz_lo, rz_hi = cr.bounds["rz"]
     zc = prog.var("zc", (nf, nc, N), 0.0, 1.0, binary=True, priority=10)
     zf = prog.var("zf", (nf, nq, N), 0.0, 1.0, binary=True, priority=10)
     for i in range(nf):
@@ -552,107 +208,137 @@ def build(task: CrossingTask) -> Crossing:
         for n in range(N):
             contact_on[i, n] = lsum(zc[i, :, n])
             prog.eq(lsum(zc[i, :, n]) + lsum(zf[i, :, n]), 1.0, "region.one")
+    pc = prog.var("rho_c", (nf, nc, N), min(rx_lo.min(), 0.0), max(rx_hi.max(), 0.0))
+    pfx = prog.var("rho_fx", (nf, nq, N), min(rx_lo.min(), 0.0), max(rx_hi.max(), 0.0))
+    pfz = prog.var("rho_fz", (nf, nq, N), min(rz_lo, 0.0), max(rz_hi, 0.0))
+    for i in range(nf):
+        for n in range(N):
+            prog.eq(rx[i, n], lsum(pc[i, :, n]) + lsum(pfx[i, :, n]), "region.position")
+            prog.eq(
+                rz[i, n],
+                lsum(r.height * zc[i, j, n] for j, r in enumerate(contact)) + lsum(pfz[i, :, n]),
+                "region.position",
+            )
+            for j, r in enumerate(contact):
+                lo, hi = _clip(r.x_min, r.x_max, rx_lo[i, n], rx_hi[i, n])
+                prog.le(lo * zc[i, j, n], pc[i, j, n], "region.contact")
+                prog.le(pc[i, j, n], hi * zc[i, j, n], "region.contact")
+            for k, q in enumerate(free):
+                lo, hi = _clip(q.x_min, q.x_max, rx_lo[i, n], rx_hi[i, n])
+                prog.le(lo * zf[i, k, n], pfx[i, k, n], "region.free")
+                prog.le(pfx[i, k, n], hi * zf[i, k, n], "region.free")
+                prog.le(q.z_min * zf[i, k, n], pfz[i, k, n], "region.free")
+                prog.le(pfz[i, k, n], q.z_max * zf[i, k, n], "region.free")
+    cr.v.update(zc=zc, zf=zf, contact=contact_on)
 
-    if task.region_formulation == "hull":
-        pc = prog.var("rho_c", (nf, nc, N), min(rx_lo.min(), 0.0), max(rx_hi.max(), 0.0))
-        pfx = prog.var("rho_fx", (nf, nq, N), min(rx_lo.min(), 0.0), max(rx_hi.max(), 0.0))
-        pfz = prog.var("rho_fz", (nf, nq, N), min(rz_lo, 0.0), max(rz_hi, 0.0))
-        for i in range(nf):
-            for n in range(N):
-                prog.eq(rx[i, n], lsum(pc[i, :, n]) + lsum(pfx[i, :, n]), "region.position")
-                prog.eq(
-                    rz[i, n],
-                    lsum(r.height * zc[i, j, n] for j, r in enumerate(contact))
-                    + lsum(pfz[i, :, n]),
-                    "region.position",
-                )
-                for j, r in enumerate(contact):
-                    lo = max(r.x_min, rx_lo[i, n])
-                    hi = min(r.x_max, rx_hi[i, n])
-                    if lo > hi:
-                        lo = hi = 0.5 * (lo + hi)  # binary fixed to 0 anyway
-                    prog.le(lo * zc[i, j, n], pc[i, j, n], "region.contact")
-                    prog.le(pc[i, j, n], hi * zc[i, j, n], "region.contact")
-                for k, q in enumerate(free):
-                    lo = max(q.x_min, rx_lo[i, n])
-                    hi = min(q.x_max, rx_hi[i, n])
-                    if lo > hi:
-                        lo = hi = 0.5 * (lo + hi)
-                    prog.le(lo * zf[i, k, n], pfx[i, k, n], "region.free")
-                    prog.le(pfx[i, k, n], hi * zf[i, k, n], "region.free")
-                    prog.le(q.z_min * zf[i, k, n], pfz[i, k, n], "region.free")
-                    prog.le(pfz[i, k, n], q.z_max * zf[i, k, n], "region.free")
-    else:  # big-M with the tightest M the bounds allow
-        for i in range(nf):
-            for n in range(N):
-                Mx_lo, Mx_hi = rx_lo[i, n], rx_hi[i, n]
-                for j, r in enumerate(contact):
-                    z = zc[i, j, n]
-                    prog.le(r.x_min - (r.x_min - Mx_lo) * (1 - z), rx[i, n], "region.contact")
-                    prog.le(rx[i, n], r.x_max + (Mx_hi - r.x_max) * (1 - z), "region.contact")
-                    prog.le(r.height - (r.height - rz_lo) * (1 - z), rz[i, n], "region.contact")
-                    prog.le(rz[i, n], r.height + (rz_hi - r.height) * (1 - z), "region.contact")
-                for k, q in enumerate(free):
-                    z = zf[i, k, n]
-                    prog.le(q.x_min - max(q.x_min - Mx_lo, 0) * (1 - z), rx[i, n], "region.free")
-                    prog.le(rx[i, n], q.x_max + max(Mx_hi - q.x_max, 0) * (1 - z), "region.free")
-                    prog.le(q.z_min - (q.z_min - rz_lo) * (1 - z), rz[i, n], "region.free")
 
-    # ---------------------------------------------------------- boundary
-    for i, f in enumerate(feet):
-        fx, fz, j = start_feet[f]
-        prog.tighten(zc[i, j, 0], lb=1.0)
-        prog.tighten(rx[i, 0], lb=fx, ub=fx)
-        prog.tighten(rz[i, 0], lb=fz, ub=fz)
-        # the task ends at rest, standing: every foot down on the last two
-        # knots (the NLP's backward Euler needs the same contacts there)
-        prog.add(contact_on[i, N - 1], 1.0, 1.0, "boundary")
-        prog.add(contact_on[i, N - 2], 1.0, 1.0, "boundary")
+def _clip(a: float, b: float, lo: float, hi: float) -> tuple[float, float]:
+    """[a, b] within [lo, hi]; a point if they do not meet (its binary is 0 anyway)."""
+    a, b = max(a, lo), min(b, hi)
+    if a > b:
+        a = b = 0.5 * (a + b)
+    return a, b
+
+
+def add_boundary(cr: Crossing) -> None:
+    """Start standing at rest, end at rest with both feet down (``boundary``).
+
+    At knot 0 each foot stands under its hip on its start segment, c = (x0,
+    z_stand), v = 0, theta = 0, H = 0; at knot N-1 cx = x1, v = 0, H = 0; every
+    foot is down on the last two knots (the NLP's backward Euler needs the
+    same contacts there).
+    """
+    task, geo, prog, v = cr.task, cr.geometry, cr.prog, cr.v
+    N = geo.knots
+    for i, f in enumerate(geo.feet):
+        fx, fz, j = geo.start_feet[f]
+        prog.tighten(v["zc"][i, j, 0], lb=1.0)
+        prog.tighten(v["rx"][i, 0], lb=fx, ub=fx)
+        prog.tighten(v["rz"][i, 0], lb=fz, ub=fz)
+        prog.add(v["contact"][i, N - 1], 1.0, 1.0, "boundary")
+        prog.add(v["contact"][i, N - 2], 1.0, 1.0, "boundary")
     for var, val in (
-        (cx[0], x0),
-        (cz[0], z_stand),
-        (vx[0], 0.0),
-        (vz[0], 0.0),
-        (th[0], 0.0),
-        (H[0], 0.0),
-        (cx[N - 1], x1),
-        (vx[N - 1], 0.0),
-        (vz[N - 1], 0.0),
-        (H[N - 1], 0.0),
+        (v["cx"][0], task.start),
+        (v["cz"][0], geo.z_stand),
+        (v["vx"][0], 0.0),
+        (v["vz"][0], 0.0),
+        (v["theta"][0], 0.0),
+        (v["H"][0], 0.0),
+        (v["cx"][N - 1], task.goal),
+        (v["vx"][N - 1], 0.0),
+        (v["vz"][N - 1], 0.0),
+        (v["H"][N - 1], 0.0),
     ):
         prog.tighten(var, lb=val, ub=val)
 
-    # ------------------------------------------------------------ forces
+
+def add_friction_cone(cr: Crossing) -> None:
+    """Contact forces in the friction cone, zero off the ground (``force.contact``).
+
+    f_i[n] = lambda_i0 (mu, 1) + lambda_i1 (-mu, 1) with lambda >= 0 [mg] (the
+    cone's two generators), and lambda_i0 + lambda_i1 <= F contact[i, n]: a
+    normal force of at most F = max_force body weights, none in swing. Forces
+    are variables in body weights and torques in mg m, which keeps the LP's
+    coefficients within a few decades of 1.
+    """
+    task, geo, prog = cr.task, cr.geometry, cr.prog
+    N, nf = geo.knots, len(geo.feet)
+    Fh, mu = task.max_force, task.friction
+    contact_on = cr.v["contact"]
     lam = prog.var("lambda", (nf, 2, N - 1), 0.0, Fh)  # [mg]
     gens = np.array([[mu, 1.0], [-mu, 1.0]])  # cone generators e_0, e_1 (x, z)
     for i in range(nf):
         for n in range(N - 1):
             prog.le(lam[i, 0, n] + lam[i, 1, n], Fh * contact_on[i, n], "force.contact")
-    fx_ = np.empty((nf, N - 1), dtype=object)
-    fz_ = np.empty((nf, N - 1), dtype=object)
+    fx = np.empty((nf, N - 1), dtype=object)
+    fz = np.empty((nf, N - 1), dtype=object)
     for i in range(nf):
         for n in range(N - 1):
-            fx_[i, n] = gens[0, 0] * lam[i, 0, n] + gens[1, 0] * lam[i, 1, n]
-            fz_[i, n] = lam[i, 0, n] + lam[i, 1, n]
+            fx[i, n] = gens[0, 0] * lam[i, 0, n] + gens[1, 0] * lam[i, 1, n]
+            fz[i, n] = lam[i, 0, n] + lam[i, 1, n]
+    mg = geo.model.mass * geo.model.gravity
+    cr.v.update(lam=lam, fx=fx, fz=fz)
+    cr.bounds.update(F=task.max_force * mg, force_unit=mg, torque_unit=mg, generators=gens)
 
-    # ---------------------------------------------------------- dynamics
-    for n in range(N - 1):
-        prog.eq(vx[n + 1] - vx[n], (g * h) * lsum(fx_[:, n]), "dynamics.momentum")
-        prog.eq(vz[n + 1] - vz[n], (g * h) * (lsum(fz_[:, n]) - 1.0), "dynamics.momentum")
-        prog.eq(cx[n + 1], cx[n] + h * vx[n + 1], "dynamics.position")
-        prog.eq(cz[n + 1], cz[n] + h * vz[n + 1], "dynamics.position")
 
-    # ------------------------------------------------------------ torque
+def add_linear_dynamics(cr: Crossing) -> None:
+    """Semi-implicit Euler of the COM (``dynamics.momentum``, ``dynamics.position``).
+
+    v[n+1] - v[n] = g h (sum_i f_i[n] / mg - (0, 1)) [m/s] and c[n+1] = c[n] +
+    h v[n+1] [m]: the convention of the gait NLP.
+    """
+    geo, prog, v = cr.geometry, cr.prog, cr.v
+    g, h = geo.model.gravity, geo.h
+    for n in range(geo.knots - 1):
+        prog.eq(v["vx"][n + 1] - v["vx"][n], (g * h) * lsum(v["fx"][:, n]), "dynamics.momentum")
+        prog.eq(
+            v["vz"][n + 1] - v["vz"][n], (g * h) * (lsum(v["fz"][:, n]) - 1.0), "dynamics.momentum"
+        )
+        prog.eq(v["cx"][n + 1], v["cx"][n] + h * v["vx"][n + 1], "dynamics.position")
+        prog.eq(v["cz"][n + 1], v["cz"][n] + h * v["vz"][n + 1], "dynamics.position")
+
+
+def add_torque(cr: Crossing) -> None:
+    """The bilinear torque terms, relaxed by McCormick envelopes (``mccormick.*``).
+
+    The torque of a foot's force is (r_i - c) x f_i = sum_e lambda_ie a_ie with
+    the arm a_ie = s_x - e_ex s_z, s = r_i - c [m] (the paper's eq. 18 written
+    in the two cone generators). Each product w_ie ~ lambda_ie a_ie [mg m] is
+    relaxed by M = ``partitions`` McCormick pieces over a_ie (eq. 19, the
+    convex hull of the pieces; :mod:`footfall.miqp.mccormick`), switched off
+    with the foot's contact. Also the torque variable tau[n], |tau| <= 0.6 F.
+    """
+    task, geo, prog, v = cr.task, cr.geometry, cr.prog, cr.v
+    N, nf, feet = geo.knots, len(geo.feet), geo.feet
+    Fh = task.max_force
+    gens = cr.bounds["generators"]
     arm_dir = [np.array([1.0, -gens[e, 0]]) for e in range(2)]  # a = s_x - e_x s_z
-    arm_b = {
-        (f, e): arm_bounds(reach, *hip[f], task.max_pitch, arm_dir[e])
-        for f in feet
-        for e in range(2)
-    }
+    arm_b = {(f, e): geo.arm_bounds(f, task.max_pitch, arm_dir[e]) for f in feet for e in range(2)}
     w = np.empty((nf, 2, N - 1), dtype=object)
     arms = np.empty((nf, 2, N - 1), dtype=object)
     mcc: dict[tuple[int, int, int], dict] = {}
     tau = prog.var("tau", (N - 1,), -2 * Fh * 0.3, 2 * Fh * 0.3)  # [mg m]
+    rx, rz, cx, cz = v["rx"], v["rz"], v["cx"], v["cz"]
     for i, f in enumerate(feet):
         for e in range(2):
             for n in range(N - 1):
@@ -662,75 +348,148 @@ def build(task: CrossingTask) -> Crossing:
                     prog,
                     f"mc[{f},{e},{n}]",
                     arm,
-                    lam[i, e, n],
+                    v["lam"][i, e, n],
                     arm_b[(f, e)],
                     (0.0, Fh),
                     pieces=task.partitions,
-                    active=contact_on[i, n],
+                    active=v["contact"][i, n],
                     family="mccormick",
-                    compact=task.strengthen,
                 )
-    for n in range(N - 1):
+    v.update(w=w, arms=arms, tau=tau, mccormick=mcc)
+    cr.bounds["arm"] = arm_b
+
+
+def add_angular_dynamics(cr: Crossing) -> None:
+    """The net torque and the pitch dynamics (``torque``, ``dynamics.angular``).
+
+    tau[n] = sum_ie w_ie[n] [mg m]; H[n+1] = H[n] + h mg tau[n] [kg m^2/s];
+    theta[n+1] = theta[n] + h H[n+1] / I [rad] (semi-implicit Euler).
+    """
+    geo, prog, v = cr.geometry, cr.prog, cr.v
+    h, inertia = geo.h, geo.model.inertia
+    mg = geo.model.mass * geo.model.gravity
+    H, th, tau, w = v["H"], v["theta"], v["tau"], v["w"]
+    for n in range(geo.knots - 1):
         prog.eq(tau[n], lsum(w[:, :, n].ravel()), "torque")
         prog.eq(H[n + 1], H[n] + (h * mg) * tau[n], "dynamics.angular")
         prog.eq(th[n + 1], th[n] + (h / inertia) * H[n + 1], "dynamics.angular")
 
-    # ------------------------------------------------------------- reach
-    u = np.empty((nf, 2, N), dtype=object)  # foot - hip, linearised in pitch
-    for i, f in enumerate(feet):
-        d, Jd = hip[f]
-        for n in range(N):
-            ux = rx[i, n] - cx[n] - d[0] - Jd[0] * th[n]
-            uz = rz[i, n] - cz[n] - d[1] - Jd[1] * th[n]
-            u[i, 0, n], u[i, 1, n] = ux, uz
-            for a, b in zip(reach.A, reach.b):
-                prog.add(a[0] * ux + a[1] * uz, -np.inf, b, "reach")
 
-    # -------------------------------------------------------- slip/swing
-    for i in range(nf):
-        for n in range(N - 1):
+def add_reach(cr: Crossing) -> None:
+    """Each foot within its leg's reach (``reach``).
+
+    u_i[n] = r_i - hip_i(c, theta) in the reach polygon A u <= b [m] (the
+    convex hull of the leg's arc of world angles |alpha| <= max_leg_angle,
+    :mod:`footfall.miqp.reach`), with the hip c + R(theta) d_i linearised at
+    theta = 0: u = r - c - d - theta J d. With max_leg_angle + max_pitch <=
+    the joint limit, the hip angle stays within its limit.
+    """
+    geo, prog, v = cr.geometry, cr.prog, cr.v
+    N, nf = geo.knots, len(geo.feet)
+    u = np.empty((nf, 2, N), dtype=object)  # foot - hip, linearised in pitch
+    for i, f in enumerate(geo.feet):
+        d, Jd = geo.hips[f]
+        for n in range(N):
+            ux = v["rx"][i, n] - v["cx"][n] - d[0] - Jd[0] * v["theta"][n]
+            uz = v["rz"][i, n] - v["cz"][n] - d[1] - Jd[1] * v["theta"][n]
+            u[i, 0, n], u[i, 1, n] = ux, uz
+            for a, b in zip(geo.reach.A, geo.reach.b):
+                prog.add(a[0] * ux + a[1] * uz, -np.inf, b, "reach")
+    v["u"] = u
+
+
+def add_foot_motion(cr: Crossing) -> None:
+    """No slip in stance, bounded speed in swing (``slip``, ``swing``).
+
+    |r_x[n+1] - r_x[n]| <= V h (2 - contact[n] - contact[n+1]) [m]: a foot
+    down at both knots does not move, one that swings moves at most V h per
+    interval; 0 <= dr_x <= V h with forward_only (else |dr_x| <= V h), and
+    |dr_z| <= V h.
+    """
+    task, geo, prog, v = cr.task, cr.geometry, cr.prog, cr.v
+    V, h = task.swing_speed, geo.h
+    rx, rz, contact_on = v["rx"], v["rz"], v["contact"]
+    for i in range(len(geo.feet)):
+        for n in range(geo.knots - 1):
             dx = rx[i, n + 1] - rx[i, n]
             dz = rz[i, n + 1] - rz[i, n]
             both = 2.0 - contact_on[i, n] - contact_on[i, n + 1]
             prog.le(dx, V * h * both, "slip")
             prog.le(-dx, V * h * both, "slip")
             prog.add(dx, 0.0 if task.forward_only else -V * h, V * h, "swing")
-            prog.add(dz, -Vz * h, Vz * h, "swing")
-    if not task.flight:
-        for n in range(N):
-            prog.add(lsum(contact_on[:, n]), 1.0, np.inf, "walk")
-    if task.max_foot_spread is not None:
-        d = task.max_foot_spread
-        for n in range(N):
-            for i, j in itertools.combinations(range(nf), 2):
-                prog.add(rx[i, n] - rx[j, n], -d, d, "spread")
-    if task.min_com_height is not None:
-        # cz - rz >= zc when the foot is down; off, the bounds of cz - rz hold
-        zc_min = task.min_com_height
-        slack = zc_min - (cz_lo - rz_hi)
-        for i in range(nf):
-            for n in range(N):
-                prog.add(
-                    cz[n] - rz[i, n] + slack * (1.0 - contact_on[i, n]),
-                    zc_min,
-                    np.inf,
-                    "com_height",
-                )
-    # minimum swing and stance durations (min up/down time constraints)
-    for i in range(nf):
-        c = contact_on[i]
+            prog.add(dz, -V * h, V * h, "swing")
+
+
+def add_walking(cr: Crossing) -> None:
+    """At least one foot down at every knot, unless flight is allowed (``walk``):
+    sum_i contact[i, n] >= 1."""
+    if cr.task.flight:
+        return
+    for n in range(cr.geometry.knots):
+        cr.prog.add(lsum(cr.v["contact"][:, n]), 1.0, np.inf, "walk")
+
+
+def add_foot_spread(cr: Crossing) -> None:
+    """Optional: |r_x,i[n] - r_x,j[n]| <= max_foot_spread [m] for every pair
+    of feet and knot (``spread``); short steps."""
+    d = cr.task.max_foot_spread
+    if d is None:
+        return
+    rx = cr.v["rx"]
+    for n in range(cr.geometry.knots):
+        for i, j in itertools.combinations(range(len(cr.geometry.feet)), 2):
+            cr.prog.add(rx[i, n] - rx[j, n], -d, d, "spread")
+
+
+def add_com_above_feet(cr: Crossing) -> None:
+    """Optional: cz[n] - r_z,i[n] >= min_com_above_feet [m] for every foot
+    down at knot n (``com_above_feet``); for a foot in swing the row relaxes
+    to the bounds of cz - r_z (big-M with the tightest M the bounds allow)."""
+    zc_min = cr.task.min_com_above_feet
+    if zc_min is None:
+        return
+    v = cr.v
+    slack = zc_min - (cr.bounds["cz_lo"] - cr.bounds["rz"][1])
+    for i in range(len(cr.geometry.feet)):
+        for n in range(cr.geometry.knots):
+            cr.prog.add(
+                v["cz"][n] - v["rz"][i, n] + slack * (1.0 - v["contact"][i, n]),
+                zc_min,
+                np.inf,
+                "com_above_feet",
+            )
+
+
+def add_timing(cr: Crossing) -> None:
+    """Minimum swing and stance durations in knots (``timing``): lifted at n
+    (c[n-1] - c[n] = 1) means still off at n + k for k < min_swing_knots,
+    c[n-1] - c[n] + c[n+k] <= 1; landed at n means still down at n + k for
+    k < min_stance_knots, c[n] - c[n-1] - c[n+k] <= 0."""
+    task, prog = cr.task, cr.prog
+    N = cr.geometry.knots
+    for i in range(len(cr.geometry.feet)):
+        c = cr.v["contact"][i]
         for n in range(1, N):
             for k in range(1, task.min_swing_knots):
-                if n + k <= N - 1:  # lifted at n -> still off at n + k
+                if n + k <= N - 1:
                     prog.add(c[n - 1] - c[n] + c[n + k], -np.inf, 1.0, "timing")
             for k in range(1, task.min_stance_knots):
-                if n + k <= N - 1:  # landed at n -> still down at n + k
+                if n + k <= N - 1:
                     prog.add(c[n] - c[n - 1] - c[n + k], -np.inf, 0.0, "timing")
-    # hand-overs: lifted at n -> every other foot down at n - 1 - k, k <= K
-    # (then the K intervals before the lift-off have both feet down at both
-    # ends); none in the first K knots, which have no such intervals before
-    K = task.handover_knots
-    for i in range(nf if K else 0):
+
+
+def add_handover(cr: Crossing) -> None:
+    """Hand-overs of K = handover_knots intervals (``handover``): a foot
+    lifted at n (c_i[n-1] - c_i[n] = 1) has every other foot down at n-1-k
+    for k = 0..K, so the K intervals before the lift-off have both feet down
+    at both ends; no lift-off in the first K knots, which have no such
+    intervals before them."""
+    K = cr.task.handover_knots
+    if not K:
+        return
+    prog, contact_on = cr.prog, cr.v["contact"]
+    nf, N = len(cr.geometry.feet), cr.geometry.knots
+    for i in range(nf):
         for n in range(1, N):
             lift = contact_on[i, n - 1] - contact_on[i, n]
             if n - 1 - K < 0:
@@ -739,31 +498,49 @@ def build(task: CrossingTask) -> Crossing:
             for j in (j for j in range(nf) if j != i):
                 for k in range(K + 1):
                     prog.add(lift - contact_on[j, n - 1 - k], -np.inf, 0.0, "handover")
-    # each knot in swing lets the foot move at most 2 V h (the intervals on
-    # either side), so a foot that must travel D needs ceil(D / (2 V h)) swing
-    # knots: a valid cut the LP relaxation only knows as D / (2 V h)
+
+
+def add_swing_count(cr: Crossing) -> None:
+    """A valid cut on the number of swing knots per foot (``swing.count``).
+
+    Each knot in swing lets a foot move at most 2 V h (the intervals on either
+    side), so a foot that must travel D needs ceil(D / (2 V h)) swing knots;
+    with forward_only, at least :func:`~footfall.miqp.geometry.min_swing_knots`,
+    which also knows that a foot cannot land in a gap: sum_n (1 - contact[i,
+    n]) >= k_i. The LP relaxation alone knows only D / (2 V h).
+    """
+    task, geo, prog = cr.task, cr.geometry, cr.prog
+    N, h, V = geo.knots, geo.h, task.swing_speed
     min_swings = {}
-    for i, f in enumerate(feet):
-        travel = (x1 + s_x[f][0]) - start_feet[f][0] if task.forward_only else 0.0
+    for i, f in enumerate(geo.feet):
+        x_start = geo.start_feet[f][0]
+        travel = (task.goal + geo.s_x[f][0]) - x_start if task.forward_only else 0.0
         k = int(math.ceil(travel / (2 * V * h) - 1e-6)) if travel > 0 else 0
-        if task.forward_only and task.strengthen:
-            # the same count, knowing that a foot cannot land in a gap
-            k = max(
-                k,
-                min_swing_knots(
-                    start_feet[f][0],
-                    (x1 + s_x[f][0], x1 + s_x[f][1]),
-                    contact,
-                    V * h,
-                    task.min_swing_knots,
-                    N - 2,
-                ),
-            )
+        if task.forward_only:
+            goal = (task.goal + geo.s_x[f][0], task.goal + geo.s_x[f][1])
+            fewest = min_swing_knots(x_start, goal, geo.contact, V * h, task.min_swing_knots, N - 2)
+            k = max(k, fewest)
         min_swings[f] = k
         if k > 0:
-            prog.add(lsum(1.0 - contact_on[i, n] for n in range(N)), k, np.inf, "swing.count")
+            swing = lsum(1.0 - cr.v["contact"][i, n] for n in range(N))
+            prog.add(swing, k, np.inf, "swing.count")
+    cr.bounds["min_swings"] = min_swings
 
-    # ---------------------------------------------------- ordering cuts
+
+def add_ordering(cr: Crossing) -> None:
+    """Valid cuts of a forward crossing (``order.regions``, ``order.travel``).
+
+    With forward_only and several contact segments: reached_ij[n] in [0, 1]
+    is nondecreasing in n, at least sum_{j' >= j} zc_ij'[n], and at most
+    1 - sum_{j' < j} zc_ij'[n], so a foot never returns to a segment behind
+    one it stood on. Always: a foot on segment j at knot n needs ceil(dist /
+    (V h)) intervals to reach segment j', zc_ij[n] + zc_ij'[n + dn] <= 1 for
+    shorter dn (the LP relaxation can blend a foot across a gap).
+    """
+    task, geo, prog = cr.task, cr.geometry, cr.prog
+    N, nf, contact = geo.knots, len(geo.feet), geo.contact
+    nc = len(contact)
+    zc = cr.v["zc"]
     if task.forward_only and nc > 1:
         reached = prog.var("reached", (nf, nc, N), 0.0, 1.0)
         for i in range(nf):
@@ -773,168 +550,19 @@ def build(task: CrossingTask) -> Crossing:
                     if n > 0:
                         prog.le(reached[i, j, n - 1], reached[i, j, n], "order.regions")
                     prog.le(lsum(zc[i, :j, n]), 1.0 - reached[i, j, n], "order.regions")
-
-    # travel time between contact regions: from region j at knot n the foot
-    # needs ceil(dist / (V h)) intervals to reach region j' (valid cuts the LP
-    # relaxation, which can blend a foot across a gap, does not know)
+    step = task.swing_speed * geo.h
     for i in range(nf):
         for j, a in enumerate(contact):
             for jj, b in enumerate(contact):
                 if jj == j:
                     continue
                 dist = max(b.x_min - a.x_max, a.x_min - b.x_max, 0.0)
-                k = int(math.ceil(dist / (V * h) - 1e-9))
+                k = int(math.ceil(dist / step - 1e-9))
                 for n in range(N):
                     for dn in range(1, min(k, N - n)):
-                        if (
-                            prog.ub[_index(zc[i, j, n])] > 0
-                            and prog.ub[_index(zc[i, jj, n + dn])] > 0
-                        ):
-                            prog.add(zc[i, j, n] + zc[i, jj, n + dn], -np.inf, 1.0, "order.travel")
-
-    # ---------------------------------------------------------- switches
-    liftoff = None
-    if task.max_switches is not None or task.weights.switches > 0:
-        liftoff = prog.var("liftoff", (nf, N - 1), 0.0, 1.0)
-        for i in range(nf):
-            for n in range(N - 1):
-                prog.le(contact_on[i, n] - contact_on[i, n + 1], liftoff[i, n], "switches")
-            if task.max_switches is not None:
-                prog.add(lsum(liftoff[i, :]), -np.inf, task.max_switches, "switches")
-        prog.add_linear_cost(task.weights.switches * lsum(liftoff.ravel()))
-
-    # -------------------------------------------------------------- cost
-    W = task.weights
-    if W.support:
-        prog.add_linear_cost(
-            W.support * lsum((1.0 - contact_on[i, n]) for i in range(nf) for n in range(N))
-        )
-    for i in range(nf):
-        for n in range(N - 1):
-            parts = [lam[i, 0, n], lam[i, 1, n]]
-            if task.perspective_effort:
-                prog.add_perspective(parts, contact_on[i, n], W.effort, "cost.effort")
-            else:
-                for p in parts:
-                    prog.add_square(p, W.effort, "cost.effort")
-    # (the ranges below follow from the swing-speed and reach rows; they only
-    # place the solver's tangent cuts)
-    step_x = (0.0 if task.forward_only else -1.0, 1.0)
-    uz_lo, uz_hi = reach.support((0.0, 1.0))
-    for n in range(N - 1):
-        prog.add_square((vx[n + 1] - vx[n]) / (g * h), W.acceleration, "cost.acceleration")
-        prog.add_square((vz[n + 1] - vz[n]) / (g * h), W.acceleration, "cost.acceleration")
-        for i in range(nf):
-            prog.add_square(
-                (rx[i, n + 1] - rx[i, n]) / (V * h), W.swing, "cost.swing", values=step_x
-            )
-            prog.add_square(
-                (rz[i, n + 1] - rz[i, n]) / (V * h), W.swing, "cost.swing", values=(-1.0, 1.0)
-            )
-    for n in range(N):
-        for i, f in enumerate(feet):
-            # u_z within the reach polygon, give or take the pitch linearisation
-            slack = abs(hip[f][1][1]) * task.max_pitch
-            prog.add_square(
-                (u[i, 1, n] + L[f]) / L[f],
-                W.leg,
-                "cost.leg",
-                values=((uz_lo - slack + L[f]) / L[f], (uz_hi + slack + L[f]) / L[f]),
-            )
-        if task.max_pitch > 0:
-            prog.add_square(th[n] / task.max_pitch, W.pitch, "cost.pitch")
-        prog.add_square(H[n] / Hmax, W.angular_momentum, "cost.angular_momentum")
-
-    handles = dict(
-        cx=cx,
-        cz=cz,
-        vx=vx,
-        vz=vz,
-        theta=th,
-        H=H,
-        rx=rx,
-        rz=rz,
-        zc=zc,
-        zf=zf,
-        contact=contact_on,
-        lam=lam,
-        fx=fx_,
-        fz=fz_,
-        w=w,
-        arms=arms,
-        tau=tau,
-        u=u,
-        mccormick=mcc,
-        liftoff=liftoff,
-    )
-    bounds = dict(
-        F=F,
-        force_unit=mg,
-        torque_unit=mg,
-        s_x=s_x,
-        s_z=s_z,
-        arm=arm_b,
-        rx_lo=rx_lo,
-        rx_hi=rx_hi,
-        cx_lo=cx_lo,
-        cx_hi=cx_hi,
-        z_stand=z_stand,
-        start_feet=start_feet,
-        generators=gens,
-        min_swings=min_swings,
-    )
-    return Crossing(
-        task=task,
-        model=model,
-        terrain=terrain,
-        contact=contact,
-        contact_source=contact_source,
-        free=free,
-        reach=reach,
-        h=h,
-        prog=prog,
-        v=handles,
-        bounds=bounds,
-        build_time=time.perf_counter() - t0,
-    )
-
-
-def min_swing_knots(
-    start: float,
-    goal: tuple[float, float],
-    contact: list[Region],
-    step: float,
-    min_swing: int = 1,
-    max_knots: int = 1000,
-) -> int:
-    """Fewest knots in swing that take a foot from `start` to land in `goal`
-    (x interval [m]), moving forward, landing only on `contact` segments, and
-    moving at most `step` = V h per interval (a swing of m knots spans m + 1
-    intervals). A valid lower bound for the crossing: it ignores timing, the
-    body and the other foot. Returns max_knots + 1 if the goal is out of reach.
-
-    Dynamic program over the number k of swing knots used: the farthest stance
-    position reachable with k knots (not beyond the goal) dominates every
-    nearer one, because from it the foot reaches everything further a nearer
-    position could."""
-    lo, hi = goal
-    if lo - 1e-9 <= start <= hi + 1e-9:
-        return 0
-    best = [-math.inf] * (max_knots + 1)
-    best[0] = start
-    for k in range(1, max_knots + 1):
-        for m in range(max(min_swing, 1), k + 1):
-            p = best[k - m]
-            if not math.isfinite(p):
-                continue
-            top = min(p + (m + 1) * step, hi)
-            for r in contact:
-                a, b = max(r.x_min, p), min(r.x_max, top)
-                if a <= b + 1e-12:
-                    best[k] = max(best[k], b)
-        if best[k] >= lo - 1e-9:
-            return k
-    return max_knots + 1
+                        a_n, b_n = zc[i, j, n], zc[i, jj, n + dn]
+                        if prog.ub[_index(a_n)] > 0 and prog.ub[_index(b_n)] > 0:
+                            prog.add(a_n + b_n, -np.inf, 1.0, "order.travel")
 
 
 def _index(v: Lin) -> int:
@@ -942,26 +570,142 @@ def _index(v: Lin) -> int:
     return k
 
 
-def max_foot_separation(s_x: dict, feet) -> float:
-    """Largest x distance between the front and back feet both in reach [m]."""
-    front, back = feet[0], feet[-1]
-    return s_x[front][1] - s_x[back][0]
-
-
-def _check_gaps(task, contact, s_x, feet, h, x0, x1) -> None:
-    """A walking robot must straddle every gap it crosses: refuse gaps wider
-    than the feet can be apart (plus what the body moves in one knot)."""
-    if task.flight:
+def add_switches(cr: Crossing) -> None:
+    """Optional lift-off count (``switches``): liftoff_i[n] >= contact[i, n] -
+    contact[i, n+1] in [0, 1], sum_n liftoff_i[n] <= max_switches, and a
+    linear cost of weights.switches per lift-off; only when either is set."""
+    task, prog = cr.task, cr.prog
+    cr.v["liftoff"] = None
+    if task.max_switches is None and task.weights.switches <= 0:
         return
-    sep = max_foot_separation(s_x, feet) + task.max_speed * h
-    lo = min(x0, x1) + min(s_x[f][0] for f in feet)
-    hi = max(x0, x1) + max(s_x[f][1] for f in feet)
-    for a, b in zip(contact, contact[1:]):
-        width = b.x_min - a.x_max
-        if a.x_max >= lo - 1e-9 and b.x_min <= hi + 1e-9 and width > sep:
-            raise InfeasibleCrossingError(
-                f"the gap from x = {a.x_max:.3f} to {b.x_min:.3f} m (usable edges, "
-                f"{width:.3f} m wide) is wider than any stride: a walking robot must "
-                f"straddle it, and its feet can be at most {sep:.3f} m apart; choose a "
-                "narrower gap, or allow flight phases (flight=True) to try a jump"
+    nf, N = len(cr.geometry.feet), cr.geometry.knots
+    contact_on = cr.v["contact"]
+    liftoff = prog.var("liftoff", (nf, N - 1), 0.0, 1.0)
+    for i in range(nf):
+        for n in range(N - 1):
+            prog.le(contact_on[i, n] - contact_on[i, n + 1], liftoff[i, n], "switches")
+        if task.max_switches is not None:
+            prog.add(lsum(liftoff[i, :]), -np.inf, task.max_switches, "switches")
+    prog.add_linear_cost(task.weights.switches * lsum(liftoff.ravel()))
+    cr.v["liftoff"] = liftoff
+
+
+# ------------------------------------------------------------------ costs
+# All terms are dimensionless; the weights are :class:`~footfall.miqp.task.CostWeights`.
+def add_support_cost(cr: Crossing) -> None:
+    """Optional linear cost: weights.support per foot and knot off the ground,
+    sum_in (1 - contact[i, n])."""
+    W = cr.task.weights
+    if W.support:
+        nf, N = len(cr.geometry.feet), cr.geometry.knots
+        swing = lsum((1.0 - cr.v["contact"][i, n]) for i in range(nf) for n in range(N))
+        cr.prog.add_linear_cost(W.support * swing)
+
+
+def add_effort(cr: Crossing) -> None:
+    """Effort: weights.effort sum_in |lambda_i[n]|^2 / contact[i, n] [-]
+    (``cost.effort``), the perspective of the squared force in body weights:
+    exact for integer contact, and the convex hull of one knot's {swing, no
+    force} or {stance, |lambda|^2} when the contact is fractional."""
+    lam, contact_on = cr.v["lam"], cr.v["contact"]
+    for i in range(len(cr.geometry.feet)):
+        for n in range(cr.geometry.knots - 1):
+            parts = [lam[i, 0, n], lam[i, 1, n]]
+            cr.prog.add_perspective(parts, contact_on[i, n], cr.task.weights.effort, "cost.effort")
+
+
+def add_smoothness(cr: Crossing) -> None:
+    """Smoothness: weights.acceleration sum_n |dv[n] / (g h)|^2 (COM
+    acceleration in g; ``cost.acceleration``) and weights.swing sum_in
+    |dr_i[n] / (V h)|^2 (foot speed in V; ``cost.swing``) [-]."""
+    task, geo, prog, v = cr.task, cr.geometry, cr.prog, cr.v
+    W, g, h, V = task.weights, geo.model.gravity, geo.h, task.swing_speed
+    # the ranges follow from the swing-speed rows; they only place the solver's tangent cuts
+    step_x = (0.0 if task.forward_only else -1.0, 1.0)
+    for n in range(geo.knots - 1):
+        for c in ("vx", "vz"):
+            dv = (v[c][n + 1] - v[c][n]) / (g * h)
+            prog.add_square(dv, W.acceleration, "cost.acceleration")
+        for i in range(len(geo.feet)):
+            dx = (v["rx"][i, n + 1] - v["rx"][i, n]) / (V * h)
+            prog.add_square(dx, W.swing, "cost.swing", values=step_x)
+            dz = (v["rz"][i, n + 1] - v["rz"][i, n]) / (V * h)
+            prog.add_square(dz, W.swing, "cost.swing", values=(-1.0, 1.0))
+
+
+def add_posture(cr: Crossing) -> None:
+    """Posture [-]: weights.leg sum_in ((u_z + L) / L)^2, the leg's extension,
+    which pulls the feet onto the leg's arc and keeps the reach error small
+    (``cost.leg``); weights.pitch sum_n (theta / max_pitch)^2 (``cost.pitch``);
+    weights.angular_momentum sum_n (H / (I max_pitch_rate))^2
+    (``cost.angular_momentum``)."""
+    task, geo, prog, v = cr.task, cr.geometry, cr.prog, cr.v
+    W, L = task.weights, geo.leg
+    Hmax = geo.model.inertia * task.max_pitch_rate
+    uz_lo, uz_hi = geo.reach.support((0.0, 1.0))
+    for n in range(geo.knots):
+        for i, f in enumerate(geo.feet):
+            # u_z within the reach polygon, give or take the pitch linearisation
+            slack = abs(geo.hips[f][1][1]) * task.max_pitch
+            prog.add_square(
+                (v["u"][i, 1, n] + L) / L,
+                W.leg,
+                "cost.leg",
+                values=((uz_lo - slack + L) / L, (uz_hi + slack + L) / L),
             )
+        if task.max_pitch > 0:
+            prog.add_square(v["theta"][n] / task.max_pitch, W.pitch, "cost.pitch")
+        prog.add_square(v["H"][n] / Hmax, W.angular_momentum, "cost.angular_momentum")
+
+
+#: The formulation, in the order the families are added. A family's name is
+#: its function's without ``add_``.
+FORMULATION: tuple[Callable[[Crossing], None], ...] = (
+    add_state,
+    add_regions,
+    add_boundary,
+    add_friction_cone,
+    add_linear_dynamics,
+    add_torque,
+    add_angular_dynamics,
+    add_reach,
+    add_foot_motion,
+    add_walking,
+    add_foot_spread,
+    add_com_above_feet,
+    add_timing,
+    add_handover,
+    add_swing_count,
+    add_ordering,
+    add_switches,
+    add_support_cost,
+    add_effort,
+    add_smoothness,
+    add_posture,
+)
+FAMILIES = tuple(f.__name__.removeprefix("add_") for f in FORMULATION)
+
+
+def build(task: CrossingTask) -> Crossing:
+    """Build the mixed-integer program for a crossing (no solving).
+
+    Raises InfeasibleCrossingError when a simple geometric check shows that
+    the request cannot be met (a gap wider than the feet can straddle)."""
+    t0 = time.perf_counter()
+    validate(task)
+    cr = Crossing(task=task, geometry=crossing_geometry(task), prog=Program())
+    cr.bounds.update(
+        s_x=cr.geometry.s_x,
+        s_z=cr.geometry.s_z,
+        z_stand=cr.geometry.z_stand,
+        start_feet=cr.geometry.start_feet,
+    )
+    prog = cr.prog
+    for family, add in zip(FAMILIES, FORMULATION):
+        before = (len(prog.rows), len(prog.squares), len(prog.perspectives))
+        add(cr)
+        after = (len(prog.rows), len(prog.squares), len(prog.perspectives))
+        kinds = ("rows", "squares", "perspectives")
+        cr.parts[family] = {key: range(a, b) for key, a, b in zip(kinds, before, after)}
+    cr.build_time = time.perf_counter() - t0
+    return cr

@@ -15,8 +15,9 @@ union, so the LP relaxation is as strong as it can be.
 
 The term can also be switched off by an `active` indicator (a contact binary):
 the pieces' binaries then sum to `active`, and an extra slack copy of u takes
-the value of u when inactive, where v and w must be zero. For M = 1 this adds
-no binary at all (and `compact` drops the copies altogether).
+the value of u when inactive, where v and w must be zero. For M = 1 the plain
+envelope is written on (u, v, w) directly, with no copies and no binary: at
+integer points it is the same set.
 """
 
 from __future__ import annotations
@@ -50,7 +51,6 @@ def add_bilinear(
     pieces: int = 1,
     active: Lin | float = 1.0,
     family: str = "mccormick",
-    compact: bool = False,
 ) -> tuple[Lin, dict[str, np.ndarray]]:
     """Add w ~ u v relaxed by M = `pieces` McCormick pieces over u.
 
@@ -58,12 +58,10 @@ def add_bilinear(
     bounded by its contact binary). Returns w and the added variables (for
     inspection): ``{"beta", "u", "v", "w", "edges"}``.
 
-    With `compact` and M = 1 the envelope is written on (u, v, w) directly:
-    four rows and one variable instead of the split copies. At integer points
-    it is the same set (v = 0 forces w = 0 when inactive, as u stays within
-    its bounds); only with a fractional `active` is the split version a little
-    tighter, which measured here did not move the LP bound but doubled the
-    node throughput.
+    With M = 1 the envelope is written on (u, v, w) directly: four rows and
+    one variable (v = 0 forces w = 0 when inactive, as u stays within its
+    bounds). Only with a fractional `active` would split copies be tighter;
+    they doubled the node time for no better bound (lab/notebook.md).
     """
     uL, uU = map(float, u_bounds)
     vL, vU = map(float, v_bounds)
@@ -72,7 +70,7 @@ def add_bilinear(
     M = int(pieces)
     edges = piece_edges(uL, uU, M)
     active = Lin.of(active)
-    if M == 1 and compact:
+    if M == 1:
         # the plain envelope on (u, v, w) itself: no copies, four rows
         wlo = min(uL * vL, uL * vU, uU * vL, uU * vU, 0.0)
         whi = max(uL * vL, uL * vU, uU * vL, uU * vU, 0.0)
@@ -89,11 +87,8 @@ def add_bilinear(
             "edges": edges,
         }
         return w[0], parts
-    if M == 1:
-        beta = np.array([active], dtype=object)
-    else:
-        beta = prog.var(f"{name}.beta", (M,), 0.0, 1.0, binary=True)
-        prog.eq(lsum(beta), active, f"{family}.pieces")
+    beta = prog.var(f"{name}.beta", (M,), 0.0, 1.0, binary=True)
+    prog.eq(lsum(beta), active, f"{family}.pieces")
     um = prog.var(f"{name}.u", (M,), min(uL, 0.0), max(uU, 0.0))
     vm = prog.var(f"{name}.v", (M,), min(vL, 0.0), max(vU, 0.0))
     wlo = min(uL * vL, uL * vU, uU * vL, uU * vU, 0.0)

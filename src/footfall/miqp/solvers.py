@@ -3,26 +3,20 @@
 * ``scip`` (default): SCIP through ``pyscipopt`` (``pip install pyscipopt``).
   SCIP wants a linear objective, so every square of the cost gets its own
   epigraph ``t_k >= w e_k^2`` plus static tangent cuts ``t_k >= w (2 a e_k -
-  a^2)`` (cost_form="separable"; "soc", one cone ``sum y_k^2 <= t`` over
-  factored residuals, and "expanded" are there to compare). Each perspective
-  term ``|e|^2 / s`` becomes ``t_k >= e_k^2`` plus linear perspective cuts
-  ``t_k >= 2 a e_k - a^2 s`` (perspective_form="cuts"; "rotated" passes the
-  rotated cone ``|e|^2 <= t s`` instead). SCIP separates the cones themselves
-  only at integral LP solutions (an LP/NLP branch-and-bound: separating them at
-  every node made each node several times slower), so what the node LPs know
-  of the cost is the tangent cuts. That is why there are many: 33 per
-  perspective term (the effort), up to 9 per square, as few as keep each
-  square's outer approximation within ``tangent_tolerance``. With one cone
-  and 9 perspective cuts (the previous form) the node bounds missed most of
-  the posture terms and a few percent of the effort, and the tree could not
-  close the gap beyond N = 12; with 17 tangents per square the LPs got so
-  large that fewer nodes did worse. The model runs in a child process so a
+  a^2)``, and each perspective term ``|e|^2 / s`` becomes ``t_k >= e_k^2``
+  plus linear perspective cuts ``t_k >= 2 a e_k - a^2 s``. SCIP separates the
+  cones themselves only at integral LP solutions, so what the node LPs know
+  of the cost is these cuts: :data:`PERSPECTIVE_CUTS` per perspective term,
+  up to :data:`SQUARE_TANGENTS` per square, as few as keep each square's outer
+  approximation within :data:`TANGENT_TOLERANCE` (the counts that closed the
+  gap furthest, lab/notebook.md). The model runs in a child process so a
   solver crash cannot kill the caller.
 * ``gurobi`` (optional): when ``gurobipy`` imports and its license can hold the
   model (the pip license is limited to toy sizes).
 
-Every solve has a time limit and a relative gap tolerance; the report says
-what was reached: status, gap, bounds, time, nodes and the problem size.
+Every solve stops at a relative gap and at a time limit [s], a node limit,
+or both; the report says what was reached: status, gap, bounds, time, nodes
+and the problem size.
 """
 
 from __future__ import annotations
@@ -42,6 +36,67 @@ from footfall.errors import (
     UnknownNameError,
 )
 from footfall.miqp.program import Program
+
+DEFAULT_TIME_LIMIT = 60.0  # [s]: at 20 knots the MIQP rarely proves a 5% gap sooner
+DEFAULT_GAP = 0.05  # relative optimality gap to stop at
+MAX_TIME_LIMIT = 86400.0  # [s]
+MAX_NODE_LIMIT = 10**9
+PERSPECTIVE_CUTS = 33  # linear perspective cuts per perspective term
+SQUARE_TANGENTS = 9  # most tangent cuts per square of the cost
+TANGENT_TOLERANCE = 3e-4  # outer-approximation error the tangents of a square aim for
+# raw parameters that the limits' own arguments set
+_LIMIT_PARAMS = {
+    "limits/time": "time_limit",
+    "limits/nodes": "node_limit",
+    "limits/gap": "gap",
+    "TimeLimit": "time_limit",
+    "NodeLimit": "node_limit",
+    "MIPGap": "gap",
+}
+
+
+def resolve_limits(
+    time_limit: float | None, node_limit: int | None, gap: float, params: dict | None = None
+) -> tuple[float | None, int | None]:
+    """The solve's (time limit [s], node limit), validated.
+
+    No time limit given means :data:`DEFAULT_TIME_LIMIT`, unless a node limit
+    is given: then the node limit alone stops the solve, so that the result
+    does not depend on the machine's speed. Limits that cannot be meant raise
+    ParameterError naming the range.
+    """
+    from numbers import Integral, Real
+
+    if time_limit is None and node_limit is None:
+        time_limit = DEFAULT_TIME_LIMIT
+    if time_limit is not None and not (
+        isinstance(time_limit, Real)
+        and not isinstance(time_limit, bool)
+        and math.isfinite(time_limit)
+        and 0 < time_limit <= MAX_TIME_LIMIT
+    ):
+        raise ParameterError(
+            f"the MIQP time limit must be in (0, {MAX_TIME_LIMIT:.0f}] s, got {time_limit!r}"
+        )
+    if node_limit is not None and not (
+        isinstance(node_limit, Integral)
+        and not isinstance(node_limit, bool)
+        and 1 <= node_limit <= MAX_NODE_LIMIT
+    ):
+        raise ParameterError(
+            f"the MIQP node limit must be an integer in [1, {MAX_NODE_LIMIT}], got {node_limit!r}"
+        )
+    if not (isinstance(gap, Real) and not isinstance(gap, bool) and 0 <= gap < 1):
+        raise ParameterError(f"the MIQP gap must be in [0, 1) (0.05 = 5%), got {gap!r}")
+    if params is not None and not isinstance(params, dict):
+        raise ParameterError(f"solver params must be a dict, got {type(params).__name__}")
+    for key in params or {}:
+        if key in _LIMIT_PARAMS:
+            raise ParameterError(
+                f"give the {_LIMIT_PARAMS[key]} as its own argument, not as the solver "
+                f"parameter {key!r}"
+            )
+    return time_limit, node_limit
 
 
 @dataclass
@@ -104,12 +159,9 @@ class ScipBackend(Backend):
         return True, ""
 
     def solve(self, prog: Program, isolate: bool = True, **options) -> Solution:
-        """Solve with SCIP. Options: time_limit [s], gap, verbose, cost_form
-        ("separable" | "soc" | "expanded"), perspective_form ("cuts" |
-        "rotated" | "separable"), perspective_cuts (per perspective term),
-        square_tangents (most per square), tangent_tolerance (the outer
-        approximation error a square's tangents aim for), warm_start (x with
-        NaN for unknowns), params (raw SCIP parameters), statistics_file.
+        """Solve with SCIP. Options: time_limit [s] or None, node_limit or
+        None, gap, verbose, warm_start (x with NaN for unknowns), params (raw
+        SCIP parameters).
 
         With `isolate` (default) SCIP runs in a child process, so that a crash
         inside the solver library cannot take the caller down with it."""
@@ -128,7 +180,8 @@ def _run_isolated(prog: Program, options: dict) -> Solution:
     import tempfile
     from pathlib import Path
 
-    limit = float(options.get("time_limit", 60.0))
+    limit = options.get("time_limit")
+    limit = MAX_TIME_LIMIT if limit is None else float(limit)
     with tempfile.TemporaryDirectory(prefix="footfall-scip-") as tmp:
         inp, out = Path(tmp) / "in.pkl", Path(tmp) / "out.pkl"
         inp.write_bytes(pickle.dumps((prog, options)))
@@ -204,17 +257,12 @@ _DIVING_HEURISTICS = (
 
 def _scip_solve(
     prog: Program,
-    time_limit: float = 60.0,
-    gap: float = 0.01,
+    time_limit: float | None = None,
+    node_limit: int | None = None,
+    gap: float = DEFAULT_GAP,
     verbose: bool = False,
-    cost_form: str = "separable",
-    perspective_form: str = "cuts",
-    perspective_cuts: int = 33,
-    square_tangents: int = 9,
-    tangent_tolerance: float = 3e-4,
     warm_start: np.ndarray | None = None,
     params: dict[str, Any] | None = None,
-    statistics_file: str | None = None,
 ) -> Solution:
     import pyscipopt as scip
     from pyscipopt.scip import Term
@@ -256,74 +304,43 @@ def _scip_solve(
         elif lo is not None:
             model.addCons(e >= lo)
     objective = lin_of(prog.linear_cost)
-    if prog.squares and cost_form == "separable":
-        # one epigraph per square, t_k >= w e_k^2, plus static tangent cuts:
-        # the node LPs see the cost (a single cone would be cut only at
-        # integral LP solutions, leaving the node bounds blind to these terms)
-        for k, (e, w, _) in enumerate(prog.squares):
-            tk = model.addVar(f"ts{k}", lb=0.0)
-            ek = lin_of(e)
-            model.addCons(w * ek * ek <= tk)
-            lo, hi = prog.square_range(k)
-            count = tangent_count(lo, hi, w, square_tangents, tangent_tolerance)
-            if count:
-                for a in tangent_points(lo, hi, count):
-                    model.addCons(w * (2 * a * ek - a * a) <= tk)
-            objective = objective + tk
-    elif prog.squares:
-        t_sq = model.addVar("t_squares", lb=0.0)
-        if cost_form == "soc":
-            ys = []
-            for k, (e, w, _) in enumerate(prog.squares):
-                y = model.addVar(f"y{k}", lb=None)
-                model.addCons(y == math.sqrt(w) * lin_of(e))
-                ys.append(y)
-            model.addCons(scip.quicksum(y * y for y in ys) <= t_sq)
-        elif cost_form == "expanded":
-            quad = scip.quicksum(w * lin_of(e) * lin_of(e) for e, w, _ in prog.squares)
-            model.addCons(quad <= t_sq)
-        else:
-            raise ParameterError(
-                f"cost_form must be 'separable', 'soc' or 'expanded', got {cost_form!r}"
-            )
-        objective = objective + t_sq
+    # one epigraph per square, t_k >= w e_k^2, plus static tangent cuts: the
+    # node LPs see the cost (a single cone would be cut only at integral LP
+    # solutions, leaving the node bounds blind to these terms)
+    for k, (e, w, _) in enumerate(prog.squares):
+        tk = model.addVar(f"ts{k}", lb=0.0)
+        ek = lin_of(e)
+        model.addCons(w * ek * ek <= tk)
+        lo, hi = prog.square_range(k)
+        count = tangent_count(lo, hi, w, SQUARE_TANGENTS, TANGENT_TOLERANCE)
+        if count:
+            for a in tangent_points(lo, hi, count):
+                model.addCons(w * (2 * a * ek - a * a) <= tk)
+        objective = objective + tk
     for p in prog.perspectives:
         t = xs[p.t]
         on = lin_of(p.on)
-        num = scip.quicksum(lin_of(e) * lin_of(e) for e in p.exprs)
-        if perspective_form == "cuts":
-            # t >= sum_k t_k, t_k >= e_k^2 (convex, exact when on = 1), plus the
-            # perspective cuts t_k >= 2 a e_k - a^2 on (tangents of the
-            # perspective at e_k = a on), which are linear: the LP sees the
-            # perspective relaxation without a rotated cone.
-            parts = []
-            for e in p.exprs:
-                tk = model.addVar(lb=0.0)
-                ek = lin_of(e)
-                model.addCons(ek * ek <= tk)
-                lo, hi = prog.expr_bounds(e)
-                if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
-                    for a in tangent_points(lo, hi, perspective_cuts):
-                        model.addCons(2 * a * ek - a * a * on <= tk)
-                parts.append(tk)
-            model.addCons(scip.quicksum(parts) <= t)
-        elif perspective_form == "rotated":
-            model.addCons(num <= t * on)
-        elif perspective_form == "separable":
-            parts = []
-            for e in p.exprs:
-                tk = model.addVar(lb=0.0)
-                model.addCons(lin_of(e) * lin_of(e) <= tk * on)
-                parts.append(tk)
-            model.addCons(scip.quicksum(parts) <= t)
-        else:
-            raise ParameterError(
-                "perspective_form must be 'cuts', 'rotated' or 'separable', "
-                f"got {perspective_form!r}"
-            )
+        # t >= sum_k t_k, t_k >= e_k^2 (convex, exact when on = 1), plus the
+        # perspective cuts t_k >= 2 a e_k - a^2 on (tangents of the perspective
+        # at e_k = a on), which are linear: the LP sees the perspective
+        # relaxation without a rotated cone
+        parts = []
+        for e in p.exprs:
+            tk = model.addVar(lb=0.0)
+            ek = lin_of(e)
+            model.addCons(ek * ek <= tk)
+            lo, hi = prog.expr_bounds(e)
+            if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
+                for a in tangent_points(lo, hi, PERSPECTIVE_CUTS):
+                    model.addCons(2 * a * ek - a * a * on <= tk)
+            parts.append(tk)
+        model.addCons(scip.quicksum(parts) <= t)
         objective = objective + p.weight * t
     model.setObjective(objective, "minimize")
-    model.setParam("limits/time", float(time_limit))
+    if time_limit is not None:
+        model.setParam("limits/time", float(time_limit))
+    if node_limit is not None:
+        model.setParam("limits/nodes", int(node_limit))
     model.setParam("limits/gap", float(gap))
     # the MPEC heuristic targets nonconvex complementarity problems; here it
     # only costs time
@@ -350,8 +367,6 @@ def _scip_solve(
         model.addSol(sol)
     translate_time = time.perf_counter() - t0
     model.optimize()
-    if statistics_file:
-        model.writeStatistics(statistics_file)
     status = model.getStatus()
     nsols = model.getNSols()
     x = None
@@ -374,9 +389,9 @@ def _scip_solve(
         "iterations": int(model.getNLPIterations()),
         "root_dual_bound": float(model.getDualboundRoot()),
         "solutions": int(nsols),
-        "time_limit": float(time_limit),
+        "time_limit": None if time_limit is None else float(time_limit),
+        "node_limit": node_limit,
         "gap_limit": float(gap),
-        "cost_form": cost_form,
         "scip_variables": int(model.getNVars()),
         "scip_constraints": int(model.getNConss()),
     }
@@ -404,12 +419,12 @@ class GurobiBackend(Backend):
     def solve(
         self,
         prog: Program,
-        time_limit: float = 60.0,
-        gap: float = 0.01,
+        time_limit: float | None = None,
+        node_limit: int | None = None,
+        gap: float = DEFAULT_GAP,
         verbose: bool = False,
         warm_start: np.ndarray | None = None,
         params: dict[str, Any] | None = None,
-        **_ignored,
     ) -> Solution:
         import gurobipy as gp
 
@@ -451,7 +466,10 @@ class GurobiBackend(Backend):
                 model.addQConstr(num <= xs[p.t] * lin(p.on))
                 obj += p.weight * xs[p.t]
             model.setObjective(obj, gp.GRB.MINIMIZE)
-            model.Params.TimeLimit = float(time_limit)
+            if time_limit is not None:
+                model.Params.TimeLimit = float(time_limit)
+            if node_limit is not None:
+                model.Params.NodeLimit = float(node_limit)
             model.Params.MIPGap = float(gap)
             for key, value in (params or {}).items():
                 model.setParam(key, value)
@@ -472,6 +490,7 @@ class GurobiBackend(Backend):
             gp.GRB.INFEASIBLE: "infeasible",
             gp.GRB.INF_OR_UNBD: "infeasible",
             gp.GRB.INTERRUPTED: "userinterrupt",
+            gp.GRB.NODE_LIMIT: "nodelimit",
         }
         status = codes.get(model.Status, f"gurobi status {model.Status}")
         x = np.array([xs[k].X for k in range(prog.num_vars)]) if model.SolCount > 0 else None
@@ -488,7 +507,8 @@ class GurobiBackend(Backend):
             "nodes": int(model.NodeCount),
             "iterations": int(model.IterCount),
             "solutions": int(model.SolCount),
-            "time_limit": float(time_limit),
+            "time_limit": None if time_limit is None else float(time_limit),
+            "node_limit": node_limit,
             "gap_limit": float(gap),
         }
         return Solution(x, report)
@@ -517,5 +537,19 @@ def get_solver(name: str) -> Backend:
     return backend
 
 
-def solve(prog: Program, solver: str = "scip", **options) -> Solution:
-    return get_solver(solver).solve(prog, **options)
+def solve(
+    prog: Program,
+    solver: str = "scip",
+    *,
+    time_limit: float | None = None,
+    node_limit: int | None = None,
+    gap: float = DEFAULT_GAP,
+    params: dict | None = None,
+    **options,
+) -> Solution:
+    """Solve `prog` with a backend; the limits as :func:`resolve_limits`,
+    `options` the backend's (verbose, warm_start, isolate for SCIP)."""
+    time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, params)
+    return get_solver(solver).solve(
+        prog, time_limit=time_limit, node_limit=node_limit, gap=gap, params=params, **options
+    )

@@ -198,10 +198,13 @@ def test_bad_input_is_a_one_line_error_before_any_stage(tmp_path):
     assert r.returncode == 2 and "knots" in r.stderr and "Traceback" not in r.stderr
     r = _cli("--refine", "--min-com-height", "-1", "--out", str(tmp_path / "z"))
     assert r.returncode == 2 and "COM height" in r.stderr
-    r = _cli("--foothold-mode", "target", "--out", str(tmp_path / "w"))
-    assert r.returncode == 2 and "only applies with --refine or --simulate" in r.stderr
-    for name in "yzw":
+    r = _cli("--foothold-mode", "target", "--simulate", "--out", str(tmp_path / "w"))
+    assert r.returncode == 2 and "--foothold-mode only applies with --refine" in r.stderr
+    r = _cli("--contact", "hydroelastic", "--refine", "--out", str(tmp_path / "v"))
+    assert r.returncode == 2 and "--contact only applies with --simulate" in r.stderr
+    for name in "yzwv":
         assert not (tmp_path / name).exists()
+    assert len(r.stderr.strip().splitlines()) == 1, "one line"
 
 
 def test_bad_nlp_settings_raise_before_anything_is_written(tmp_path):
@@ -221,7 +224,7 @@ def test_bad_nlp_settings_raise_before_anything_is_written(tmp_path):
 def test_nlp_that_does_not_converge_fails_at_the_nlp_stage(tmp_path):
     result = cross_pipeline(
         "gap",
-        miqp_options=ROOT,
+        **ROOT,
         nlp_solver_options={"Major iterations limit": 3},
         out=tmp_path,
     )
@@ -229,7 +232,8 @@ def test_nlp_that_does_not_converge_fails_at_the_nlp_stage(tmp_path):
     nlp = result.stage("nlp")
     assert "did not converge from the MIQP's guess" in nlp.message
     assert "SNOPT info 32" in nlp.message  # the iteration limit
-    assert [a["foothold_mode"] for a in nlp.numbers["attempts"]] == ["guess", "target"]
+    assert [a.foothold_mode for a in nlp.numbers.attempts] == ["guess", "target"]
+    assert not nlp.numbers.success and nlp.numbers.foothold_mode == "target"
     assert result.stage("miqp").ok
     assert [result.stage(n).status for n in ("check", "sim")] == ["skipped", "skipped"]
     # the MIQP stage's output is written, the NLP's failed attempt under its own name
@@ -326,7 +330,7 @@ def test_refined_gap_plan_stands_on_the_terrain(gap_run):
 
 @pytest.mark.slow
 def test_stepping_stones_pipeline_gives_a_checked_plan_on_the_stones(tmp_path):
-    result = cross_pipeline("stepping_stones", miqp_options=ROOT, out=tmp_path)
+    result = cross_pipeline("stepping_stones", **ROOT, out=tmp_path)
     assert result.stage("nlp").ok, result.table()
     assert result.stage("check").ok, result.table()
     plan = Plan.load(tmp_path / "nlp" / "plan.json")
@@ -341,5 +345,34 @@ def test_stepping_stones_pipeline_gives_a_checked_plan_on_the_stones(tmp_path):
     sim = result.stage("sim")
     assert sim.status in ("ok", "failed") and sim.message
     n = sim.numbers
-    followed = n["finished"] and n["distance"] >= 0.8 * n["planned_distance"]
-    assert sim.ok == (not n["fell"] and followed)
+    followed = n.finished and n.distance >= 0.8 * n.planned_distance
+    assert sim.ok == (not n.fell and followed)
+
+
+def test_without_refine_the_pipeline_is_the_miqp_alone(tmp_path):
+    """`footfall cross` without --refine or --simulate: the same pipeline and
+    defaults, with only the MIQP stage asked for; it exits 0 on a plan."""
+    out = tmp_path / "out"
+    r = _cli("--terrain", "gap", "--node-limit", "1", "--no-figures", "--no-animation",
+             "--out", str(out))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    record = json.loads((out / "pipeline.json").read_text())
+    stages = {s["name"]: s for s in record["stages"]}
+    assert record["ok"] is True and stages["miqp"]["status"] == "ok"
+    for name in ("nlp", "check", "sim"):
+        assert stages[name]["status"] == "skipped" and "not asked for" in stages[name]["message"]
+    settings = record["settings"]["miqp"]
+    assert (settings["knots"], settings["min_swing_knots"]) == (20, 2), "the pipeline defaults"
+    assert settings["node_limit"] == 1 and settings["time_limit"] is None
+    plan = Plan.load(out / "miqp" / "plan.json")
+    assert plan.method == "miqp" and plan.knots == 20
+    assert stages["miqp"]["numbers"]["schedule"] == plan.gait["schedule"]
+    assert stages["miqp"]["numbers"]["nodes"] == 1
+    assert not (out / "nlp").exists() and not (out / "sim").exists()
+
+
+def test_the_two_com_bounds_are_told_apart():
+    with pytest.raises(ParameterError, match="min_com_above_feet"):
+        cross_pipeline("gap", miqp_settings={"min_com_height": 0.06}, **ROOT)
+    with pytest.raises(ParameterError, match="unknown crossing setting"):
+        cross_pipeline("gap", miqp_settings={"knotz": 10}, **ROOT)

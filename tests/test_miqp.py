@@ -483,10 +483,11 @@ def test_cli_writes_a_plan(tmp_path):
         timeout=300,
     )
     assert r.returncode == 0, r.stderr
-    plan = Plan.load(tmp_path / "plan.json")
+    plan = Plan.load(tmp_path / "miqp" / "plan.json")
     assert plan.method == "miqp" and plan.knots == 6
-    assert plan.solver["node_limit"] == NODES
+    assert plan.solver["node_limit"] == NODES and plan.solver["time_limit"] is None
     assert "gap" in r.stdout and math.isfinite(plan.solver["gap"])
+    assert (tmp_path / "miqp" / "animation.html").exists()
 
 
 @pytest.mark.parametrize("name", ["flat", "gap", "gaps", "stepping_stones", "step_up"])

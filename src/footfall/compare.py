@@ -463,23 +463,24 @@ def _run_miqp(task: Task, settings: Settings, folder: Path | None, methods) -> l
     its refinement (the pipeline's stages)."""
     from footfall.pipeline import cross_pipeline
 
+    miqp_settings = {
+        **_miqp_settings(task),
+        "knots": settings.knots,
+        "min_swing_knots": settings.min_swing_knots,
+    }
     result = cross_pipeline(
         task.terrain,
         refine="miqp+nlp" in methods,
         simulate=False,
-        knots=settings.knots,
-        min_swing_knots=settings.min_swing_knots,
+        miqp_settings=miqp_settings,
         time_limit=settings.time_limit,
+        node_limit=settings.node_limit,
         gap=settings.gap,
         foothold_mode=settings.foothold_mode,
-        miqp_settings=_miqp_settings(task),
-        miqp_options=(
-            {"node_limit": settings.node_limit} if settings.node_limit is not None else None
-        ),
     )
     rows = []
     mst = result.stage("miqp")
-    miqp_time = float(mst.numbers.get("solve_time", mst.seconds) or mst.seconds)
+    miqp_time = float(mst.numbers.solve_time) if mst.numbers is not None else mst.seconds
     if "miqp" in methods:
         row = Row(task.name, "miqp", solve_time=miqp_time)
         if result.miqp_plan is None:
@@ -494,8 +495,8 @@ def _run_miqp(task: Task, settings: Settings, folder: Path | None, methods) -> l
     if "miqp+nlp" in methods:
         row = Row(task.name, "miqp+nlp", solve_time=miqp_time)
         nst = result.stage("nlp")
-        attempts = nst.numbers.get("attempts") or []
-        nlp_time = sum(float(a["solve_time"]) for a in attempts) if attempts else nst.seconds
+        attempts = nst.numbers.attempts if nst.numbers is not None else []
+        nlp_time = sum(float(a.solve_time) for a in attempts) if attempts else nst.seconds
         if result.miqp_plan is None:
             row.failed_stage, row.reason = "miqp", mst.message
         elif result.nlp_plan is None:

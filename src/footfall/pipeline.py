@@ -8,10 +8,13 @@ model; the independent checker (:mod:`footfall.checks`) recomputes the
 physics from the saved plan; Drake's simulation (:mod:`footfall.sim`) runs it
 on the same terrain (one box per contact segment, nothing where the gaps are).
 
-Each stage leaves one :class:`Stage` record: ``ok``, ``failed`` (with the
-reason in words) or ``skipped`` (an earlier stage failed, or it was not
-asked for). The outputs of the stages that succeeded are written even when a
-later one fails; nothing is half-written (every file goes through
+Each stage is one function, plan in, :class:`Stage` record out
+(:func:`miqp_stage`, :func:`nlp_stage`, :func:`check_stage`,
+:func:`sim_stage`); :func:`cross_pipeline` only sequences them. A record is
+``ok``, ``failed`` (with the reason in words) or ``skipped`` (an earlier
+stage failed, or it was not asked for), with a typed payload of the stage's
+key numbers. The outputs of the stages that succeeded are written even when
+a later one fails; nothing is half-written (every file goes through
 :func:`footfall.plan.write_atomic`)::
 
     OUT/miqp/plan.json       the MIQP plan (method "miqp")
@@ -32,69 +35,116 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from footfall.errors import FootfallError, ParameterError, SolveFailedError
+from footfall.miqp.solvers import DEFAULT_GAP
 from footfall.nlp.problem import FOOTHOLD_MODES
-from footfall.nlp.refine import GUESSES
+from footfall.nlp.refine import GUESSES as NLP_GUESSES
 from footfall.plan import FootTrajectory, Plan, _jsonable, write_json
 from footfall.terrain import Terrain, get_terrain
 
 STAGES = ("miqp", "nlp", "check", "sim")
 
-# Pipeline defaults, measured (see the README and the report of `footfall compare`):
-# at 12-16 knots the MIQP swings a foot for a single knot of 0.1-0.15 s, which
-# the exact model cannot follow (SNOPT info 13); 20 knots with swings of at
-# least 2 knots refine on every registered terrain we tried.
-DEFAULT_KNOTS = 20
-DEFAULT_MIN_SWING_KNOTS = 2
-DEFAULT_TIME_LIMIT = 60.0  # [s] the MIQP rarely proves a 5% gap at N = 20 in less
-DEFAULT_GAP = 0.05
-# Both modes measured on 10 MIQP plans of gap and stepping_stones (root node,
-# 30 s and 60 s solves; benchmarks/bench_pipeline.py): each converged on 9 of
-# 10 (the same 9). "guess": median 2.4 s, worst 3.7 s, footholds moved
-# 35-72 mm from the MIQP's; "target": median 2.0 s, worst 8.4 s, moved 17-54
-# mm. No mode simulated better (every plan fell). "guess" is the default for
-# its bounded time; the other mode is tried when the first does not converge.
+#: How the NLP uses the MIQP's footholds: "guess" (they pick the terrain
+#: segments and seed the NLP) or "target" (also a cost pulling the NLP's
+#: footholds to them); the other is tried when the first does not converge.
+#: Both converged on the same plans; "guess" has the bounded time.
 DEFAULT_FOOTHOLD_MODE = "guess"
-# Where the NLP starts (footfall.nlp.refine). Measured on one MIQP plan each of
-# gap, stepping_stones, gaps, step_up and step_down (N = 20, min_com_height
-# 0.06, force gating "start"): both converge on all 5 and pass the check;
-# "reference" (the MIQP's own trajectory) took 45-76 SNOPT iterations, 0.8-1.6
-# s, "default" 62-288 iterations, 0.9-6.3 s; cost lower on 3 of 5 from
-# "reference". Neither simulated (every plan fell at 0.19-0.75 s).
-NLP_GUESSES = GUESSES
-# The MIQP has no COM-height bound; its convex hull of each leg's reach lets
-# the body sit lower than the NLP's default 0.07 m, with the feet up to ~0.33
-# m apart. Refining at 0.07 m failed on 3 of 8 MIQP plans of gap and
-# stepping_stones (SNOPT info 13 after 4-34 s); at 0.06 m 14 of 15 converged,
-# in 1-8 s. Hips stay >= ~0.077 m, and the body box clears the ground.
-PIPELINE_MIN_COM_HEIGHT = 0.06  # [m]
-# The simulation stage passes when the robot stays up, finishes the reference
-# and travels at least this share of the planned distance.
+#: The NLP's COM height bound when it refines an MIQP plan [m] (the NLP's own
+#: default is 0.07): the MIQP's plans often need the body lower.
+REFINE_MIN_COM_HEIGHT = 0.06
+#: The simulation stage passes when the robot stays up, finishes the reference
+#: and travels at least this share of the planned distance.
 MIN_DISTANCE_FRACTION = 0.8
 
 # The files each stage writes, relative to OUT (removed at the start of a run
 # so that a folder never mixes the outputs of two runs).
 STAGE_FILES = {
-    "miqp": ["miqp/plan.json", "miqp/crossing.png", "miqp/animation.html"],
-    "nlp": [
-        "nlp/plan.json",
-        "nlp/failed_plan.json",
-        "nlp/modes.png",
-        "nlp/joints.png",
-        "nlp/body.png",
-        "nlp/forces.png",
-        "nlp/feet.png",
-        "nlp/animation.html",
-    ],
+    "miqp": ["miqp/plan.json", "miqp/crossing.png", "miqp/animation.html"]
+    + [f"miqp/{name}.png" for name in ("modes", "joints", "body", "forces", "feet")],
+    "nlp": ["nlp/plan.json", "nlp/failed_plan.json", "nlp/animation.html"]
+    + [f"nlp/{name}.png" for name in ("modes", "joints", "body", "forces", "feet")],
     "check": ["nlp/check.json", "miqp/check.json"],
     "sim": ["sim/sim.json", "sim/sim_tracking.png", "sim/sim.html"],
 }
+
+
+# ---------------------------------------------------------- stage payloads
+@dataclass
+class MiqpNumbers:
+    """What the MIQP stage reached (units in brackets)."""
+
+    status: str  # the solver's status ("optimal", "gaplimit", "nodelimit", ...)
+    gap: float  # relative optimality gap reached [-]
+    solve_time: float  # [s]
+    cost: float  # objective of the plan [-]
+    nodes: int  # branch-and-bound nodes
+    torque_relaxation_error_max: float  # |tau_relaxed - tau_true| [N m]
+    reach_error_max: float  # planned foot off its leg's arc [m]
+    schedule: str  # "front=#..#;back=##.#"
+
+
+@dataclass
+class NlpAttempt:
+    """One NLP solve of the MIQP's schedule."""
+
+    foothold_mode: str
+    min_com_height: float  # [m]
+    force_gating: str
+    guess: str
+    status: str
+    success: bool
+    iterations: int | None
+    solve_time: float | None  # [s]
+    max_violation: float | None
+
+
+@dataclass
+class NlpNumbers:
+    """What the NLP stage reached: the last attempt, and every attempt."""
+
+    status: str
+    success: bool
+    iterations: int | None
+    solve_time: float | None  # [s]
+    cost: float | None
+    max_violation: float | None
+    foothold_mode: str
+    min_com_height: float  # [m]
+    attempts: list[NlpAttempt]
+    schedule_changes: list[str]  # what nlp_ready changed in the MIQP's schedule
+    foothold_shift_max: float  # largest move of a foothold from the MIQP's [m]
+
+
+@dataclass
+class CheckNumbers:
+    """The physics check of the plan that was checked."""
+
+    plan: str  # its method, "nlp" or "miqp"
+    ok: bool
+    max_violation: float
+    failed: list[str]  # the names of the checks it fails
+
+
+@dataclass
+class SimNumbers:
+    """The simulated outcome (units in brackets)."""
+
+    survived: bool
+    fell: bool
+    fall_time: float | None  # [s]
+    fall_reason: str
+    finished: bool
+    distance: float  # base travel [m]
+    planned_distance: float  # [m]
+    sim_time: float  # [s]
+    base_position_rms: float  # tracking error [m]
+    ground: str  # the simulated ground against the terrain, in words
 
 
 @dataclass
@@ -107,7 +157,9 @@ class Stage:
         seconds: wall time of the stage [s].
         message: one line: the outcome, or why it failed / was skipped.
         files: paths the stage wrote.
-        numbers: the stage's key numbers (solver status, gap, cost, fall time, ...).
+        numbers: the stage's key numbers (:class:`MiqpNumbers`,
+            :class:`NlpNumbers`, :class:`CheckNumbers`, :class:`SimNumbers`),
+            or None where it did not get that far.
     """
 
     name: str
@@ -115,7 +167,7 @@ class Stage:
     seconds: float = 0.0
     message: str = ""
     files: list[str] = field(default_factory=list)
-    numbers: dict[str, Any] = field(default_factory=dict)
+    numbers: MiqpNumbers | NlpNumbers | CheckNumbers | SimNumbers | None = None
 
     @property
     def ok(self) -> bool:
@@ -132,7 +184,7 @@ class Stage:
             "seconds": self.seconds,
             "message": self.message,
             "files": list(self.files),
-            "numbers": _jsonable(self.numbers),
+            "numbers": {} if self.numbers is None else _jsonable(asdict(self.numbers)),
         }
 
 
@@ -203,24 +255,243 @@ class PipelineResult:
         return path
 
 
+@dataclass(frozen=True)
+class Refinement:
+    """How the NLP stage refines an MIQP plan (see :func:`cross_pipeline`)."""
+
+    options: Any  # footfall.nlp.NlpOptions
+    foothold_mode: str = DEFAULT_FOOTHOLD_MODE
+    solver: str = "snopt"
+    solver_options: dict[str, Any] | None = None
+    guess: str = "default"
+
+
+# ------------------------------------------------------------------ stages
+def miqp_stage(
+    crossing,
+    *,
+    solver: str = "scip",
+    time_limit: float | None = None,
+    node_limit: int | None = None,
+    gap: float = DEFAULT_GAP,
+    params: dict[str, Any] | None = None,
+    verbose: bool = False,
+    out: Path | None = None,
+    figures: bool = False,
+) -> tuple[Stage, Plan | None]:
+    """Solve a built crossing (or record why none can be built: pass the
+    :class:`~footfall.miqp.InfeasibleCrossingError`). Returns the record and
+    the MIQP plan (None if the stage failed)."""
+    from footfall import miqp
+
+    s = Stage("miqp")
+    t0 = time.perf_counter()
+    try:
+        if isinstance(crossing, miqp.InfeasibleCrossingError):
+            raise crossing
+        plan = miqp.solve_crossing(
+            crossing,
+            solver=solver,
+            time_limit=time_limit,
+            node_limit=node_limit,
+            gap=gap,
+            verbose=verbose,
+            params=params,
+        )
+    except miqp.InfeasibleCrossingError as e:
+        _fail(s, t0, f"infeasible MIQP: {e}")
+        return s, None
+    except SolveFailedError as e:
+        _fail(s, t0, f"the MIQP found no crossing: {e}")
+        return s, None
+    s.seconds = time.perf_counter() - t0
+    sv, ex = plan.solver, plan.extra
+    s.status = "ok"
+    s.numbers = MiqpNumbers(
+        status=sv.get("status"),
+        gap=sv.get("gap"),
+        solve_time=sv.get("solve_time"),
+        cost=sv.get("cost"),
+        nodes=sv.get("nodes"),
+        torque_relaxation_error_max=ex.get("torque_relaxation_error_max"),
+        reach_error_max=ex.get("reach_error_max"),
+        schedule=plan.gait.get("schedule"),
+    )
+    n = s.numbers
+    s.message = (
+        f"{n.status}, gap {100 * float(n.gap):.1f}%, cost {float(n.cost):.4g}; relaxation: "
+        f"torque error {float(n.torque_relaxation_error_max):.2f} N m, reach error "
+        f"{1000 * float(n.reach_error_max):.1f} mm"
+    )
+    if out is not None:
+        s.files.append(str(plan.save(out / "miqp" / "plan.json")))
+        if figures:
+            s.files += _figures(lambda: [_plot_crossing(plan, out / "miqp")])
+            s.files += _figures(lambda: _plan_figures(plan, out / "miqp"))
+    return s, plan
+
+
+def nlp_stage(
+    miqp_plan: Plan,
+    refinement: Refinement,
+    *,
+    out: Path | None = None,
+    figures: bool = False,
+    say: Callable[[str], None] = lambda _line: None,
+) -> tuple[Stage, Plan | None]:
+    """Refine an MIQP plan on the exact model: its schedule and footholds,
+    the asked foothold mode first, then the other. Returns the record and the
+    refined plan (None unless it converged)."""
+    s = Stage("nlp")
+    t0 = time.perf_counter()
+    try:
+        reference, notes = nlp_ready(miqp_plan)
+        plan, attempts = _refine(reference, refinement, say)
+    except FootfallError as e:
+        _fail(s, t0, f"the MIQP's schedule cannot be refined: {e}")
+        return s, None
+    s.seconds = time.perf_counter() - t0
+    sv = plan.solver
+    s.numbers = NlpNumbers(
+        status=sv.get("status"),
+        success=bool(sv.get("success")),
+        iterations=sv.get("iterations"),
+        solve_time=sv.get("solve_time"),
+        cost=sv.get("cost"),
+        max_violation=sv.get("max_violation"),
+        foothold_mode=attempts[-1].foothold_mode,
+        min_com_height=refinement.options.min_com_height,
+        attempts=attempts,
+        schedule_changes=notes,
+        foothold_shift_max=foothold_shift(miqp_plan, plan),
+    )
+    tried = "; ".join(f"foothold mode {a.foothold_mode!r}: {a.status}" for a in attempts[:-1])
+    if not plan.succeeded:
+        s.status = "failed"
+        s.message = (
+            f"the NLP did not converge from the MIQP's guess: {sv['status']}, max "
+            f"constraint violation {sv['max_violation']:.2e}"
+            + (f" (also tried {tried})" if tried else "")
+            + "; try more --knots, --min-swing 3 or a longer --duration"
+        )
+        if out is not None:
+            s.files.append(str(plan.save(out / "nlp" / "failed_plan.json")))
+        return s, None
+    s.status = "ok"
+    s.message = (
+        f"{sv['status']}, {sv.get('iterations')} iterations, cost "
+        f"{sv['cost']:.4g}, foothold mode {attempts[-1].foothold_mode!r}; footholds "
+        f"moved up to {1000 * s.numbers.foothold_shift_max:.0f} mm from the MIQP's"
+        + (f" (first tried {tried})" if tried else "")
+        + (f"; {'; '.join(notes)}" if notes else "")
+    )
+    if out is not None:
+        s.files.append(str(plan.save(out / "nlp" / "plan.json")))
+        if figures:
+            s.files += _figures(lambda: _plan_figures(plan, out / "nlp"))
+    return s, plan
+
+
+def check_stage(plan: Plan, terrain: str, *, out: Path | None = None) -> tuple[Stage, Any]:
+    """The independent physics check of a plan, written next to it. Returns
+    the record and the :class:`~footfall.checks.CheckReport`."""
+    s = Stage("check")
+    t0 = time.perf_counter()
+    report = plan.check()
+    s.seconds = time.perf_counter() - t0
+    failed = report.failed()
+    s.numbers = CheckNumbers(
+        plan=plan.method,
+        ok=report.ok,
+        max_violation=report.max_violation,
+        failed=[c.name for c in failed],
+    )
+    if report.ok:
+        s.status = "ok"
+        s.message = (
+            f"{plan.method} plan passes every physics check on {terrain!r} "
+            f"(worst residual {report.max_violation:.1e})"
+        )
+    else:
+        worst = max(failed, key=lambda c: c.value / c.tol if c.tol > 0 else math.inf)
+        s.status = "failed"
+        s.message = (
+            f"the {plan.method} plan fails {len(failed)} physics check(s) "
+            f"({', '.join(c.name for c in failed)}); worst: {worst.name} {worst.detail}"
+        )
+    if out is not None:
+        path = out / ("nlp" if plan.method == "nlp" else "miqp") / "check.json"
+        write_json(path, report.to_dict())
+        s.files.append(str(path))
+    return s, report
+
+
+def sim_stage(
+    plan: Plan,
+    *,
+    sim_options: dict[str, Any] | None = None,
+    out: Path | None = None,
+    figures: bool = False,
+    animation: bool = False,
+) -> tuple[Stage, Any]:
+    """Simulate a plan in Drake on its own terrain, after checking that the
+    simulated ground is that terrain. Returns the record and the
+    :class:`~footfall.sim.SimResult` (None if it could not run)."""
+    s = Stage("sim")
+    t0 = time.perf_counter()
+    try:
+        matches, ground_note = verify_ground(plan.terrain)
+        if not matches:
+            raise FootfallError(f"the simulated ground does not match the terrain: {ground_note}")
+        from footfall.sim import run_and_save
+        from footfall.sim import simulate as run_sim
+
+        opts = dict(sim_options or {})
+        if out is not None:
+            sim = run_and_save(plan, out / "sim", html=animation, plots=figures, **opts)
+            s.files += [str(p) for p in sim.files]
+        else:
+            sim = run_sim(plan, **opts)
+    except FootfallError as e:
+        _fail(s, t0, f"the simulation could not run: {e}")
+        return s, None
+    s.seconds = time.perf_counter() - t0
+    ok, why = judge_simulation(sim.metrics)
+    m = sim.metrics
+    s.numbers = SimNumbers(
+        survived=not m["fell"],
+        fell=bool(m["fell"]),
+        fall_time=m["fall_time"],
+        fall_reason=m["fall_reason"],
+        finished=bool(m["finished"]),
+        distance=m["distance"],
+        planned_distance=m["planned_distance"],
+        sim_time=m["sim_time"],
+        base_position_rms=m["tracking"]["base_position_rms"],
+        ground=ground_note,
+    )
+    s.status = "ok" if ok else "failed"
+    s.message = why
+    return s, sim
+
+
 # ------------------------------------------------------------------ the run
 def cross_pipeline(
     terrain: str | Terrain = "gap",
     *,
     refine: bool = True,
     simulate: bool = True,
-    knots: int = DEFAULT_KNOTS,
-    min_swing_knots: int = DEFAULT_MIN_SWING_KNOTS,
-    time_limit: float = DEFAULT_TIME_LIMIT,
+    miqp_settings: dict[str, Any] | None = None,
+    miqp_solver: str = "scip",
+    time_limit: float | None = None,
+    node_limit: int | None = None,
     gap: float = DEFAULT_GAP,
+    miqp_params: dict[str, Any] | None = None,
     foothold_mode: str = DEFAULT_FOOTHOLD_MODE,
-    min_com_height: float = PIPELINE_MIN_COM_HEIGHT,
+    min_com_height: float = REFINE_MIN_COM_HEIGHT,
     force_gating: str = "start",
     nlp_settings: dict[str, Any] | None = None,
     nlp_guess: str = "default",
-    miqp_settings: dict[str, Any] | None = None,
-    miqp_solver: str = "scip",
-    miqp_options: dict[str, Any] | None = None,
     nlp_solver: str = "snopt",
     nlp_solver_options: dict[str, Any] | None = None,
     sim_options: dict[str, Any] | None = None,
@@ -234,19 +505,27 @@ def cross_pipeline(
 
     Args:
         terrain: a registered terrain name, a terrain JSON file or a Terrain.
-        refine: run the NLP on the MIQP's schedule and footholds.
+        refine: run the NLP on the MIQP's schedule and footholds, then check
+            the refined plan's physics (the check stage is the refined
+            plan's: an MIQP plan is a relaxation).
         simulate: run the final plan in Drake on the same terrain.
-        knots: MIQP knots N (the NLP keeps them).
-        min_swing_knots: the MIQP keeps a lifted foot off for at least this
-            many knots (1-knot swings cannot be followed by the exact model).
-        time_limit: MIQP solver time limit [s].
+        miqp_settings: :class:`footfall.miqp.CrossingTask` fields (knots,
+            start, goal [m], duration [s], min_swing_knots, partitions,
+            friction, flight, min_com_above_feet [m], ...); the NLP keeps
+            the knots.
+        miqp_solver: "scip" or "gurobi".
+        time_limit: MIQP solver time limit [s] (None: 60 s, or none when a
+            node limit is given); node_limit: stop the MIQP after this many
+            branch-and-bound nodes (the same plan on any machine).
         gap: MIQP relative optimality gap to stop at (0.05 = 5%).
+        miqp_params: raw MIQP solver parameters.
         foothold_mode: "guess" (the MIQP footholds pick the terrain segments
             and seed the NLP) or "target" (also a cost pulling the NLP's
             footholds to them). If the NLP does not converge, the other mode
             is tried.
-        min_com_height: the NLP's lower bound on the COM height [m]
-            (:data:`PIPELINE_MIN_COM_HEIGHT`; the NLP's own default is 0.07).
+        min_com_height: the NLP's lower bound on the COM height above z = 0
+            [m] (:data:`REFINE_MIN_COM_HEIGHT`); the MIQP's bound above the
+            stance feet is ``miqp_settings["min_com_above_feet"]``.
         force_gating: the NLP's force gating, "start" (the paper's eq. 8) or
             "both" (a foot pushes only between two stance knots, as rigid
             contact allows); see :class:`footfall.nlp.NlpOptions`.
@@ -255,14 +534,8 @@ def cross_pipeline(
         nlp_guess: where the NLP starts: "default" (its own guess: the body
             at constant speed) or "reference" (the MIQP plan's trajectory,
             :func:`footfall.nlp.guess.guess_from_plan`).
-        miqp_settings: more :class:`footfall.miqp.CrossingTask` fields (start,
-            goal [m], duration [s], partitions, friction, flight, ...).
-        miqp_solver: "scip" or "gurobi"; nlp_solver: "snopt" or "ipopt";
-            nlp_solver_options: passed to the NLP solver (e.g.
-            ``{"Major iterations limit": 500}``).
-        miqp_options: more keyword arguments of the MIQP solve
-            (:func:`footfall.miqp.solve_crossing`), e.g. ``{"node_limit": 300}``
-            (a node limit makes the result independent of the machine's speed).
+        nlp_solver: "snopt" or "ipopt"; nlp_solver_options: passed to it
+            (e.g. ``{"Major iterations limit": 500}``).
         sim_options: keyword arguments of :func:`footfall.sim.simulate`.
         out: output folder; None writes nothing.
         figures: also write PNG figures (crossing.png, the NLP plan's figures,
@@ -277,49 +550,48 @@ def cross_pipeline(
     a negative knot count, an unknown foothold mode) raises a FootfallError
     before anything is written.
     """
-    if foothold_mode not in FOOTHOLD_MODES:
-        raise ParameterError(
-            f"foothold mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
-        )
-    if not (math.isfinite(time_limit) and time_limit > 0):
-        raise ParameterError(f"the MIQP time limit must be positive [s], got {time_limit}")
-    if not 0 <= gap < 1:
-        raise ParameterError(f"the MIQP gap must be in [0, 1) (0.05 = 5%), got {gap}")
-    if not (math.isfinite(min_com_height) and 0 < min_com_height < 0.1):
-        raise ParameterError(
-            f"the minimum COM height must be in (0, 0.1) m for 0.1 m legs, got {min_com_height}"
-        )
-    from footfall.nlp import NlpOptions
+    from footfall import miqp
+    from footfall.miqp.formulation import build
+    from footfall.miqp.solvers import resolve_limits
 
-    if nlp_guess not in NLP_GUESSES:
-        raise ParameterError(
-            f"the NLP guess must be one of {', '.join(NLP_GUESSES)}, got {nlp_guess!r}"
-        )
-    extra_nlp = dict(nlp_settings or {})
-    for key in ("min_com_height", "force_gating"):
-        if key in extra_nlp:
-            raise ParameterError(f"give {key} as its own argument, not in nlp_settings")
-    try:
-        nlp_options = NlpOptions(
-            min_com_height=min_com_height, force_gating=force_gating, **extra_nlp
-        )
-    except TypeError as e:
-        raise ParameterError(f"unknown NLP setting: {e}") from None
     ground = get_terrain(terrain)
-    say = progress or (lambda _line: None)
+    refinement = _refinement(
+        foothold_mode,
+        min_com_height,
+        force_gating,
+        nlp_settings,
+        nlp_guess,
+        nlp_solver,
+        nlp_solver_options,
+    )
+    time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, miqp_params)
     settings = dict(miqp_settings or {})
-    settings.setdefault("knots", knots)
-    settings.setdefault("min_swing_knots", min_swing_knots)
+    if "min_com_height" in settings:
+        raise ParameterError(
+            "min_com_height is the NLP's COM height bound: give it as min_com_height=; the "
+            "MIQP's bound above the stance feet is miqp_settings['min_com_above_feet']"
+        )
+    # Bad settings are the caller's error: they raise here, before anything
+    # runs. A request the geometric pre-check proves infeasible is not bad
+    # input but the MIQP stage's failure.
+    task = miqp.make_task(ground, **settings)
+    try:
+        crossing = build(task)
+    except miqp.InfeasibleCrossingError as e:
+        crossing = e
     record = {
         "terrain": ground.to_dict(),
         "refine": refine,
         "simulate": simulate,
         "miqp": {
             **settings,
+            "knots": task.knots,
+            "min_swing_knots": task.min_swing_knots,
             "solver": miqp_solver,
             "time_limit": time_limit,
+            "node_limit": node_limit,
             "gap": gap,
-            "options": dict(miqp_options or {}),
+            "params": dict(miqp_params or {}),
         },
         "nlp": {
             "solver": nlp_solver,
@@ -327,232 +599,117 @@ def cross_pipeline(
             "foothold_mode": foothold_mode,
             "min_com_height": min_com_height,
             "force_gating": force_gating,
-            "settings": extra_nlp,
+            "settings": dict(nlp_settings or {}),
             "guess": nlp_guess,
         },
         "sim": dict(sim_options or {}),
     }
-    from footfall import miqp
-
-    # Bad settings are the caller's error: they raise here, before anything
-    # runs. A request the geometric pre-check proves infeasible is not bad
-    # input but the MIQP stage's failure.
-    infeasible: FootfallError | None = None
-    try:
-        crossing = miqp.build_crossing(ground, **settings)
-    except miqp.InfeasibleCrossingError as e:
-        crossing, infeasible = None, e
-
     out_dir = Path(out) if out is not None else None
     if out_dir is not None:
         _remove_stale(out_dir)
-    stages = [Stage(name) for name in STAGES]
-    result = PipelineResult(ground.name, record, stages, out=out_dir)
-    st = {s.name: s for s in stages}
+    say = progress or (lambda _line: None)
+    result = PipelineResult(ground.name, record, [], out=out_dir)
+
+    size = "" if isinstance(crossing, Exception) else _size(crossing)
+    say(f"miqp: choosing contacts and footholds on {ground.name!r} ({task.knots} knots{size})")
+    stage, result.miqp_plan = miqp_stage(
+        crossing,
+        solver=miqp_solver,
+        time_limit=time_limit,
+        node_limit=node_limit,
+        gap=gap,
+        params=miqp_params,
+        verbose=verbose,
+        out=out_dir,
+        figures=figures,
+    )
+    result.stages.append(stage)
+
     if not refine:
-        st["nlp"].message = "not asked for (--refine)"
-    if not simulate:
-        st["sim"].message = "not asked for (--simulate)"
-
-    # ----------------------------------------------------------------- MIQP
-    s = st["miqp"]
-    say(f"miqp: choosing contacts and footholds on {ground.name!r} ({settings['knots']} knots)")
-    t0 = time.perf_counter()
-    try:
-        if infeasible is not None:
-            raise infeasible
-        plan = miqp.solve_crossing(
-            crossing,
-            solver=miqp_solver,
-            time_limit=time_limit,
-            gap=gap,
-            verbose=verbose,
-            **dict(miqp_options or {}),
-        )
-    except miqp.InfeasibleCrossingError as e:
-        _fail(s, t0, f"infeasible MIQP: {e}")
-    except SolveFailedError as e:
-        _fail(s, t0, f"the MIQP found no crossing: {e}")
+        result.stages.append(Stage("nlp", message="not asked for (--refine)"))
+    elif result.miqp_plan is None:
+        result.stages.append(Stage("nlp", message="skipped: no MIQP plan to refine"))
     else:
-        s.seconds = time.perf_counter() - t0
-        sv, ex = plan.solver, plan.extra
-        s.status = "ok"
-        s.numbers = {
-            "status": sv.get("status"),
-            "gap": sv.get("gap"),
-            "solve_time": sv.get("solve_time"),
-            "cost": sv.get("cost"),
-            "nodes": sv.get("nodes"),
-            "torque_relaxation_error_max": ex.get("torque_relaxation_error_max"),
-            "reach_error_max": ex.get("reach_error_max"),
-            "schedule": plan.gait.get("schedule"),
-        }
-        s.message = (
-            f"{sv.get('status')}, gap {100 * float(sv.get('gap', math.nan)):.1f}%, "
-            f"cost {float(sv.get('cost', math.nan)):.4g}; relaxation: torque error "
-            f"{float(ex.get('torque_relaxation_error_max', math.nan)):.2f} N m, reach error "
-            f"{1000 * float(ex.get('reach_error_max', math.nan)):.1f} mm"
-        )
-        result.miqp_plan = plan
-        if out_dir is not None:
-            s.files.append(str(plan.save(out_dir / "miqp" / "plan.json")))
-            if figures:
-                s.files += _figures(lambda: [_plot_crossing(plan, out_dir / "miqp")])
-
-    # ------------------------------------------------------------------ NLP
-    s = st["nlp"]
-    if refine and result.miqp_plan is not None:
         say(f"nlp: refining on the exact model (foothold mode {foothold_mode!r})")
-        t0 = time.perf_counter()
-        try:
-            reference, notes = nlp_ready(result.miqp_plan)
-            plan, attempts = _refine(
-                reference,
-                foothold_mode,
-                nlp_options,
-                nlp_solver,
-                nlp_solver_options,
-                say,
-                guess=nlp_guess,
-            )
-        except FootfallError as e:
-            _fail(s, t0, f"the MIQP's schedule cannot be refined: {e}")
-        else:
-            s.seconds = time.perf_counter() - t0
-            sv = plan.solver
-            s.numbers = {
-                "status": sv.get("status"),
-                "success": bool(sv.get("success")),
-                "iterations": sv.get("iterations"),
-                "solve_time": sv.get("solve_time"),
-                "cost": sv.get("cost"),
-                "max_violation": sv.get("max_violation"),
-                "foothold_mode": attempts[-1]["foothold_mode"],
-                "min_com_height": min_com_height,
-                "attempts": attempts,
-                "schedule_changes": notes,
-                "foothold_shift_max": foothold_shift(result.miqp_plan, plan),
-            }
-            tried = "; ".join(
-                f"foothold mode {a['foothold_mode']!r}: {a['status']}" for a in attempts[:-1]
-            )
-            if plan.succeeded:
-                s.status = "ok"
-                s.message = (
-                    f"{sv['status']}, {sv.get('iterations')} iterations, cost "
-                    f"{sv['cost']:.4g}, foothold mode {attempts[-1]['foothold_mode']!r}; footholds "
-                    f"moved up to {1000 * s.numbers['foothold_shift_max']:.0f} mm from the "
-                    "MIQP's"
-                    + (f" (first tried {tried})" if tried else "")
-                    + (f"; {'; '.join(notes)}" if notes else "")
-                )
-                result.nlp_plan = plan
-                if out_dir is not None:
-                    s.files.append(str(plan.save(out_dir / "nlp" / "plan.json")))
-                    if figures:
-                        s.files += _figures(lambda: _plan_figures(plan, out_dir / "nlp"))
-            else:
-                s.status = "failed"
-                s.message = (
-                    f"the NLP did not converge from the MIQP's guess: {sv['status']}, max "
-                    f"constraint violation {sv['max_violation']:.2e}"
-                    + (f" (also tried {tried})" if tried else "")
-                    + "; try more --knots, --min-swing 3 or a longer --duration"
-                )
-                if out_dir is not None:
-                    s.files.append(str(plan.save(out_dir / "nlp" / "failed_plan.json")))
-    elif refine:
-        s.message = "skipped: no MIQP plan to refine"
+        stage, result.nlp_plan = nlp_stage(
+            result.miqp_plan, refinement, out=out_dir, figures=figures, say=say
+        )
+        result.stages.append(stage)
 
-    # ---------------------------------------------------------------- check
-    s = st["check"]
-    target = result.nlp_plan if refine else result.miqp_plan
-    if target is not None:
-        say(f"check: physics of the {target.method} plan, recomputed with Drake")
-        t0 = time.perf_counter()
-        report = target.check()
-        s.seconds = time.perf_counter() - t0
-        result.check = report
-        failed = report.failed()
-        s.numbers = {
-            "plan": target.method,
-            "ok": report.ok,
-            "max_violation": report.max_violation,
-            "failed": [c.name for c in failed],
-        }
-        if report.ok:
-            s.status = "ok"
-            s.message = (
-                f"{target.method} plan passes every physics check on {ground.name!r} "
-                f"(worst residual {report.max_violation:.1e})"
-            )
-        else:
-            worst = max(failed, key=lambda c: c.value / c.tol if c.tol > 0 else math.inf)
-            s.status = "failed"
-            s.message = (
-                f"the {target.method} plan fails {len(failed)} physics check(s) "
-                f"({', '.join(c.name for c in failed)}); worst: {worst.name} {worst.detail}"
-            )
-        if out_dir is not None:
-            path = out_dir / ("nlp" if target is result.nlp_plan else "miqp") / "check.json"
-            write_json(path, report.to_dict())
-            s.files.append(str(path))
+    if not refine:
+        result.stages.append(Stage("check", message="not asked for (--refine)"))
+    elif result.nlp_plan is None:
+        result.stages.append(Stage("check", message="skipped: no plan to check"))
     else:
-        s.message = "skipped: no plan to check"
+        say("check: physics of the nlp plan, recomputed with Drake")
+        stage, result.check = check_stage(result.nlp_plan, ground.name, out=out_dir)
+        result.stages.append(stage)
 
-    # ------------------------------------------------------------------ sim
-    s = st["sim"]
-    final = result.nlp_plan if refine else result.miqp_plan
-    if simulate and final is not None:
-        say(f"sim: running the {final.method} plan in Drake on {ground.name!r}")
-        t0 = time.perf_counter()
-        try:
-            matches, ground_note = verify_ground(final.terrain)
-            if not matches:
-                raise FootfallError(
-                    f"the simulated ground does not match the terrain: {ground_note}"
-                )
-            from footfall.sim import run_and_save
-            from footfall.sim import simulate as run_sim
+    target = result.nlp_plan if refine else result.miqp_plan
 
-            opts = dict(sim_options or {})
-            if out_dir is not None:
-                sim = run_and_save(final, out_dir / "sim", html=animation, plots=figures, **opts)
-                s.files += [str(p) for p in sim.files]
-            else:
-                sim = run_sim(final, **opts)
-        except FootfallError as e:
-            _fail(s, t0, f"the simulation could not run: {e}")
-        else:
-            s.seconds = time.perf_counter() - t0
-            result.sim = sim
-            ok, why = judge_simulation(sim.metrics)
-            m = sim.metrics
-            s.numbers = {
-                "survived": not m["fell"],
-                "fell": bool(m["fell"]),
-                "fall_time": m["fall_time"],
-                "fall_reason": m["fall_reason"],
-                "finished": bool(m["finished"]),
-                "distance": m["distance"],
-                "planned_distance": m["planned_distance"],
-                "sim_time": m["sim_time"],
-                "base_position_rms": m["tracking"]["base_position_rms"],
-                "ground": ground_note,
-            }
-            s.status = "ok" if ok else "failed"
-            s.message = why
-    elif simulate:
-        s.message = "skipped: no plan to simulate"
+    if not simulate:
+        result.stages.append(Stage("sim", message="not asked for (--simulate)"))
+    elif target is None:
+        result.stages.append(Stage("sim", message="skipped: no plan to simulate"))
+    else:
+        say(f"sim: running the {target.method} plan in Drake on {ground.name!r}")
+        stage, result.sim = sim_stage(
+            target, sim_options=sim_options, out=out_dir, figures=figures, animation=animation
+        )
+        result.stages.append(stage)
 
-    if out_dir is not None and animation and result.sim is None and result.final_plan is not None:
-        plan = result.final_plan
-        folder = out_dir / ("nlp" if plan is result.nlp_plan else "miqp")
-        stage = st["nlp"] if plan is result.nlp_plan else st["miqp"]
-        stage.files += _figures(lambda: [_animation(plan, folder / "animation.html")])
     if out_dir is not None:
+        if animation and result.sim is None and result.final_plan is not None:
+            _final_animation(result, out_dir)
         result.save(out_dir / "pipeline.json")
     return result
+
+
+def _size(crossing) -> str:
+    size = crossing.size()
+    return f", {size['variables']} variables, {size['unfixed_binaries']} free binaries"
+
+
+def _refinement(
+    foothold_mode, min_com_height, force_gating, nlp_settings, guess, solver, solver_options
+) -> Refinement:
+    """The NLP stage's settings, validated before anything runs."""
+    from footfall.nlp import NlpOptions
+
+    if foothold_mode not in FOOTHOLD_MODES:
+        raise ParameterError(
+            f"foothold mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
+        )
+    if not (
+        isinstance(min_com_height, (int, float))
+        and math.isfinite(min_com_height)
+        and 0 < min_com_height < 0.1
+    ):
+        raise ParameterError(
+            f"the minimum COM height must be in (0, 0.1) m for 0.1 m legs, got {min_com_height}"
+        )
+    if guess not in NLP_GUESSES:
+        raise ParameterError(
+            f"the NLP guess must be one of {', '.join(NLP_GUESSES)}, got {guess!r}"
+        )
+    extra = dict(nlp_settings or {})
+    for key in ("min_com_height", "force_gating"):
+        if key in extra:
+            raise ParameterError(f"give {key} as its own argument, not in nlp_settings")
+    try:
+        options = NlpOptions(min_com_height=min_com_height, force_gating=force_gating, **extra)
+    except TypeError as e:
+        raise ParameterError(f"unknown NLP setting: {e}") from None
+    return Refinement(options, foothold_mode, solver, solver_options, guess)
+
+
+def _final_animation(result: PipelineResult, out_dir: Path) -> None:
+    """animation.html of the final plan, next to it, when nothing was simulated."""
+    plan = result.final_plan
+    refined = plan is result.nlp_plan
+    folder = out_dir / ("nlp" if refined else "miqp")
+    stage = result.stage("nlp" if refined else "miqp")
+    stage.files += _figures(lambda: [_animation(plan, folder / "animation.html")])
 
 
 def judge_simulation(metrics: dict[str, Any]) -> tuple[bool, str]:
@@ -710,47 +867,42 @@ def verify_ground(terrain: dict[str, Any], tol: float = 1e-9) -> tuple[bool, str
 
 
 def _refine(
-    reference: Plan,
-    foothold_mode: str,
-    options: Any,
-    solver: str,
-    solver_options: dict[str, Any] | None,
-    say: Callable[[str], None],
-    guess: str = "default",
-) -> tuple[Plan, list[dict[str, Any]]]:
+    reference: Plan, refinement: Refinement, say: Callable[[str], None]
+) -> tuple[Plan, list[NlpAttempt]]:
     """NLP attempts until one converges: the asked foothold mode, then the
     other one. Returns the converged plan (or the last failed attempt) and a
     record of each try."""
     from footfall.nlp.refine import refine as nlp_refine
 
-    attempts: list[dict[str, Any]] = []
+    attempts: list[NlpAttempt] = []
     plan = None
-    modes = [foothold_mode] + [m for m in FOOTHOLD_MODES if m != foothold_mode]
+    first = refinement.foothold_mode
+    modes = [first] + [m for m in FOOTHOLD_MODES if m != first]
     for k, mode in enumerate(modes):
         if k > 0:
             say(f"nlp: did not converge; again with foothold mode {mode!r}")
         plan = nlp_refine(
             reference,
             foothold_mode=mode,
-            solver=solver,
-            solver_options=solver_options,
-            options=options,
+            solver=refinement.solver,
+            solver_options=refinement.solver_options,
+            options=refinement.options,
             keep_failed=True,
-            guess=guess,
+            guess=refinement.guess,
         )
         sv = plan.solver
         attempts.append(
-            {
-                "foothold_mode": mode,
-                "min_com_height": options.min_com_height,
-                "force_gating": options.force_gating,
-                "guess": guess,
-                "status": sv.get("status"),
-                "success": bool(sv.get("success")),
-                "iterations": sv.get("iterations"),
-                "solve_time": sv.get("solve_time"),
-                "max_violation": sv.get("max_violation"),
-            }
+            NlpAttempt(
+                foothold_mode=mode,
+                min_com_height=refinement.options.min_com_height,
+                force_gating=refinement.options.force_gating,
+                guess=refinement.guess,
+                status=sv.get("status"),
+                success=bool(sv.get("success")),
+                iterations=sv.get("iterations"),
+                solve_time=sv.get("solve_time"),
+                max_violation=sv.get("max_violation"),
+            )
         )
         if plan.succeeded:
             break

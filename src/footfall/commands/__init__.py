@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 
 class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -57,3 +58,39 @@ def writable_folder(path, option: str = "--out"):
             except OSError:
                 pass
     return path
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite number (not nan or inf)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def integer(text: str) -> int:
+    """argparse type: a whole number."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+
+
+def number_in(lo: float, hi: float, unit: str = "", *, whole: bool = False, open_lo: bool = False):
+    """argparse type: a finite number (an integer if `whole`) in [lo, hi]
+    (or (lo, hi] with `open_lo`): a size that cannot be meant is refused
+    before any work, with the sensible range."""
+    span = f"{'(' if open_lo else '['}{lo:g}, {hi:g}]" + (f" {unit}" if unit else "")
+
+    def parse(text: str):
+        value = integer(text) if whole else finite_float(text)
+        if not ((value > lo if open_lo else value >= lo) and value <= hi):
+            kind = "a whole number" if whole else "a number"
+            raise argparse.ArgumentTypeError(f"expected {kind} in {span}, got {text!r}")
+        return value
+
+    parse.__name__ = "integer" if whole else "number"  # argparse names the type in errors
+    return parse

@@ -1,49 +1,65 @@
 """`footfall cross --terrain NAME [--refine] [--simulate]`: choose contact
-sequence and footholds (MIQP), then optionally make the motion exact (NLP)
-and run it in Drake's physics."""
+sequence and footholds (MIQP), then optionally make the motion exact (NLP),
+check it and run it in Drake's physics: one pipeline, one set of defaults."""
 
 from __future__ import annotations
 
 import argparse
-import sys
-import time
 from pathlib import Path
 
-from footfall.commands import writable_folder
-from footfall.errors import FootfallError, ParameterError
-from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, FOOTHOLD_MODES, NLP_GUESSES
+from footfall.commands import finite_float, integer, writable_folder
+from footfall.errors import ParameterError
+from footfall.miqp.solvers import DEFAULT_GAP, DEFAULT_TIME_LIMIT
+from footfall.miqp.task import (
+    DEFAULT_KNOTS,
+    DEFAULT_MIN_SWING_KNOTS,
+    DEFAULT_SPEED,
+    KNOT_RANGE,
+    MAX_DURATION,
+    MAX_PARTITIONS,
+    CrossingTask,
+)
 
-HELP = "plan a terrain crossing with the mixed-integer planner (contacts and footholds)"
-DESCRIPTION = """\
+_DEFAULT = {k: f.default for k, f in CrossingTask.__dataclass_fields__.items()}
+_DEFAULTS = (
+    "Defaults (measured: the 1-knot swings of 12-16 knot plans cannot be refined):\n"
+    f"{DEFAULT_KNOTS} knots, swings of at least {DEFAULT_MIN_SWING_KNOTS} knots, "
+    f"a duration of distance / {DEFAULT_SPEED} m/s,\na {DEFAULT_TIME_LIMIT:g} s MIQP time "
+    f"limit (none when --node-limit is given) and a {100 * DEFAULT_GAP:g}% gap.\n"
+)
+HELP = "plan a terrain crossing: MIQP contacts and footholds, then NLP, check, simulation"
+DESCRIPTION = f"""\
 Plan a crossing of a terrain with the mixed-integer planner (paper section IV.B):
-the planner chooses when each foot is on the ground and where, with a planar
-centroidal model, McCormick-relaxed torque and one region per foot and knot.
+it chooses when each foot is on the ground and where, with a planar centroidal
+model, McCormick-relaxed torque and one region per foot and knot. Then, as asked,
 
-Without --refine/--simulate, writes into --out DIR:
-  plan.json       the plan (method "miqp"), with the solver report (status, gap,
-                  time, nodes, problem size), the torque relaxation error per
-                  interval and the reach error per knot in "extra"
-  crossing.png    terrain, footholds, COM path; relaxation and reach errors
-  modes.png, joints.png, body.png, forces.png, feet.png   (footfall.viz)
-  animation.html  3D replay (unless --no-animation)
+  --refine    the NLP makes the motion exact on the multibody model (the MIQP's
+              schedule and footholds), and the physics of the refined plan is
+              recomputed with Drake (footfall.checks)
+  --simulate  Drake simulates the final plan on the same terrain (one box per
+              contact segment)
 
-With --refine and/or --simulate, runs the pipeline
-  miqp -> nlp (the MIQP's schedule and footholds on the exact multibody model)
-       -> check (physics recomputed with Drake from the plan)
-       -> sim (Drake simulation on the same terrain: one box per segment)
-prints a stage table and writes DIR/miqp/plan.json, DIR/nlp/plan.json,
-DIR/nlp/check.json, DIR/sim/sim.json (+ sim_tracking.png, sim.html) and
-DIR/pipeline.json (every stage's outcome). The outputs of the stages that
-succeeded are written even when a later stage fails; the command then names
-the stage and the reason and exits 1. Pipeline defaults: 20 knots, swings of
-at least 2 knots, a 60 s MIQP time limit and a 5% gap.
+Prints a stage table and writes into --out DIR: miqp/plan.json (the solver
+report, the torque relaxation error per interval and the reach error per knot
+in "extra"), nlp/plan.json, nlp/check.json, sim/sim.json, figures and
+animations (unless --no-figures / --no-animation), and pipeline.json (every
+stage's outcome). The outputs of the stages that succeeded are written even
+when a later stage fails; the command then names the stage and the reason and
+exits 1. Bad input is a one-line error with exit status 2, before any output.
 
+{_DEFAULTS}
 Terrains: flat, gap, gaps, stepping_stones, step_up, step_down, or a JSON file
-{"name": ..., "regions": [{"x_min": .., "x_max": .., "height": ..}, ...]} [m].
+{{"name": ..., "regions": [{{"x_min": .., "x_max": .., "height": ..}}, ...]}} [m].
 """
+
+# flags that mean something only with --refine or only with --simulate
+NLP_FLAGS = ("foothold_mode", "min_com_height", "force_gating", "nlp_guess", "nlp_solver")
+SIM_FLAGS = ("contact",)
 
 
 def register(subparsers) -> None:
+    from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT
+
     p = subparsers.add_parser(
         "cross",
         help=HELP,
@@ -56,111 +72,153 @@ def register(subparsers) -> None:
         metavar="NAME|FILE",
         help="registered terrain or terrain JSON file (default: gap)",
     )
-    p.add_argument(
+    m = p.add_argument_group("MIQP: contacts and footholds")
+    m.add_argument(
         "--start",
-        type=float,
-        default=None,
+        type=finite_float,
         metavar="X",
         help="COM x at the start [m] (default: the terrain's suggestion)",
     )
-    p.add_argument(
+    m.add_argument(
         "--goal",
-        type=float,
-        default=None,
+        type=finite_float,
         metavar="X",
         help="COM x at the end [m] (default: the terrain's suggestion)",
     )
-    p.add_argument(
+    m.add_argument(
         "--knots",
-        type=int,
-        default=None,
+        type=integer,
         metavar="N",
-        help="knots N (default: 10, or 20 with --refine/--simulate; the MIQP's solve time "
-        "grows steeply with N)",
+        help=f"knots N, {KNOT_RANGE[0]}-{KNOT_RANGE[1]} (default: {DEFAULT_KNOTS}; the solve "
+        "time grows steeply with N)",
     )
-    p.add_argument(
+    m.add_argument(
         "--duration",
-        type=float,
-        default=None,
+        type=finite_float,
         metavar="T",
-        help="total time [s] (default: distance / 0.3 m/s)",
+        help=f"total time [s], at most {MAX_DURATION:g} (default: distance / {DEFAULT_SPEED} m/s)",
     )
-    p.add_argument(
+    m.add_argument(
         "--partitions",
-        type=int,
-        default=1,
+        type=integer,
         metavar="M",
-        help="McCormick pieces per bilinear torque term (default: 1, the plain envelope)",
+        help=f"McCormick pieces per bilinear torque term, 1-{MAX_PARTITIONS} (default: "
+        f"{_DEFAULT['partitions']}, the plain envelope)",
     )
-    p.add_argument(
+    m.add_argument(
         "--friction",
-        type=float,
-        default=1.0,
+        type=finite_float,
         metavar="MU",
-        help="Coulomb friction coefficient (default: 1.0)",
+        help=f"Coulomb friction coefficient mu [-] (default: {_DEFAULT['friction']})",
     )
-    p.add_argument(
+    m.add_argument(
         "--flight", action="store_true", help="allow knots with both feet off the ground"
     )
-    p.add_argument(
-        "--max-switches", type=int, default=None, metavar="K", help="at most K lift-offs per foot"
-    )
-    p.add_argument(
+    m.add_argument("--max-switches", type=integer, metavar="K", help="at most K lift-offs per foot")
+    m.add_argument(
         "--min-swing",
-        type=int,
-        default=None,
+        type=integer,
         metavar="K",
-        help="a foot that lifts off stays off at least K knots (default: 1, or 2 with "
-        "--refine/--simulate)",
+        help=f"a foot that lifts off stays off at least K knots (default: "
+        f"{DEFAULT_MIN_SWING_KNOTS})",
     )
-    p.add_argument(
+    m.add_argument(
         "--min-stance",
-        type=int,
-        default=1,
+        type=integer,
         metavar="K",
-        help="a foot that lands stays down at least K knots (default: 1)",
+        help=f"a foot that lands stays down at least K knots (default: "
+        f"{_DEFAULT['min_stance_knots']})",
     )
-    p.add_argument(
+    m.add_argument(
         "--max-foot-spread",
-        type=float,
-        default=None,
+        type=finite_float,
         metavar="D",
         help="the feet at most D [m] apart in x at every knot: shorter steps; at least the "
         "standing pose's 0.202 m (default: no bound)",
     )
-    p.add_argument(
+    m.add_argument(
+        "--min-com-above-feet",
+        type=finite_float,
+        metavar="Z",
+        help="the COM at least Z [m] above every stance foot (default: no bound)",
+    )
+    m.add_argument(
         "--handover",
-        type=int,
-        default=0,
+        type=integer,
         metavar="K",
         help="a foot lifts off only after K intervals with both feet down, so that it can "
         "unload first, as rigid contact needs (default: 0, no constraint)",
     )
-    p.add_argument(
+    m.add_argument(
         "--solver", default="scip", choices=("scip", "gurobi"), help="MIQP solver (default: scip)"
     )
-    p.add_argument(
+    m.add_argument(
         "--time-limit",
-        type=float,
-        default=None,
+        type=finite_float,
         metavar="S",
-        help="MIQP solver time limit [s] (default: 120, or 60 with --refine/--simulate)",
+        help=f"MIQP solver time limit [s], at most 86400 (default: {DEFAULT_TIME_LIMIT:g}, or "
+        "none with --node-limit)",
     )
-    p.add_argument(
-        "--gap",
-        type=float,
-        default=None,
-        metavar="G",
-        help="relative optimality gap to stop at (default: 0.01 = 1%%, or 0.05 with "
-        "--refine/--simulate)",
-    )
-    p.add_argument(
+    m.add_argument(
         "--node-limit",
-        type=int,
-        default=None,
+        type=integer,
         metavar="K",
-        help="stop the MIQP after K branch-and-bound nodes (SCIP; default: no limit). "
-        "Unlike a time limit, it gives the same plan on any machine",
+        help="stop the MIQP after K branch-and-bound nodes (default: no limit); unlike a "
+        "time limit, it gives the same plan on any machine",
+    )
+    m.add_argument(
+        "--gap",
+        type=finite_float,
+        metavar="G",
+        help=f"relative optimality gap to stop at, in [0, 1) (default: {DEFAULT_GAP:g} = "
+        f"{100 * DEFAULT_GAP:g}%%)",
+    )
+    m.add_argument("--verbose", action="store_true", help="print the MIQP solver's log")
+    g = p.add_argument_group("NLP refinement and check (with --refine)")
+    g.add_argument(
+        "--refine",
+        action="store_true",
+        help="refine the MIQP plan with the NLP on the exact multibody model (same schedule "
+        "and footholds), then check its physics",
+    )
+    g.add_argument(
+        "--foothold-mode",
+        choices=("guess", "target"),
+        help="MIQP footholds pick the NLP's terrain segments and seed its guess (guess), or "
+        "are also a cost target (target); the other mode is tried if the first does not "
+        f"converge (default: {DEFAULT_FOOTHOLD_MODE})",
+    )
+    g.add_argument(
+        "--min-com-height",
+        type=finite_float,
+        metavar="Z",
+        help=f"the NLP's lower bound on the COM height above z = 0 [m] (default: "
+        f"{REFINE_MIN_COM_HEIGHT}; MIQP plans often need the body lower than the NLP's "
+        "usual 0.07)",
+    )
+    g.add_argument(
+        "--force-gating",
+        choices=("start", "both"),
+        help="when the NLP lets a foot push over an interval: stance at its start (the "
+        "paper's eq. 8, default) or at both ends (what rigid contact can deliver)",
+    )
+    g.add_argument(
+        "--nlp-guess",
+        choices=("default", "reference"),
+        help="where the NLP starts: its own guess (default) or the MIQP plan's trajectory "
+        "(reference)",
+    )
+    g.add_argument("--nlp-solver", choices=("snopt", "ipopt"), help="NLP solver (default: snopt)")
+    s = p.add_argument_group("simulation (with --simulate)")
+    s.add_argument(
+        "--simulate",
+        action="store_true",
+        help="run the final plan (refined, else the MIQP's) in Drake's physics on the terrain",
+    )
+    s.add_argument(
+        "--contact",
+        choices=("point", "hydroelastic"),
+        help="simulated contact model (default: point)",
     )
     p.add_argument(
         "--out",
@@ -169,246 +227,70 @@ def register(subparsers) -> None:
         metavar="DIR",
         help="output folder (default: out/cross)",
     )
-    p.add_argument("--no-animation", action="store_true", help="skip animation.html")
-    p.add_argument("--no-figures", action="store_true", help="write plan.json only")
-    p.add_argument("--verbose", action="store_true", help="print the solver log")
-    g = p.add_argument_group("pipeline (MIQP -> NLP -> check -> simulation)")
-    g.add_argument(
-        "--refine",
-        action="store_true",
-        help="refine the MIQP plan with the NLP on the exact multibody model (same schedule "
-        "and footholds), then check its physics",
-    )
-    g.add_argument(
-        "--simulate",
-        action="store_true",
-        help="run the final plan in Drake's physics on the same terrain",
-    )
-    g.add_argument(
-        "--foothold-mode",
-        choices=FOOTHOLD_MODES,
-        default=DEFAULT_FOOTHOLD_MODE,
-        help="MIQP footholds pick the NLP's terrain segments and seed its guess (guess), or "
-        "are also a cost target (target); the other mode is tried if the first does not "
-        f"converge (default: {DEFAULT_FOOTHOLD_MODE}: the same success measured, a lower "
-        "worst-case time)",
-    )
-    g.add_argument(
-        "--min-com-height",
-        type=float,
-        default=None,
-        metavar="Z",
-        help="the NLP's lower bound on the COM height [m] (default: 0.06; the MIQP has no "
-        "such bound and its plans often need the body lower than the NLP's usual 0.07)",
-    )
-    g.add_argument(
-        "--force-gating",
-        choices=("start", "both"),
-        default="start",
-        help="when the NLP lets a foot push over an interval: stance at its start (the "
-        "paper's eq. 8, default) or at both ends (what rigid contact can deliver)",
-    )
-    g.add_argument(
-        "--nlp-guess",
-        choices=NLP_GUESSES,
-        default="default",
-        help="where the NLP starts: its own guess (default) or the MIQP plan's trajectory "
-        "(reference; measured 2-5x fewer iterations on 5 terrains, same success)",
-    )
-    g.add_argument(
-        "--nlp-solver",
-        choices=("snopt", "ipopt"),
-        default="snopt",
-        help="NLP solver (default: snopt)",
-    )
-    g.add_argument(
-        "--contact",
-        choices=("point", "hydroelastic"),
-        default="point",
-        help="simulated contact model (default: point)",
-    )
+    p.add_argument("--no-animation", action="store_true", help="skip the HTML animations")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from footfall import miqp
+def _given(args, names) -> list[str]:
+    return ["--" + n.replace("_", "-") for n in names if getattr(args, n) is not None]
 
-    args.out = writable_folder(args.out)
-    if args.refine or args.simulate:
-        return run_pipeline(args)
-    stray = [
-        flag
-        for flag, used in (
-            ("--foothold-mode", args.foothold_mode != DEFAULT_FOOTHOLD_MODE),
-            ("--min-com-height", args.min_com_height is not None),
-            ("--force-gating", args.force_gating != "start"),
-            ("--nlp-solver", args.nlp_solver != "snopt"),
-            ("--nlp-guess", args.nlp_guess != "default"),
-            ("--contact", args.contact != "point"),
-        )
-        if used
-    ]
+
+def run(args) -> int:
+    """MIQP -> NLP -> check -> simulation; exit 0 if every stage that was
+    asked for passed, 1 if one failed (the table says which and why)."""
+    from footfall.pipeline import cross_pipeline
+
+    stray = [] if args.refine else _given(args, NLP_FLAGS)
     if stray:
         raise ParameterError(
-            f"{', '.join(stray)} only appl{'y' if len(stray) > 1 else 'ies'} with --refine "
-            "or --simulate; add one of those"
+            f"{', '.join(stray)} only appl{'y' if len(stray) > 1 else 'ies'} with --refine; "
+            "add it, or drop the flag"
         )
-    _defaults(args, knots=10, min_swing=1, time_limit=120.0, gap=0.01)
-    crossing = miqp.build_crossing(
-        args.terrain,
-        start=args.start,
-        goal=args.goal,
-        knots=args.knots,
-        duration=args.duration,
-        partitions=args.partitions,
-        friction=args.friction,
-        flight=args.flight,
-        max_switches=args.max_switches,
-        min_swing_knots=args.min_swing,
-        min_stance_knots=args.min_stance,
-        handover_knots=args.handover,
-        max_foot_spread=args.max_foot_spread,
-    )
-    size = crossing.size()
-    task = crossing.task
-    print(
-        f"crossing {crossing.terrain.name!r} from x = {task.start:.3f} to {task.goal:.3f} m: "
-        f"{task.knots} knots, h = {crossing.h:.3f} s, M = {task.partitions}; "
-        f"{size['variables']} variables ({size['binaries']} binary), "
-        f"{size['linear_constraints']} linear constraints"
-    )
-    sys.stdout.flush()
-    plan = miqp.solve_crossing(
-        crossing,
-        solver=args.solver,
-        time_limit=args.time_limit,
-        gap=args.gap,
-        verbose=args.verbose,
-        **_node_limit(args),
-    )
-    out: Path = args.out
-    path = plan.save(out / "plan.json")
-    s = plan.solver
-    print(
-        f"{s['solver']}: {s['status']}, gap {100 * s['gap']:.2f}% "
-        f"(bounds {s['dual_bound']:.4g} .. {s['primal_bound']:.4g}), "
-        f"{s['solve_time']:.1f} s, {s['nodes']} nodes"
-    )
-    print(plan.summary().split("\n", 2)[-1])
-    e = plan.extra
-    print(
-        f"torque relaxation error max {e['torque_relaxation_error_max']:.3f} N m; "
-        f"reach error max {1000 * e['reach_error_max']:.1f} mm"
-        + (
-            f" ({len(e['out_of_reach'])} foot-knots more than 1 mm off their leg's arc)"
-            if e["out_of_reach"]
-            else ""
-        )
-    )
-    if not s.get("optimal"):
-        print(
-            f"note: the gap limit {100 * args.gap:.2f}% was not reached in the time limit; "
-            "the plan is the best found"
-        )
-    print(f"wrote {path}")
-    if not args.no_figures:
-        from footfall.miqp.figures import plot_crossing
-
-        print(f"wrote {plot_crossing(plan, out / 'crossing.png')}")
-        try:
-            from footfall import viz
-        except ImportError:
-            viz = None
-        if viz is not None:
-            t0 = time.perf_counter()
-            try:
-                for p in viz.save_figures(plan, out):
-                    print(f"wrote {p}")
-                if not args.no_animation:
-                    print(
-                        f"wrote {viz.save_animation(plan, out / 'animation.html')} "
-                        f"({time.perf_counter() - t0:.1f} s)"
-                    )
-            except FootfallError as err:
-                print(f"figures not drawn: {err}", file=sys.stderr)
-    return 0
-
-
-def _node_limit(args) -> dict:
-    """The MIQP solve's extra options for --node-limit."""
-    if args.node_limit is None:
-        return {}
-    if args.node_limit < 1:
-        raise ParameterError(f"--node-limit must be at least 1, got {args.node_limit}")
-    return {"node_limit": int(args.node_limit)}
-
-
-def _defaults(args, **values) -> None:
-    for key, value in values.items():
-        if getattr(args, key) is None:
-            setattr(args, key, value)
-
-
-def run_pipeline(args) -> int:
-    """MIQP -> NLP -> check -> simulation; exit 0 if every stage passed, 1 if
-    one failed (the table says which and why)."""
-    from footfall.pipeline import (
-        DEFAULT_GAP,
-        DEFAULT_KNOTS,
-        DEFAULT_MIN_SWING_KNOTS,
-        DEFAULT_TIME_LIMIT,
-        PIPELINE_MIN_COM_HEIGHT,
-        cross_pipeline,
-    )
-
-    _defaults(
-        args,
-        knots=DEFAULT_KNOTS,
-        min_swing=DEFAULT_MIN_SWING_KNOTS,
-        time_limit=DEFAULT_TIME_LIMIT,
-        gap=DEFAULT_GAP,
-    )
-    if args.knots < 4:
-        raise ParameterError(f"--knots must be at least 4, got {args.knots}")
-    settings = {
+    stray = [] if args.simulate else _given(args, SIM_FLAGS)
+    if stray:
+        raise ParameterError(f"{', '.join(stray)} only applies with --simulate; add it")
+    fields = {
         "start": args.start,
         "goal": args.goal,
+        "knots": args.knots,
         "duration": args.duration,
         "partitions": args.partitions,
         "friction": args.friction,
-        "flight": args.flight,
         "max_switches": args.max_switches,
+        "min_swing_knots": args.min_swing,
         "min_stance_knots": args.min_stance,
         "handover_knots": args.handover,
         "max_foot_spread": args.max_foot_spread,
+        "min_com_above_feet": args.min_com_above_feet,
     }
-
-    def progress(line: str) -> None:
-        print(line, flush=True)
-
+    settings = {key: value for key, value in fields.items() if value is not None}
+    if args.flight:
+        settings["flight"] = True
+    nlp = {
+        "foothold_mode": args.foothold_mode,
+        "min_com_height": args.min_com_height,
+        "force_gating": args.force_gating,
+        "nlp_guess": args.nlp_guess,
+        "nlp_solver": args.nlp_solver,
+    }
+    limits = {"time_limit": args.time_limit, "node_limit": args.node_limit, "gap": args.gap}
+    # bad values raise in cross_pipeline before it writes anything; the
+    # folder check makes and removes only a probe
+    out = writable_folder(args.out)
     result = cross_pipeline(
         args.terrain,
         refine=args.refine,
         simulate=args.simulate,
-        knots=args.knots,
-        min_swing_knots=args.min_swing,
-        time_limit=args.time_limit,
-        gap=args.gap,
-        foothold_mode=args.foothold_mode,
-        min_com_height=(
-            PIPELINE_MIN_COM_HEIGHT if args.min_com_height is None else args.min_com_height
-        ),
-        force_gating=args.force_gating,
-        nlp_guess=args.nlp_guess,
         miqp_settings=settings,
         miqp_solver=args.solver,
-        miqp_options=_node_limit(args) or None,
-        nlp_solver=args.nlp_solver,
-        sim_options={"contact": args.contact},
-        out=args.out,
+        **{k: v for k, v in limits.items() if v is not None},
+        **{k: v for k, v in nlp.items() if v is not None},
+        sim_options={"contact": args.contact} if args.contact else None,
+        out=out,
         figures=not args.no_figures,
         animation=not args.no_animation,
-        progress=progress,
+        progress=lambda line: print(line, flush=True),
         verbose=args.verbose,
     )
     print()
@@ -416,6 +298,5 @@ def run_pipeline(args) -> int:
     for stage in result.stages:
         for path in stage.files:
             print(f"wrote {path}")
-    if result.out is not None:
-        print(f"wrote {result.out / 'pipeline.json'}")
+    print(f"wrote {out / 'pipeline.json'}")
     return 0 if result.ok else 1

@@ -15,16 +15,12 @@ from footfall.compare import (
     GROUPS,
     TASKS,
     Comparison,
-    Row,
     Settings,
     Task,
     compare,
     crossing_gait,
-    level,
     reach_error,
-    report_markdown,
     resolve_tasks,
-    winner,
 )
 from footfall.errors import SolveFailedError, UnknownNameError
 from footfall.pipeline import nlp_ready
@@ -71,24 +67,6 @@ def test_reach_error_is_zero_for_an_exact_plan_and_sees_a_moved_foot(walk_plan):
     assert err[3, 0] == pytest.approx(0.012, abs=1e-5) and err[4:, 0].max() < 1e-5
 
 
-def test_winner_prefers_the_furthest_stage_then_speed():
-    def row(method, **kw):
-        return Row("t", method, **kw)
-
-    rows = [
-        row("nlp", success=True, check_ok=True, failed_stage="sim", solve_time=1.0),
-        row("miqp", success=True, check_ok=False, failed_stage="check", solve_time=5.0),
-        row("miqp+nlp", success=True, check_ok=True, failed_stage="sim", solve_time=6.0),
-    ]
-    c = Comparison([Task("t", "terrain", "gap")], Settings(), rows)
-    assert [level(r) for r in rows] == [2, 1, 2]
-    assert winner(c, "t").method == "nlp"
-    rows[0].success, rows[0].failed_stage, rows[0].check_ok = False, "nlp", None
-    assert winner(c, "t").method == "miqp+nlp"
-    text = report_markdown(c, figure=None)
-    assert "**t**: **miqp+nlp** wins" in text and "nlp found no plan" in text
-
-
 # ------------------------------------------------------------- failures
 def test_a_failing_task_is_a_row_not_a_crash(tmp_path, monkeypatch):
     import footfall.compare as cmp
@@ -117,8 +95,14 @@ def test_a_failing_task_is_a_row_not_a_crash(tmp_path, monkeypatch):
     text = (tmp_path / "out" / "report.md").read_text()
     assert "| chasm | nlp | **no** |" in text and "nlp: snopt did not converge" in text
     assert "miqp: infeasible MIQP" in text
-    assert "**chasm**: no method found a plan." in text
     assert not list((tmp_path / "out").rglob("plan.json"))
+    # results.json reads back as the same rows (unmeasured numbers as nan)
+    back = Comparison.load(tmp_path / "out" / "results.json")
+    assert [r.method for r in back.rows] == [r.method for r in c.rows]
+    for a, b in zip(back.rows, c.rows):
+        assert (a.failed_stage, a.reason, a.success) == (b.failed_stage, b.reason, b.success)
+        assert math.isnan(a.cost) and a.solve_time == pytest.approx(b.solve_time)
+    assert back.settings == c.settings and back.tasks == c.tasks
 
 
 # ------------------------------------------------------------- end to end
@@ -158,6 +142,9 @@ def test_compare_quick_writes_a_report_of_this_run(quick_run):
     md = (out / "report.md").read_text()
     png = (out / "report.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert "nothing is read from stored results" in md
+    for task in GROUPS["quick"]:
+        assert f"- **{task}**: " in md
     table = _table(md)
     assert set(table) == {(t, m) for t in GROUPS["quick"] for m in ("nlp", "miqp", "miqp+nlp")}
     results = json.loads((out / "results.json").read_text())
@@ -207,23 +194,3 @@ def test_compare_quick_writes_a_report_of_this_run(quick_run):
             worst = max(abs(e["error"]) for e in td["events"] if e["error"] is not None)
             assert cells["landings"].endswith(f"({1000 * worst:.0f})")
         assert sim["plan"]["terrain"] == plan.terrain
-
-
-@pytest.mark.slow
-def test_compare_report_says_what_the_numbers_show(quick_run):
-    _, out = quick_run
-    md = (out / "report.md").read_text()
-    results = json.loads((out / "results.json").read_text())
-    assert "## What the numbers show" in md and "Where each method wins" in md
-    assert "nothing is read from stored results" in md
-    rows = {(r["task"], r["method"]): r for r in results["rows"]}
-    miqp = [r for (t, m), r in rows.items() if m == "miqp" and r["success"]]
-    if miqp:  # the dynamics-error sentence quotes this run's worst MIQP errors
-        tau = max(r["torque_error"] for r in miqp)
-        reach = max(r["reach_error"] for r in miqp)
-        assert f"torque relaxation error of {tau:.2f} N m" in md
-        assert f"up to {1e3 * reach:.1f} mm off the legs' arcs" in md
-    for task in GROUPS["quick"]:
-        assert f"- **{task}**: " in md
-    solved = sum(1 for r in results["rows"] if r["method"] == "nlp" and r["success"])
-    assert f"**nlp** returned a plan on {solved} of {len(GROUPS['quick'])} tasks" in md

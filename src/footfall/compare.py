@@ -39,20 +39,21 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import FootfallError, ParameterError, SolveFailedError, UnknownNameError
+from footfall.miqp.solvers import DEFAULT_GAP, DEFAULT_TIME_LIMIT
+from footfall.miqp.task import DEFAULT_KNOTS, DEFAULT_MIN_SWING_KNOTS
+from footfall.nlp.problem import FOOTHOLD_MODES
+from footfall.pipeline import DEFAULT_FOOTHOLD_MODE
 from footfall.plan import Plan, _jsonable, write_atomic, write_json
 from footfall.terrain import TERRAINS, get_terrain
 
 METHODS = ("nlp", "miqp", "miqp+nlp")
 WALK_STRIDE = 0.2  # [m] the walk gait's stride at every speed
 FLAT_DISTANCE = 0.4  # [m] the MIQP's flat crossing: two walking strides
-# The NLP's terrain crossing: knots per two-step cycle. Measured against 20
-# (the schedule of tests/test_nlp_terrain.py): 14 converges 2-25x faster
-# (flat 6 s vs 47 s, step_up 8 s vs 36 s, step_down 3 s vs 74 s, gaps 62 s
-# vs 86 s) and fails faster where the fixed schedule does not fit (gap 3 s
-# vs 232 s).
+# The NLP's terrain crossing: knots per two-step cycle; 14 converges faster
+# than 20 and fails faster where the schedule does not fit (lab/notebook.md).
 CYCLE_KNOTS = 14
 CYCLE_LENGTH = 0.25  # [m] the longest forward travel per such cycle
-NLP_ITERATIONS = 1000  # SNOPT major iterations for a terrain crossing (successes took <= 850)
+NLP_ITERATIONS = 1000  # SNOPT major iterations for a terrain crossing
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,7 @@ class Settings:
     Attributes:
         knots: MIQP knots N (the refined plan keeps them).
         min_swing_knots: the MIQP's shortest swing [knots].
-        time_limit: MIQP time limit [s].
+        time_limit: MIQP time limit [s] (None: 60 s, or none with a node limit).
         gap: MIQP relative gap to stop at.
         node_limit: stop the MIQP after this many branch-and-bound nodes
             (None: no limit). A node limit, unlike a time limit, gives the
@@ -139,12 +140,12 @@ class Settings:
         simulate: simulate every plan.
     """
 
-    knots: int = 20
-    min_swing_knots: int = 2
-    time_limit: float = 60.0
-    gap: float = 0.05
+    knots: int = DEFAULT_KNOTS
+    min_swing_knots: int = DEFAULT_MIN_SWING_KNOTS
+    time_limit: float | None = None
+    gap: float = DEFAULT_GAP
     node_limit: int | None = None
-    foothold_mode: str = "guess"
+    foothold_mode: str = DEFAULT_FOOTHOLD_MODE
     simulate: bool = True
 
     @classmethod
@@ -153,10 +154,27 @@ class Settings:
         SCIP's root heuristics, 5-10 s): the same plans on any machine, for CI."""
         return cls(node_limit=1)
 
+    def validate(self) -> None:
+        """Refuse settings no run can mean, before any solve (ParameterError,
+        from the MIQP's and the pipeline's own validation)."""
+        from footfall.miqp.solvers import resolve_limits
+        from footfall.miqp.task import make_task
+
+        make_task("flat", knots=self.knots, min_swing_knots=self.min_swing_knots)
+        resolve_limits(self.time_limit, self.node_limit, self.gap)
+        if self.foothold_mode not in FOOTHOLD_MODES:
+            raise ParameterError(
+                f"foothold mode must be one of {', '.join(FOOTHOLD_MODES)}, "
+                f"got {self.foothold_mode!r}"
+            )
+
     def describe(self) -> str:
-        limit = f"time limit {self.time_limit:g} s, gap {100 * self.gap:g}%"
+        limits = []
         if self.node_limit is not None:
-            limit = f"node limit {self.node_limit} ({limit})"
+            limits.append(f"node limit {self.node_limit}")
+        if self.time_limit is not None or self.node_limit is None:
+            limits.append(f"time limit {self.time_limit or DEFAULT_TIME_LIMIT:g} s")
+        limit = ", ".join(limits + [f"gap {100 * self.gap:g}%"])
         return f"MIQP {self.knots} knots, swings >= {self.min_swing_knots} knots, {limit}"
 
 
@@ -253,6 +271,32 @@ class Comparison:
             "wall_time": self.wall_time,
             "rows": [_jsonable(asdict(r)) for r in self.rows],
         }
+
+    @classmethod
+    def load(cls, path: str | Path) -> Comparison:
+        """Read the ``results.json`` of a run back (unmeasured numbers, stored
+        as null, come back as nan)."""
+        import json
+
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+            if data.get("format") != "footfall-compare":
+                raise ValueError("not a footfall-compare results file")
+            nan_fields = {k for k, f in Row.__dataclass_fields__.items() if f.default is math.nan}
+            rows = [
+                Row(**{k: (math.nan if v is None and k in nan_fields else v) for k, v in r.items()})
+                for r in data["rows"]
+            ]
+            return cls(
+                tasks=[Task(**t) for t in data["tasks"]],
+                settings=Settings(**data["settings"]),
+                rows=rows,
+                wall_time=float(data["wall_time"]),
+                out=path.parent,
+            )
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
+            raise FootfallError(f"{path}: cannot read comparison results ({e})") from None
 
 
 # --------------------------------------------------------------- the methods
@@ -417,6 +461,7 @@ def compare(
         if m not in METHODS:
             raise UnknownNameError("method", m, list(METHODS))
     settings = settings or Settings()
+    settings.validate()
     say = progress or (lambda _line: None)
     out_dir = Path(out) if out is not None else None
     t_all = time.perf_counter()
@@ -564,225 +609,6 @@ def table_markdown(rows: Sequence[Row]) -> str:
     return "\n".join(lines)
 
 
-LEVELS = {
-    3: "a plan the simulated robot followed",
-    2: "a plan that passes the physics check",
-    1: "a plan that fails the physics check",
-    0: "no plan",
-}
-
-
-def level(r: Row) -> int:
-    """How far a row got: 3 followed in simulation, 2 passes the physics
-    check, 1 a plan that fails it, 0 no plan."""
-    if not r.success:
-        return 0
-    if not r.check_ok:
-        return 1
-    return 3 if r.ok else 2
-
-
-def winner(c: Comparison, task: str) -> Row | None:
-    """The best row of a task: the highest :func:`level`, then the shortest
-    solve time."""
-    rows = [r for r in c.rows if r.task == task]
-    if not rows:
-        return None
-    return max(rows, key=lambda r: (level(r), -_num(r.solve_time)))
-
-
-def verdict(c: Comparison, task: str) -> str:
-    """One sentence: which method wins the task, and why, from the numbers."""
-    best = winner(c, task)
-    if best is None:
-        return f"**{task}**: not run."
-    rows = {r.method: r for r in c.rows if r.task == task}
-    lv = level(best)
-    if lv == 0:
-        return f"**{task}**: no method found a plan."
-    text = f"**{task}**: **{best.method}** wins with {LEVELS[lv]} ({best.solve_time:.1f} s)"
-    why = []
-    equal = [r for m, r in rows.items() if m != best.method and level(r) == lv]
-    worse = [r for m, r in rows.items() if m != best.method and level(r) < lv]
-    for r in equal:
-        why.append(
-            f"{r.method} got as far but took {r.solve_time:.1f} s "
-            f"({r.solve_time / max(best.solve_time, 1e-9):.1f}x)"
-        )
-    for r in worse:
-        if level(r) == 0:
-            why.append(f"{r.method} found no plan ({r.failed_stage}: {_short(r.reason)})")
-        elif level(r) == 1:
-            why.append(
-                f"{r.method}'s plan fails the physics check ({', '.join(r.check_failed[:3])}"
-                f"{', ...' if len(r.check_failed) > 3 else ''}; torque relaxation error "
-                f"{_fmt(r.torque_error)} N m, reach violation {_fmt(r.reach_error, '.1f', 1e3)} mm)"
-            )
-        else:
-            why.append(f"{r.method}'s plan was not followed in simulation ({_short(r.reason)})")
-    kind = next((t.kind for t in c.tasks if t.name == task), "terrain")
-    if best.method == "miqp+nlp" and "nlp" in rows and level(rows["nlp"]) == 0:
-        why.append(
-            "the fixed schedule does not fit this ground, while the MIQP chose a contact "
-            "sequence and footholds that do and the NLP made them exact"
-            if kind == "terrain"
-            else "the given gait schedule did not converge at this speed, while the one the "
-            "MIQP chose (for its rest-to-rest crossing) could be made exact"
-        )
-    if best.method == "nlp" and equal:
-        why.append(
-            "an evenly spaced schedule fits this ground, so no search over contacts is needed"
-            if kind == "terrain"
-            else "the gait's schedule is given, so no search over contacts is needed"
-        )
-    if lv < 3 and best.survived is not None:
-        why.append(
-            "its simulation "
-            + (f"fell at {best.fall}" if best.survived is False else _short(best.reason))
-        )
-    return text + ("; " + "; ".join(why) if why else "") + "."
-
-
-def findings(c: Comparison) -> list[str]:
-    """What the numbers of this run show, in sentences built from them."""
-    rows, out = c.rows, []
-    by = {m: [r for r in rows if r.method == m] for m in METHODS}
-
-    def lst(xs):
-        return ", ".join(xs) if xs else "none"
-
-    # where each method wins
-    wins = {m: [] for m in METHODS}
-    for t in c.tasks:
-        w = winner(c, t.name)
-        if w is not None and level(w) > 0:
-            wins[w.method].append(t.name)
-    out.append(
-        "**Where each method wins** (the furthest stage reached: followed in simulation, "
-        "then passing the physics check, then any plan; ties go to the faster): "
-        + "; ".join(f"{m} on {lst(wins[m])}" for m in METHODS if by[m])
-        + "."
-    )
-    # success and validity
-    for m in METHODS:
-        if not by[m]:
-            continue
-        solved = [r.task for r in by[m] if r.success]
-        valid = [r.task for r in by[m] if r.success and r.check_ok]
-        failed = [f"{r.task} at stage {r.failed_stage}" for r in by[m] if not r.success]
-        out.append(
-            f"**{m}** returned a plan on {len(solved)} of {len(by[m])} tasks"
-            + (f" (it failed on {lst(failed)})" if failed else "")
-            + f"; {len(valid)} of them pass the physics check ({lst(valid)})."
-        )
-    # speed
-    pairs = []
-    for t in c.tasks:
-        try:
-            a, b = c.row(t.name, "nlp"), c.row(t.name, "miqp")
-        except KeyError:
-            continue
-        if a.success and b.success and a.solve_time > 0:
-            pairs.append((t.name, b.solve_time / a.solve_time, a.solve_time, b.solve_time))
-    if pairs:
-        med = float(np.median([p[1] for p in pairs]))
-        top = max(pairs, key=lambda p: p[1])
-        at_limit = [
-            r.task for r in by["miqp"] if r.success and r.solve_time >= 0.98 * c.settings.time_limit
-        ]
-        out.append(
-            f"**Solve time:** where both found a plan, the MIQP took a median {med:.1f}x the "
-            f"NLP's time (up to {top[1]:.1f}x on {top[0]}: {top[3]:.1f} s against {top[2]:.1f} s)."
-            + (
-                f" The MIQP stopped at its {c.settings.time_limit:g} s time limit, short of the "
-                f"{100 * c.settings.gap:g}% gap, on {lst(at_limit)}: its branch and bound over "
-                f"the contact binaries grows steeply with the knots ({c.settings.knots} here), "
-                "while the NLP is a local solve from a guess."
-                if at_limit
-                else ""
-            )
-        )
-    # dynamics error of the MIQP against the exact model
-    mq = [r for r in by["miqp"] if r.success]
-    if mq:
-        tau = _max(r.torque_error for r in mq)
-        reach = _max(r.reach_error for r in mq)
-        bad = [r.task for r in mq if not r.check_ok]
-        exact = [r for r in rows if r.method != "miqp" and r.success]
-        exact_reach = _max(r.reach_error for r in exact)
-        exact_mom = _max(r.momentum_residual for r in exact)
-        mq_mom = _max(r.momentum_residual for r in mq)
-        out.append(
-            f"**Dynamics error:** the MIQP's plans reach a torque relaxation error of "
-            f"{tau:.2f} N m and put feet up to {1e3 * reach:.1f} mm off the legs' arcs; "
-            f"measured with Drake's angular momentum their balance residual is up to "
-            f"{mq_mom:.2g} N m s, and {len(bad)} of {len(mq)} fail the physics check. That is "
-            "the price of the convex model: a McCormick envelope of the bilinear torque "
-            "and a convex hull of each leg's reach arc."
-            + (
-                f" The NLP's and the pipeline's plans are exact to the solver's tolerance "
-                f"(reach violation at most {1e3 * exact_reach:.1g} mm, momentum residual at "
-                f"most {exact_mom:.1g} N m s)."
-                if exact
-                else ""
-            )
-        )
-    # simulation
-    simmed_all = [r for r in rows if r.survived is not None]
-    if simmed_all:
-        parts = []
-        for m in METHODS:
-            simmed = [r for r in by[m] if r.survived is not None]
-            if simmed:
-                up = [r.task for r in simmed if r.survived]
-                follow = [r.task for r in simmed if r.ok]
-                parts.append(
-                    f"{m}: {len(up)} of {len(simmed)} stayed up ({lst(up)}), "
-                    f"{len(follow)} followed the plan ({lst(follow)})"
-                )
-        falls = [_fall_time(r) for r in rows if r.survived is False]
-        falls = [f for f in falls if math.isfinite(f)]
-        text = "**Simulation:** " + "; ".join(parts) + "."
-        if falls:
-            text += f" The falls came at {min(falls):.2f}-{max(falls):.2f} s."
-        checked_not_followed = [
-            f"{r.task}/{r.method}" for r in rows if r.success and r.check_ok and not r.ok
-        ]
-        if checked_not_followed:
-            text += (
-                f" {len(checked_not_followed)} plan(s) pass the physics check but were not "
-                f"followed ({lst(checked_not_followed)}): the check holds a plan to its own "
-                "discretisation, the simulation to rigid contact under a tracking controller "
-                "(see the README's status section)."
-            )
-        out.append(text)
-    # per task
-    out += [verdict(c, t.name) for t in c.tasks]
-    return out
-
-
-def _num(x) -> float:
-    return float(x) if x is not None and math.isfinite(float(x)) else math.inf
-
-
-def _max(values) -> float:
-    """The largest finite value, nan if there is none."""
-    vals = [float(v) for v in values if v is not None and math.isfinite(float(v))]
-    return max(vals) if vals else math.nan
-
-
-def _short(reason: str, n: int = 110) -> str:
-    reason = reason.split(". Try ")[0]
-    return reason if len(reason) <= n else reason[: n - 3].rstrip() + "..."
-
-
-def _fall_time(r: Row) -> float:
-    try:
-        return float(r.fall.split("t = ")[1].split(" s")[0])
-    except (IndexError, ValueError):
-        return math.nan
-
-
 def plot_comparison(c: Comparison, path: str | Path) -> Path:
     """report.png: solve time, reach violation, torque relaxation error and
     simulated distance (fraction of the plan), per task and method."""
@@ -858,7 +684,8 @@ def plot_comparison(c: Comparison, path: str | Path) -> Path:
 
 
 def report_markdown(c: Comparison, figure: str | None = "report.png") -> str:
-    """The whole report: settings, findings, the table, the task list."""
+    """The whole report: settings, methods, the table, the task list and the
+    contact schedules."""
     import footfall
 
     s = c.settings
@@ -879,11 +706,9 @@ def report_markdown(c: Comparison, figure: str | None = "report.png") -> str:
         "footholds; centroidal model with relaxed torque and reach); **miqp+nlp** = the "
         "MIQP's schedule and footholds refined by the NLP on the exact multibody model.",
         "",
-        "## What the numbers show",
+        "## Results",
         "",
     ]
-    lines += [f"- {f}" for f in findings(c)]
-    lines += ["", "## Results", ""]
     if figure:
         lines += [f"![solve time, dynamics error and simulated distance]({figure})", ""]
     lines.append(table_markdown(c.rows))

@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from footfall.commands import writable_folder
-from footfall.errors import ParameterError
+from footfall.commands import finite_float, integer, writable_folder
+from footfall.miqp.task import DEFAULT_KNOTS, KNOT_RANGE
 
 DESCRIPTION = """\
 Solve each task with three methods and compare them with numbers measured in
@@ -60,21 +60,25 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--time-limit",
-        type=float,
+        type=finite_float,
         default=None,
         metavar="S",
-        help="MIQP time limit per task [s] (default: 60)",
+        help="MIQP time limit per task [s], at most 86400 (default: 60, or none with a node limit)",
     )
     p.add_argument(
         "--node-limit",
-        type=int,
+        type=integer,
         default=None,
         metavar="K",
         help="stop each MIQP after K branch-and-bound nodes (default: none; 1 with --quick); "
         "unlike a time limit it gives the same plans on any machine",
     )
     p.add_argument(
-        "--knots", type=int, default=None, metavar="N", help="MIQP knots N (default: 20)"
+        "--knots",
+        type=integer,
+        default=None,
+        metavar="N",
+        help=f"MIQP knots N, {KNOT_RANGE[0]}-{KNOT_RANGE[1]} (default: {DEFAULT_KNOTS})",
     )
     p.add_argument(
         "--no-simulation", action="store_true", help="skip the Drake simulation of each plan"
@@ -94,19 +98,11 @@ def run(args) -> int:
 
     args.out = writable_folder(args.out)
     settings = Settings.quick() if args.quick else Settings()
-    if args.time_limit is not None:
-        if not args.time_limit > 0:
-            raise ParameterError(f"--time-limit must be positive [s], got {args.time_limit}")
-        settings.time_limit = args.time_limit
-    if args.node_limit is not None:
-        if args.node_limit < 1:
-            raise ParameterError(f"--node-limit must be at least 1, got {args.node_limit}")
-        settings.node_limit = args.node_limit
-    if args.knots is not None:
-        if args.knots < 4:
-            raise ParameterError(f"--knots must be at least 4, got {args.knots}")
-        settings.knots = args.knots
+    for name in ("time_limit", "node_limit", "knots"):
+        if getattr(args, name) is not None:
+            setattr(settings, name, getattr(args, name))
     settings.simulate = not args.no_simulation
+    settings.validate()  # before any solve
     names = args.tasks or (["quick"] if args.quick else ["all"])
     tasks = resolve_tasks(names)  # unknown names fail here, before any solve
     methods = tuple(args.methods) if args.methods else METHODS

@@ -71,10 +71,15 @@ def test_gaits_lists_parameters(capsys):
     "argv, message",
     [
         (["plan", "hop"], "unknown gait 'hop'; known gaits: " + ", ".join(sorted(GAITS))),
-        (["plan", "walk", "--speed", "-0.2"], "speed must be a positive number"),
+        (["plan", "walk", "--speed", "-0.2"], "--speed: expected a number in (0, 3] m/s"),
         (["plan", "walk", "--schedule", "front=#..#;back=#.#"], "differ in length"),
         (["plan", "walk", "--schedule", "front=#...#"], "missing: ['back']"),
-        (["plan", "walk", "--knots", "2"], "--knots must be at least 5"),
+        (["plan", "walk", "--knots", "2"], "--knots: expected a whole number in [5, 200]"),
+        (["plan", "walk", "--knots", "100000"], "--knots: expected a whole number in [5, 200]"),
+        (["plan", "walk", "--knots", "25", "--schedule", "front=#..##;back=##..#"], "give one"),
+        (["simulate", "PLAN", "--friction", "0.5", "--friction-scale", "2"], "give one"),
+        (["simulate", "PLAN", "--strides", "100000"], "--strides: expected a whole number"),
+        (["compare", "--quick", "--node-limit", "5"], "--node-limit would change it"),
         (["plan", "walk", "--solver-option", "nonsense"], "KEY=VALUE"),
         (["plan", "walk", "--solver-option", "Bogus option=1"], "SNOPT refused a solver option"),
         (
@@ -83,11 +88,16 @@ def test_gaits_lists_parameters(capsys):
         ),
     ],
 )
-def test_bad_input_is_a_message_not_a_traceback(tmp_path, capsys, argv, message):
+def test_bad_input_is_a_message_not_a_traceback(tmp_path, capsys, walk_plan, argv, message):
     out = tmp_path / "out"
-    code, stdout, err = run_cli(capsys, *argv, "--out", out)
+    argv = [walk_plan.save(tmp_path / "plan.json") if a == "PLAN" else a for a in argv]
+    try:
+        code, stdout, err = run_cli(capsys, *argv, "--out", out)
+    except SystemExit as e:  # argparse refuses a value before the command runs
+        code, err = e.code, capsys.readouterr().err
     assert code == 2
     assert message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err
     assert not out.exists(), "no output folder for a refused request"
 
 

@@ -376,3 +376,14 @@ def test_the_two_com_bounds_are_told_apart():
         cross_pipeline("gap", miqp_settings={"min_com_height": 0.06}, **ROOT)
     with pytest.raises(ParameterError, match="unknown crossing setting"):
         cross_pipeline("gap", miqp_settings={"knotz": 10}, **ROOT)
+
+
+def test_stage_arguments_without_their_stage_are_refused(tmp_path):
+    for kwargs in (
+        {"refine": False, "foothold_mode": "target"},
+        {"refine": False, "nlp_solver_options": {"Major iterations limit": 5}},
+        {"simulate": False, "sim_options": {"contact": "hydroelastic"}},
+    ):
+        with pytest.raises(ParameterError, match="without the stage that uses them"):
+            cross_pipeline("gap", **ROOT, out=tmp_path / "o", **kwargs)
+    assert not (tmp_path / "o").exists()

@@ -137,6 +137,18 @@ def test_bad_parameters():
         NlpOptions(cost="fast")
 
 
+def test_a_cost_and_options_together_are_refused_not_ignored():
+    from footfall.nlp import plan_gait
+
+    with pytest.raises(ParameterError, match="give NlpOptions\\(cost='paper'"):
+        plan_gait("walk", cost="paper", options=NlpOptions())
+    # either alone is taken: the cost reaches the solved plan
+    plan = plan_gait("walk", cost="paper", keep_failed=True)
+    assert plan.gait["options"]["cost"] == "paper"
+    plan = plan_gait("walk", options=NlpOptions(cost="paper"), keep_failed=True)
+    assert plan.gait["options"]["cost"] == "paper"
+
+
 def test_schedule_errors():
     with pytest.raises(ScheduleError, match="differ in length"):
         footfall.plan("walk", schedule="front=#..#;back=#.#")

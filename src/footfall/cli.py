@@ -19,8 +19,22 @@ from footfall.errors import FootfallError
 COMMANDS = ["plan", "gaits", "show", "simulate", "cross", "compare"]
 
 
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr, exit status 2,
+    and that takes no abbreviations (``--friction`` must not silently mean
+    ``--friction-scale``)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):
+        message = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="footfall",
         description="Plan gaits for legged robots by optimization, and check them in physics.",
     )
@@ -39,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except FootfallError as e:
-        print(f"footfall {args.command}: error: {e}", file=sys.stderr)
+        print(f"footfall {args.command}: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"footfall {args.command}: interrupted", file=sys.stderr)
@@ -51,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except OSError as e:  # e.g. a full disk or a folder that vanished while writing
-        print(f"footfall {args.command}: error: {e}", file=sys.stderr)
+        print(f"footfall {args.command}: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
 
 

@@ -513,15 +513,16 @@ def _run_miqp(task: Task, settings: Settings, folder: Path | None, methods) -> l
         "knots": settings.knots,
         "min_swing_knots": settings.min_swing_knots,
     }
+    refine = "miqp+nlp" in methods
     result = cross_pipeline(
         task.terrain,
-        refine="miqp+nlp" in methods,
+        refine=refine,
         simulate=False,
         miqp_settings=miqp_settings,
         time_limit=settings.time_limit,
         node_limit=settings.node_limit,
         gap=settings.gap,
-        foothold_mode=settings.foothold_mode,
+        foothold_mode=settings.foothold_mode if refine else None,
     )
     rows = []
     mst = result.stage("miqp")

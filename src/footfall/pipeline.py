@@ -260,10 +260,10 @@ class Refinement:
     """How the NLP stage refines an MIQP plan (see :func:`cross_pipeline`)."""
 
     options: Any  # footfall.nlp.NlpOptions
-    foothold_mode: str = DEFAULT_FOOTHOLD_MODE
-    solver: str = "snopt"
-    solver_options: dict[str, Any] | None = None
-    guess: str = "default"
+    foothold_mode: str
+    solver: str
+    solver_options: dict[str, Any] | None
+    guess: str
 
 
 # ------------------------------------------------------------------ stages
@@ -487,12 +487,12 @@ def cross_pipeline(
     node_limit: int | None = None,
     gap: float = DEFAULT_GAP,
     miqp_params: dict[str, Any] | None = None,
-    foothold_mode: str = DEFAULT_FOOTHOLD_MODE,
-    min_com_height: float = REFINE_MIN_COM_HEIGHT,
-    force_gating: str = "start",
+    foothold_mode: str | None = None,
+    min_com_height: float | None = None,
+    force_gating: str | None = None,
     nlp_settings: dict[str, Any] | None = None,
-    nlp_guess: str = "default",
-    nlp_solver: str = "snopt",
+    nlp_guess: str | None = None,
+    nlp_solver: str | None = None,
     nlp_solver_options: dict[str, Any] | None = None,
     sim_options: dict[str, Any] | None = None,
     out: str | Path | None = None,
@@ -519,24 +519,27 @@ def cross_pipeline(
             branch-and-bound nodes (the same plan on any machine).
         gap: MIQP relative optimality gap to stop at (0.05 = 5%).
         miqp_params: raw MIQP solver parameters.
-        foothold_mode: "guess" (the MIQP footholds pick the terrain segments
-            and seed the NLP) or "target" (also a cost pulling the NLP's
-            footholds to them). If the NLP does not converge, the other mode
-            is tried.
+        foothold_mode: "guess" (:data:`DEFAULT_FOOTHOLD_MODE`: the MIQP
+            footholds pick the terrain segments and seed the NLP) or
+            "target" (also a cost pulling the NLP's footholds to them). If
+            the NLP does not converge, the other mode is tried.
         min_com_height: the NLP's lower bound on the COM height above z = 0
             [m] (:data:`REFINE_MIN_COM_HEIGHT`); the MIQP's bound above the
             stance feet is ``miqp_settings["min_com_above_feet"]``.
-        force_gating: the NLP's force gating, "start" (the paper's eq. 8) or
-            "both" (a foot pushes only between two stance knots, as rigid
-            contact allows); see :class:`footfall.nlp.NlpOptions`.
+        force_gating: the NLP's force gating, "start" (the paper's eq. 8,
+            the default) or "both" (a foot pushes only between two stance
+            knots, as rigid contact allows); see :class:`footfall.nlp.NlpOptions`.
         nlp_settings: more :class:`footfall.nlp.NlpOptions` fields, e.g.
             ``{"body_clearance": 0.008, "touchdown_speed": 0.5}`` [m], [m/s].
         nlp_guess: where the NLP starts: "default" (its own guess: the body
-            at constant speed) or "reference" (the MIQP plan's trajectory,
-            :func:`footfall.nlp.guess.guess_from_plan`).
-        nlp_solver: "snopt" or "ipopt"; nlp_solver_options: passed to it
-            (e.g. ``{"Major iterations limit": 500}``).
-        sim_options: keyword arguments of :func:`footfall.sim.simulate`.
+            at constant speed, the default) or "reference" (the MIQP plan's
+            trajectory, :func:`footfall.nlp.guess.guess_from_plan`).
+        nlp_solver: "snopt" (default) or "ipopt"; nlp_solver_options:
+            passed to it (e.g. ``{"Major iterations limit": 500}``).
+            The NLP arguments apply only with ``refine``; given without it,
+            they are refused.
+        sim_options: keyword arguments of :func:`footfall.sim.simulate`
+            (only with ``simulate``).
         out: output folder; None writes nothing.
         figures: also write PNG figures (crossing.png, the NLP plan's figures,
             sim_tracking.png).
@@ -555,15 +558,24 @@ def cross_pipeline(
     from footfall.miqp.solvers import resolve_limits
 
     ground = get_terrain(terrain)
-    refinement = _refinement(
-        foothold_mode,
-        min_com_height,
-        force_gating,
-        nlp_settings,
-        nlp_guess,
-        nlp_solver,
-        nlp_solver_options,
-    )
+    nlp_args = {
+        "foothold_mode": foothold_mode,
+        "min_com_height": min_com_height,
+        "force_gating": force_gating,
+        "nlp_settings": nlp_settings,
+        "nlp_guess": nlp_guess,
+        "nlp_solver": nlp_solver,
+        "nlp_solver_options": nlp_solver_options,
+    }
+    unused = [name for name, value in nlp_args.items() if value is not None and not refine]
+    if sim_options and not simulate:
+        unused.append("sim_options")
+    if unused:
+        raise ParameterError(
+            f"{', '.join(unused)} given without the stage that uses them (refine=True for the "
+            "NLP's, simulate=True for sim_options); drop them or ask for the stage"
+        )
+    refinement = _refinement(**nlp_args)
     time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, miqp_params)
     settings = dict(miqp_settings or {})
     if "min_com_height" in settings:
@@ -594,13 +606,13 @@ def cross_pipeline(
             "params": dict(miqp_params or {}),
         },
         "nlp": {
-            "solver": nlp_solver,
-            "solver_options": dict(nlp_solver_options or {}),
-            "foothold_mode": foothold_mode,
-            "min_com_height": min_com_height,
-            "force_gating": force_gating,
+            "solver": refinement.solver,
+            "solver_options": dict(refinement.solver_options or {}),
+            "foothold_mode": refinement.foothold_mode,
+            "min_com_height": refinement.options.min_com_height,
+            "force_gating": refinement.options.force_gating,
             "settings": dict(nlp_settings or {}),
-            "guess": nlp_guess,
+            "guess": refinement.guess,
         },
         "sim": dict(sim_options or {}),
     }
@@ -630,7 +642,7 @@ def cross_pipeline(
     elif result.miqp_plan is None:
         result.stages.append(Stage("nlp", message="skipped: no MIQP plan to refine"))
     else:
-        say(f"nlp: refining on the exact model (foothold mode {foothold_mode!r})")
+        say(f"nlp: refining on the exact model (foothold mode {refinement.foothold_mode!r})")
         stage, result.nlp_plan = nlp_stage(
             result.miqp_plan, refinement, out=out_dir, figures=figures, say=say
         )
@@ -671,15 +683,23 @@ def _size(crossing) -> str:
 
 
 def _refinement(
-    foothold_mode, min_com_height, force_gating, nlp_settings, guess, solver, solver_options
+    foothold_mode=None,
+    min_com_height=None,
+    force_gating=None,
+    nlp_settings=None,
+    nlp_guess=None,
+    nlp_solver=None,
+    nlp_solver_options=None,
 ) -> Refinement:
-    """The NLP stage's settings, validated before anything runs."""
+    """The NLP stage's settings (None: the default), validated before anything runs."""
     from footfall.nlp import NlpOptions
 
+    foothold_mode = DEFAULT_FOOTHOLD_MODE if foothold_mode is None else foothold_mode
     if foothold_mode not in FOOTHOLD_MODES:
         raise ParameterError(
             f"foothold mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
         )
+    min_com_height = REFINE_MIN_COM_HEIGHT if min_com_height is None else min_com_height
     if not (
         isinstance(min_com_height, (int, float))
         and math.isfinite(min_com_height)
@@ -688,6 +708,8 @@ def _refinement(
         raise ParameterError(
             f"the minimum COM height must be in (0, 0.1) m for 0.1 m legs, got {min_com_height}"
         )
+    defaults = _refine_defaults()
+    guess = defaults["guess"] if nlp_guess is None else nlp_guess
     if guess not in NLP_GUESSES:
         raise ParameterError(
             f"the NLP guess must be one of {', '.join(NLP_GUESSES)}, got {guess!r}"
@@ -696,11 +718,25 @@ def _refinement(
     for key in ("min_com_height", "force_gating"):
         if key in extra:
             raise ParameterError(f"give {key} as its own argument, not in nlp_settings")
+    if force_gating is not None:
+        extra["force_gating"] = force_gating
     try:
-        options = NlpOptions(min_com_height=min_com_height, force_gating=force_gating, **extra)
+        options = NlpOptions(min_com_height=min_com_height, **extra)
     except TypeError as e:
         raise ParameterError(f"unknown NLP setting: {e}") from None
-    return Refinement(options, foothold_mode, solver, solver_options, guess)
+    solver = defaults["solver"] if nlp_solver is None else nlp_solver
+    return Refinement(options, foothold_mode, solver, nlp_solver_options, guess)
+
+
+def _refine_defaults() -> dict[str, Any]:
+    """The defaults of :func:`footfall.nlp.refine.refine` (solver, guess), read
+    from its signature so that they live in one place."""
+    import inspect
+
+    from footfall.nlp.refine import refine
+
+    params = inspect.signature(refine).parameters
+    return {name: params[name].default for name in ("solver", "guess")}
 
 
 def _final_animation(result: PipelineResult, out_dir: Path) -> None:

@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from footfall.commands import finite_float, integer, writable_folder
+from footfall.errors import ParameterError
 from footfall.miqp.task import DEFAULT_KNOTS, KNOT_RANGE
 
 DESCRIPTION = """\
@@ -94,9 +95,16 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from footfall.compare import METHODS, Settings, compare, resolve_tasks
+    from footfall.compare import GROUPS, METHODS, Settings, compare, resolve_tasks
 
     args.out = writable_folder(args.out)
+    if args.quick:
+        given = [f"--{n.replace('_', '-')}" for n in ("tasks", "node_limit") if getattr(args, n)]
+        if given:
+            raise ParameterError(
+                f"--quick is the task set {' and '.join(GROUPS['quick'])} with the MIQP stopped "
+                f"at its root node; {' and '.join(given)} would change it: drop one"
+            )
     settings = Settings.quick() if args.quick else Settings()
     for name in ("time_limit", "node_limit", "knots"):
         if getattr(args, name) is not None:

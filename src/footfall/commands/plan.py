@@ -4,8 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from footfall.commands import DefaultsHelpFormatter, writable_folder
+from footfall.commands import DefaultsHelpFormatter, number_in, writable_folder
 from footfall.errors import FootfallError, ParameterError
+
+# Sizes past these cannot be meant (100000 knots ran for minutes at 1.6 GB);
+# they are refused before any work.
+KNOTS = (5, 200)
+SPEED = (0.0, 3.0)  # [m/s]
+STRIDE = (0.0, 1.0)  # [m]
 
 
 def register(sub) -> None:
@@ -19,29 +25,44 @@ def register(sub) -> None:
         formatter_class=DefaultsHelpFormatter,
     )
     p.add_argument("gait", help="gait name (see `footfall gaits`)")
-    p.add_argument("--speed", type=float, help="mean forward speed [m/s] (default: the gait's)")
     p.add_argument(
-        "--stride", type=float, help="forward travel per cycle [m] (default: the gait's)"
+        "--speed",
+        type=number_in(*SPEED, "m/s", open_lo=True),
+        help=f"mean forward speed [m/s], up to {SPEED[1]:g} (default: the gait's)",
     )
-    p.add_argument("--knots", type=int, help="number of knots N (default: the gait's)")
+    p.add_argument(
+        "--stride",
+        type=number_in(*STRIDE, "m", open_lo=True),
+        help=f"forward travel per cycle [m], up to {STRIDE[1]:g} (default: the gait's)",
+    )
+    p.add_argument(
+        "--knots",
+        type=number_in(*KNOTS, whole=True),
+        help=f"number of knots N, {KNOTS[0]}-{KNOTS[1]} (default: the gait's; not with "
+        "--schedule, whose length is the knots)",
+    )
     p.add_argument(
         "--friction",
         "--mu",
-        type=float,
+        type=number_in(0.0, 10.0, open_lo=True),
         dest="friction",
         help="friction coefficient mu [-] (default: the gait's)",
     )
     p.add_argument(
         "--clearance",
         "--epsilon",
-        type=float,
+        type=number_in(0.0, 0.1, "m"),
         dest="clearance",
         help="swing-foot clearance epsilon [m] (default: the gait's)",
     )
-    p.add_argument("--schedule", help="custom contact schedule: 'front=#..##;back=##..#' or a file")
+    p.add_argument(
+        "--schedule",
+        help="custom contact schedule: 'front=#..##;back=##..#', or a .json/.txt file "
+        f"({KNOTS[0]}-{KNOTS[1]} knots)",
+    )
     p.add_argument(
         "--min-com-height",
-        type=float,
+        type=number_in(0.0, 0.2, "m", open_lo=True),
         help="lower bound on COM height [m] (default: 0.07, or the gait's)",
     )
     p.add_argument(
@@ -73,13 +94,33 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, help="output folder (default: runs/GAIT)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-animation", action="store_true", help="skip the HTML animation")
-    p.add_argument("--strides", type=int, default=3, help="strides shown in the animation")
+    p.add_argument(
+        "--strides",
+        type=number_in(1, 100, whole=True),
+        default=3,
+        help="gait cycles shown in the animation, 1-100 (the simulation runs its own, see "
+        "`footfall simulate --strides`)",
+    )
     p.add_argument(
         "--simulate",
         action="store_true",
         help="also run the plan in Drake's physics (see `footfall simulate`)",
     )
     p.set_defaults(func=run)
+
+
+def read_schedule(text: str, feet):
+    """The --schedule string or file as a bool array [feet, N], refused when
+    its size cannot be meant."""
+    from footfall.gaits import parse_schedule
+
+    schedule = parse_schedule(text, feet)
+    n = schedule.shape[1]
+    if not KNOTS[0] <= n <= KNOTS[1]:
+        raise ParameterError(
+            f"--schedule has {n} knots; give {KNOTS[0]}-{KNOTS[1]} (one entry per knot and foot)"
+        )
+    return schedule
 
 
 def parse_options(items: list[str]) -> dict:
@@ -97,11 +138,15 @@ def run(args) -> int:
     from footfall.errors import SolveFailedError
     from footfall.nlp import NlpOptions
 
-    if args.knots is not None and args.knots < 5:
-        raise ParameterError(f"--knots must be at least 5, got {args.knots}")
-    if args.strides < 1:
-        raise ParameterError(f"--strides must be at least 1, got {args.strides}")
     gait = footfall.get_gait(args.gait)
+    schedule = None
+    if args.schedule is not None:
+        if args.knots is not None:
+            raise ParameterError(
+                "--knots and --schedule both set the knots (a schedule has one entry per "
+                "knot); give one of them"
+            )
+        schedule = read_schedule(args.schedule, gait.feet)
     out = writable_folder(args.out or Path("runs") / gait.name)
     kwargs = {}
     if args.min_com_height is not None:
@@ -117,7 +162,7 @@ def run(args) -> int:
             knots=args.knots,
             friction=args.friction,
             clearance=args.clearance,
-            schedule=args.schedule,
+            schedule=schedule,
             solver=args.solver,
             solver_options=parse_options(args.solver_option),
             keep_failed=args.keep_failed,

@@ -6,8 +6,8 @@ import argparse
 import time
 from pathlib import Path
 
-from footfall.commands import writable_folder
-from footfall.errors import FootfallError, ParameterError
+from footfall.commands import number_in, writable_folder
+from footfall.errors import FootfallError
 
 HELP = "draw figures and an HTML animation of a plan file"
 DESCRIPTION = """\
@@ -40,15 +40,15 @@ def register(subparsers) -> None:
     p.add_argument(
         "--strides",
         metavar="K",
-        type=int,
+        type=number_in(1, 100, whole=True),
         default=3,
-        help="cycles of a periodic plan to animate, each shifted forward by one "
+        help="cycles of a periodic plan to animate, 1-100, each shifted forward by one "
         "stride [m] (default: 3)",
     )
     p.add_argument(
         "--fps",
         metavar="HZ",
-        type=float,
+        type=number_in(0.0, 240.0, "frames per second", open_lo=True),
         default=30.0,
         help="animation frame rate [1/s] (default: 30)",
     )
@@ -66,10 +66,6 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from footfall.plan import Plan
 
-    if args.strides < 1:
-        raise ParameterError(f"--strides must be >= 1 (cycles to animate), got {args.strides}")
-    if not 0 < args.fps <= 240:
-        raise ParameterError(f"--fps must be in (0, 240] frames per second, got {args.fps}")
     plan = Plan.load(args.plan)  # PlanFileError (a clear message, exit 2) before any output
     out = writable_folder(args.out if args.out is not None else args.plan.resolve().parent)
 

@@ -4,10 +4,14 @@ a tracking controller; write DIR/sim.json, DIR/sim.html and DIR/sim_tracking.png
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
-from footfall.commands import DefaultsHelpFormatter, writable_folder
+from footfall.commands import DefaultsHelpFormatter, number_in, writable_folder
 from footfall.errors import ParameterError
+
+MAX_STRIDES = 100  # simulated gait cycles: past this a run takes hours
+MAX_PUSH = 100.0  # [N s]
 
 
 def _push(text: str) -> tuple[float, float]:
@@ -17,6 +21,15 @@ def _push(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(
             f"--push takes TIME,IMPULSE, e.g. 0.3,0.5 (at 0.3 s, 0.5 N s forward); got {text!r}"
         ) from None
+    if not (math.isfinite(t) and 0 <= t <= 3600 and math.isfinite(impulse)):
+        raise argparse.ArgumentTypeError(
+            f"--push takes a time in [0, 3600] s and a finite impulse [N s]; got {text!r}"
+        )
+    if abs(impulse) > MAX_PUSH:
+        raise argparse.ArgumentTypeError(
+            f"--push impulse must be within +-{MAX_PUSH:g} N s (the robot weighs 2.7 kg); "
+            f"got {text!r}"
+        )
     return t, impulse
 
 
@@ -35,9 +48,9 @@ def register(sub) -> None:
     p.add_argument("plan", type=Path, help="a plan file written by `footfall plan`")
     p.add_argument(
         "--strides",
-        type=int,
+        type=number_in(1, MAX_STRIDES, whole=True),
         default=None,
-        help="number of gait cycles K (default: 5 for a periodic plan, else 1)",
+        help=f"number of gait cycles K, 1-{MAX_STRIDES} (default: 5 for a periodic plan, else 1)",
     )
     p.add_argument(
         "--contact",
@@ -55,14 +68,21 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--friction",
-        type=float,
-        default=1.0,
+        type=number_in(0.0, 10.0, open_lo=True),
+        default=None,
+        metavar="MU",
+        help="simulated friction coefficient mu [-] (default: the plan's mu)",
+    )
+    p.add_argument(
+        "--friction-scale",
+        type=number_in(0.0, 100.0, open_lo=True),
+        default=None,
         metavar="SCALE",
-        help="simulated friction = SCALE x the plan's mu [-]",
+        help="simulated friction = SCALE x the plan's mu [-] (default: 1; not with --friction)",
     )
     p.add_argument(
         "--mass-error",
-        type=float,
+        type=number_in(-0.9, 10.0),
         default=0.0,
         metavar="FRACTION",
         help="simulated masses and inertias = (1 + FRACTION) x the URDF's [-] "
@@ -85,9 +105,9 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--settle",
-        type=float,
+        type=number_in(0.0, 60.0, "s"),
         default=0.0,
-        help="keep simulating this long after the last stride [s]",
+        help="keep simulating this long after the last stride [s], at most 60",
     )
     p.add_argument("--out", type=Path, help="output folder (default: PLAN's folder / sim)")
     p.add_argument("--no-animation", action="store_true", help="skip the HTML animation")
@@ -100,9 +120,15 @@ def run(args) -> int:
     from footfall.plan import Plan
     from footfall.sim import run_and_save
 
-    if args.strides is not None and args.strides < 1:
-        raise ParameterError(f"--strides must be at least 1, got {args.strides}")
+    if args.friction is not None and args.friction_scale is not None:
+        raise ParameterError(
+            "--friction (the simulated mu) and --friction-scale (a multiple of the plan's mu) "
+            "say the same thing; give one"
+        )
     plan = Plan.load(args.plan)
+    scale = args.friction_scale
+    if args.friction is not None:
+        scale = args.friction / plan.friction
     out = writable_folder(args.out or args.plan.parent / "sim")
     result = run_and_save(
         plan,
@@ -112,7 +138,7 @@ def run(args) -> int:
         strides=args.strides,
         contact=args.contact,
         push=args.push,
-        friction=args.friction,
+        friction=scale,
         mass_error=args.mass_error,
         controller=args.controller,
         interpolation=args.interpolation,

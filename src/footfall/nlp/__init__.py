@@ -5,6 +5,7 @@ robot + gait schedule + options -> GaitProblem -> solve -> Plan
 
 from __future__ import annotations
 
+from footfall.errors import ParameterError
 from footfall.gaits import GAITS, Gait, get_gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import FAMILIES, GaitProblem
@@ -24,7 +25,7 @@ def plan_gait(
     friction: float | None = None,
     clearance: float | None = None,
     schedule=None,
-    cost: str = "shaped",
+    cost: str | None = None,
     solver: str = "snopt",
     solver_options: dict | None = None,
     keep_failed: bool = False,
@@ -38,15 +39,22 @@ def plan_gait(
         knots: number of knots N; friction: mu [-]; clearance: epsilon [m].
         schedule: a custom contact schedule (compact string, file path or
             bool array [feet, N]) replacing the gait's.
-        cost: "shaped" (default) or "paper" (eq. 5 exactly).
+        cost: "shaped" (the default of :class:`NlpOptions`) or "paper"
+            (eq. 5 exactly); not together with ``options``, which hold a cost.
         options: the formulation settings (default: the gait's
             ``nlp_options`` with ``cost``).
         solver: "snopt" (default) or "ipopt"; solver_options: passed through.
         keep_failed: return the plan of a failed solve instead of raising.
 
     Raises:
+        ParameterError: both ``cost`` and ``options`` were given.
         SolveFailedError: the solver did not converge (unless keep_failed).
     """
+    if cost is not None and options is not None:
+        raise ParameterError(
+            f"plan_gait got cost={cost!r} and options: the options hold the cost "
+            f"({options.cost!r}); give NlpOptions(cost={cost!r}, ...) or drop options"
+        )
     import numpy as np
 
     from footfall.gaits import parse_schedule
@@ -70,7 +78,7 @@ def plan_gait(
         changes["knots"] = knots
     if changes:
         g = g.with_(**changes)
-    opts = options or NlpOptions.for_gait(g, cost=cost)
+    opts = options or NlpOptions.for_gait(g, **({} if cost is None else {"cost": cost}))
     problem = GaitProblem(g, robot=robot, options=opts)
     result = problem.solve(solver=solver, solver_options=solver_options)
     return require_success(result, keep_failed=keep_failed)

@@ -91,10 +91,7 @@ def test_gaits_lists_parameters(capsys):
 def test_bad_input_is_a_message_not_a_traceback(tmp_path, capsys, walk_plan, argv, message):
     out = tmp_path / "out"
     argv = [walk_plan.save(tmp_path / "plan.json") if a == "PLAN" else a for a in argv]
-    try:
-        code, stdout, err = run_cli(capsys, *argv, "--out", out)
-    except SystemExit as e:  # argparse refuses a value before the command runs
-        code, err = e.code, capsys.readouterr().err
+    code, stdout, err = run_cli(capsys, *argv, "--out", out)
     assert code == 2
     assert message in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1, err

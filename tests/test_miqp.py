@@ -757,6 +757,14 @@ def test_more_reach_tangents_hug_the_arc_closer():
     assert len(many.rows("reach")) - len(few.rows("reach")) == 12 * 2 * 6
 
 
+def test_a_terrain_of_more_segments_than_can_be_meant_is_refused_before_building():
+    stones = Terrain(
+        "comb", tuple(Region(0.01 * k, 0.01 * k + 0.008, 0.0) for k in range(-60, 200))
+    )
+    with pytest.raises(ParameterError, match="at most 100"):
+        miqp.build_crossing(stones, start=0.0, goal=0.4)
+
+
 def test_an_unknown_robot_is_refused_with_the_known_ones():
     with pytest.raises(UnknownNameError, match="planar_littledog"):
         miqp.build_crossing("flat", robot="spot")

@@ -28,6 +28,13 @@ class Parser(argparse.ArgumentParser):
         kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
 
+    def _get_values(self, action, arg_strings):
+        # argparse drops a lone "--" given as an option's value (--knots=--)
+        # and stores [] unchecked: refuse it like any value its type refuses
+        if action.nargs is None and action.option_strings and list(arg_strings) == ["--"]:
+            self.error(f"argument {action.option_strings[0]}: expected a value, got '--'")
+        return super()._get_values(action, arg_strings)
+
     def error(self, message: str):
         message = " ".join(message.split())
         self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
@@ -49,7 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0), or a value argparse refused (2), said on stderr
+        return 0 if e.code is None else int(e.code)
     try:
         return int(args.func(args) or 0)
     except FootfallError as e:

@@ -193,10 +193,13 @@ def parse_schedule(text: str, feet: tuple[str, ...] | list[str] = ("front", "bac
     """
     feet = tuple(feet)
     path = Path(text)
-    if len(text) < 4096 and path.suffix in (".json", ".txt", ".sched") or path.is_file():
+    if len(text) < 4096 and (path.suffix in (".json", ".txt", ".sched") or path.is_file()):
         if not path.is_file():
-            raise ScheduleError(f"schedule file {text!r} does not exist")
-        body = path.read_text()
+            raise ScheduleError(f"schedule file {text!r} does not exist (or is not a file)")
+        try:
+            body = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            raise ScheduleError(f"schedule file {text}: cannot read it as text ({e})") from None
         if path.suffix == ".json":
             try:
                 data = json.loads(body)
@@ -239,6 +242,8 @@ def _parse_rows(text: str, feet: tuple[str, ...]) -> dict:
         for sep in ("=", ":"):
             if sep in part:
                 name, row = part.split(sep, 1)
+                if name.strip() in rows:
+                    raise ScheduleError(f"schedule gives foot {name.strip()!r} twice; give it once")
                 rows[name.strip()] = row.strip()
                 break
         else:

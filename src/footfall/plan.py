@@ -231,7 +231,7 @@ class Plan:
                         name=str(fd["name"]),
                         frame=str(fd["frame"]),
                         point=_array(fd, "point", 1, rows=3, where=f"feet[{k}]"),
-                        in_stance=np.asarray(fd["in_stance"], dtype=bool),
+                        in_stance=_stance(fd, f"feet[{k}]"),
                         position=_array(fd, "position", 2, rows=n, cols=3, where=f"feet[{k}]"),
                         force=_array(fd, "force", 2, rows=n - 1, cols=3, where=f"feet[{k}]"),
                     )
@@ -250,11 +250,11 @@ class Plan:
                 com=_array(data, "com", 2, rows=n, cols=3),
                 com_velocity=_array(data, "com_velocity", 2, rows=n, cols=3),
                 angular_momentum=_array(data, "angular_momentum", 2, rows=n, cols=3),
-                mass=float(data["mass"]),
+                mass=_scalar(data, "mass", positive=True),
                 gravity=_array(data, "gravity", 1, rows=3),
-                friction=float(data["friction"]),
-                clearance=float(data["clearance"]),
-                periodic=bool(data["periodic"]),
+                friction=_scalar(data, "friction", positive=True),
+                clearance=_scalar(data, "clearance"),
+                periodic=_flag(data, "periodic"),
                 method=str(data.get("method", "nlp")),
                 terrain=dict(data.get("terrain", FLAT_TERRAIN)),
                 gait=dict(data.get("gait", {})),
@@ -351,6 +351,32 @@ def write_atomic(path: Path, text: str | bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _scalar(d: dict, key: str, positive: bool = False) -> float:
+    """A finite number, positive or >= 0 (mass [kg], friction, clearance [m])."""
+    from numbers import Real
+
+    value = d[key]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real) or not np.isfinite(value):
+        raise PlanFileError(f"field {key!r} must be a finite number, got {value!r}")
+    if value < 0 or (positive and value == 0):
+        raise PlanFileError(f"field {key!r} must be {'> 0' if positive else '>= 0'}, got {value}")
+    return float(value)
+
+
+def _flag(d: dict, key: str) -> bool:
+    if not isinstance(d[key], (bool, np.bool_)):
+        raise PlanFileError(f"field {key!r} must be true or false, got {d[key]!r}")
+    return bool(d[key])
+
+
+def _stance(fd: dict, where: str) -> np.ndarray:
+    """A foot's in_stance: true/false (or 1/0) per knot."""
+    a = np.asarray(fd["in_stance"])
+    if a.dtype != bool and not (a.dtype.kind in "iu" and np.isin(a, (0, 1)).all()):
+        raise PlanFileError(f"field '{where}.in_stance' must be a list of true/false per knot")
+    return a.astype(bool)
 
 
 def _array(d: dict, key: str, ndim: int, rows=None, cols=None, where: str = "") -> np.ndarray:

@@ -61,8 +61,10 @@ def writable_folder(path, option: str = "--out"):
 
 
 def finite_float(text: str) -> float:
-    """argparse type: a finite number (not nan or inf)."""
+    """argparse type: a finite number in ASCII digits (not nan or inf)."""
     try:
+        if not text.isascii():  # float() also reads other scripts' digits
+            raise ValueError
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
@@ -72,8 +74,10 @@ def finite_float(text: str) -> float:
 
 
 def integer(text: str) -> int:
-    """argparse type: a whole number."""
+    """argparse type: a whole number in ASCII digits."""
     try:
+        if not text.isascii():
+            raise ValueError
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None

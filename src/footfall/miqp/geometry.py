@@ -22,6 +22,9 @@ from footfall.miqp.task import CrossingTask, InfeasibleCrossingError
 from footfall.terrain import FreeRegion, Region, Terrain
 
 SPAN_MARGIN = 0.5  # [m] ground kept beyond the start and the goal
+# each segment adds a binary per foot and knot: past this many in the span
+# the program cannot be meant (a few hundred thousand binaries)
+MAX_SEGMENTS = 100
 
 
 @dataclass(frozen=True)
@@ -99,6 +102,12 @@ def crossing_geometry(task: CrossingTask) -> Geometry:
     x0, x1 = task.start, task.goal
     span = (min(x0, x1) - SPAN_MARGIN, max(x0, x1) + SPAN_MARGIN)
     terrain = task.terrain.clipped(*span)
+    if len(terrain.regions) > MAX_SEGMENTS:
+        raise ParameterError(
+            f"the crossing from x = {x0} to {x1} m spans {len(terrain.regions)} terrain "
+            f"segments; the MIQP takes at most {MAX_SEGMENTS} (one binary per segment, foot "
+            "and knot): merge segments or cross a shorter stretch"
+        )
     contact, source = usable_ground(task, terrain)
     if not contact:
         raise InfeasibleCrossingError(

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from footfall.compare import METHODS, Comparison, Row, _fmt
+from footfall.comparison import METHODS, Comparison, Row, _fmt
 from footfall.plan import write_atomic
 
 LEVELS = {

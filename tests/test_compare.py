@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from footfall.compare import (
+from footfall.comparison import (
     GROUPS,
     TASKS,
     Comparison,
@@ -69,7 +69,7 @@ def test_reach_error_is_zero_for_an_exact_plan_and_sees_a_moved_foot(walk_plan):
 
 # ------------------------------------------------------------- failures
 def test_a_failing_task_is_a_row_not_a_crash(tmp_path, monkeypatch):
-    import footfall.compare as cmp
+    import footfall.comparison as cmp
 
     def no_convergence(task):
         raise SolveFailedError("snopt did not converge: SNOPT info 13 (kInfeasibleConstraints)")

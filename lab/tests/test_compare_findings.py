@@ -15,7 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import compare_findings as cf  # noqa: E402
 
-from footfall.compare import Comparison, Row, Settings, Task  # noqa: E402
+from footfall.comparison import Comparison, Row, Settings, Task  # noqa: E402
 from footfall.plan import write_json  # noqa: E402
 
 

@@ -95,7 +95,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from footfall.compare import GROUPS, METHODS, Settings, compare, resolve_tasks
+    from footfall.comparison import GROUPS, METHODS, Settings, compare, resolve_tasks
 
     args.out = writable_folder(args.out)
     if args.quick:

@@ -22,7 +22,7 @@ physics check, and the simulated outcome (survived, distance, tracking error).
 Nothing is read from stored results: :func:`compare` solves everything, and
 :func:`write_report` writes what that run measured.
 
-    >>> from footfall.compare import compare
+    >>> from footfall.comparison import compare
     >>> comparison = compare(["walk-0.4", "gap"], out="runs/compare")   # doctest: +SKIP
     >>> print(comparison.rows[0].summary())                              # doctest: +SKIP
 """

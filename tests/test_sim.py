@@ -478,12 +478,11 @@ def test_liftoff_push_is_what_the_walk_misses(walk_plan):
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    strict=False,
-    reason="not met with the shipped plans (default force gating): the LQR falls in the first "
-    "stride (walk 0.11 s, run 0.94 s; the QP stalls at ~0.15 m of 1.0 / 1.25 m): in each "
-    "lift-off interval the NLP lets the rising foot push (1.95 N s on the walk, 3.0 N s on the "
-    "run), which rigid contact cannot deliver; see test_liftoff_push_is_what_the_walk_misses "
-    "and test_liftoff_deficit_of_the_shipped_gaits",
+    strict=True,
+    reason="the shipped walk and run (default force gating) fall in the first stride: in each "
+    "lift-off interval their plans let the rising foot push, which rigid contact cannot "
+    "deliver (test_liftoff_push_is_what_the_walk_misses, "
+    "test_liftoff_deficit_of_the_shipped_gaits); strict, so a fix shows as XPASS",
 )
 @pytest.mark.parametrize("gait", ["walk_plan", "run_plan"])
 def test_planned_gait_walks_five_strides_at_speed(gait, request):

@@ -268,20 +268,13 @@ class Refinement:
 
 # ------------------------------------------------------------------ stages
 def miqp_stage(
-    crossing,
-    *,
-    solver: str = "scip",
-    time_limit: float | None = None,
-    node_limit: int | None = None,
-    gap: float = DEFAULT_GAP,
-    params: dict[str, Any] | None = None,
-    verbose: bool = False,
-    out: Path | None = None,
-    figures: bool = False,
+    crossing, *, out: Path | None = None, figures: bool = False, **solve
 ) -> tuple[Stage, Plan | None]:
     """Solve a built crossing (or record why none can be built: pass the
-    :class:`~footfall.miqp.InfeasibleCrossingError`). Returns the record and
-    the MIQP plan (None if the stage failed)."""
+    :class:`~footfall.miqp.InfeasibleCrossingError`); `solve` are the
+    arguments of :func:`footfall.miqp.solve_crossing` (solver, limits,
+    verbose, params). Returns the record and the MIQP plan (None if the stage
+    failed)."""
     from footfall import miqp
 
     s = Stage("miqp")
@@ -289,15 +282,7 @@ def miqp_stage(
     try:
         if isinstance(crossing, miqp.InfeasibleCrossingError):
             raise crossing
-        plan = miqp.solve_crossing(
-            crossing,
-            solver=solver,
-            time_limit=time_limit,
-            node_limit=node_limit,
-            gap=gap,
-            verbose=verbose,
-            params=params,
-        )
+        plan = miqp.solve_crossing(crossing, **solve)
     except miqp.InfeasibleCrossingError as e:
         _fail(s, t0, f"infeasible MIQP: {e}")
         return s, None
@@ -553,8 +538,6 @@ def cross_pipeline(
     a negative knot count, an unknown foothold mode) raises a FootfallError
     before anything is written.
     """
-    from footfall import miqp
-    from footfall.miqp.formulation import build
     from footfall.miqp.solvers import resolve_limits
 
     ground = get_terrain(terrain)
@@ -567,53 +550,25 @@ def cross_pipeline(
         "nlp_solver": nlp_solver,
         "nlp_solver_options": nlp_solver_options,
     }
-    unused = [name for name, value in nlp_args.items() if value is not None and not refine]
-    if sim_options and not simulate:
-        unused.append("sim_options")
-    if unused:
-        raise ParameterError(
-            f"{', '.join(unused)} given without the stage that uses them (refine=True for the "
-            "NLP's, simulate=True for sim_options); drop them or ask for the stage"
-        )
+    _refuse_unused(refine, nlp_args, simulate, sim_options)
     refinement = _refinement(**nlp_args)
     time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, miqp_params)
     settings = dict(miqp_settings or {})
-    if "min_com_height" in settings:
-        raise ParameterError(
-            "min_com_height is the NLP's COM height bound: give it as min_com_height=; the "
-            "MIQP's bound above the stance feet is miqp_settings['min_com_above_feet']"
-        )
-    # Bad settings are the caller's error: they raise here, before anything
-    # runs. A request the geometric pre-check proves infeasible is not bad
-    # input but the MIQP stage's failure.
-    task = miqp.make_task(ground, **settings)
-    try:
-        crossing = build(task)
-    except miqp.InfeasibleCrossingError as e:
-        crossing = e
+    task, crossing = _crossing(ground, settings)
+    solve = {
+        "solver": miqp_solver,
+        "time_limit": time_limit,
+        "node_limit": node_limit,
+        "gap": gap,
+        "params": miqp_params,
+    }
     record = {
         "terrain": ground.to_dict(),
         "refine": refine,
         "simulate": simulate,
-        "miqp": {
-            **settings,
-            "knots": task.knots,
-            "min_swing_knots": task.min_swing_knots,
-            "solver": miqp_solver,
-            "time_limit": time_limit,
-            "node_limit": node_limit,
-            "gap": gap,
-            "params": dict(miqp_params or {}),
-        },
-        "nlp": {
-            "solver": refinement.solver,
-            "solver_options": dict(refinement.solver_options or {}),
-            "foothold_mode": refinement.foothold_mode,
-            "min_com_height": refinement.options.min_com_height,
-            "force_gating": refinement.options.force_gating,
-            "settings": dict(nlp_settings or {}),
-            "guess": refinement.guess,
-        },
+        "miqp": {**settings, "knots": task.knots, "min_swing_knots": task.min_swing_knots}
+        | {**solve, "params": dict(miqp_params or {})},
+        "nlp": _nlp_record(refinement, nlp_settings),
         "sim": dict(sim_options or {}),
     }
     out_dir = Path(out) if out is not None else None
@@ -625,56 +580,108 @@ def cross_pipeline(
     size = "" if isinstance(crossing, Exception) else _size(crossing)
     say(f"miqp: choosing contacts and footholds on {ground.name!r} ({task.knots} knots{size})")
     stage, result.miqp_plan = miqp_stage(
-        crossing,
-        solver=miqp_solver,
-        time_limit=time_limit,
-        node_limit=node_limit,
-        gap=gap,
-        params=miqp_params,
-        verbose=verbose,
-        out=out_dir,
-        figures=figures,
+        crossing, out=out_dir, figures=figures, verbose=verbose, **solve
     )
     result.stages.append(stage)
 
-    if not refine:
-        result.stages.append(Stage("nlp", message="not asked for (--refine)"))
-    elif result.miqp_plan is None:
-        result.stages.append(Stage("nlp", message="skipped: no MIQP plan to refine"))
-    else:
-        say(f"nlp: refining on the exact model (foothold mode {refinement.foothold_mode!r})")
-        stage, result.nlp_plan = nlp_stage(
-            result.miqp_plan, refinement, out=out_dir, figures=figures, say=say
-        )
-        result.stages.append(stage)
-
-    if not refine:
-        result.stages.append(Stage("check", message="not asked for (--refine)"))
-    elif result.nlp_plan is None:
-        result.stages.append(Stage("check", message="skipped: no plan to check"))
-    else:
-        say("check: physics of the nlp plan, recomputed with Drake")
-        stage, result.check = check_stage(result.nlp_plan, ground.name, out=out_dir)
-        result.stages.append(stage)
-
+    result.nlp_plan = _next_stage(
+        result,
+        "nlp",
+        ("--refine", refine),
+        (result.miqp_plan, "no MIQP plan to refine"),
+        lambda plan: nlp_stage(plan, refinement, out=out_dir, figures=figures, say=say),
+        say,
+        f"nlp: refining on the exact model (foothold mode {refinement.foothold_mode!r})",
+    )
+    result.check = _next_stage(
+        result,
+        "check",
+        ("--refine", refine),
+        (result.nlp_plan, "no plan to check"),
+        lambda plan: check_stage(plan, ground.name, out=out_dir),
+        say,
+        "check: physics of the nlp plan, recomputed with Drake",
+    )
     target = result.nlp_plan if refine else result.miqp_plan
-
-    if not simulate:
-        result.stages.append(Stage("sim", message="not asked for (--simulate)"))
-    elif target is None:
-        result.stages.append(Stage("sim", message="skipped: no plan to simulate"))
-    else:
-        say(f"sim: running the {target.method} plan in Drake on {ground.name!r}")
-        stage, result.sim = sim_stage(
-            target, sim_options=sim_options, out=out_dir, figures=figures, animation=animation
-        )
-        result.stages.append(stage)
-
+    result.sim = _next_stage(
+        result,
+        "sim",
+        ("--simulate", simulate),
+        (target, "no plan to simulate"),
+        lambda plan: sim_stage(
+            plan, sim_options=sim_options, out=out_dir, figures=figures, animation=animation
+        ),
+        say,
+        f"sim: running the {getattr(target, 'method', '')} plan in Drake on {ground.name!r}",
+    )
     if out_dir is not None:
         if animation and result.sim is None and result.final_plan is not None:
             _final_animation(result, out_dir)
         result.save(out_dir / "pipeline.json")
     return result
+
+
+def _refuse_unused(refine: bool, nlp_args: dict, simulate: bool, sim_options) -> None:
+    """Arguments of a stage that was not asked for are refused, not ignored."""
+    unused = [name for name, value in nlp_args.items() if value is not None and not refine]
+    if sim_options and not simulate:
+        unused.append("sim_options")
+    if unused:
+        raise ParameterError(
+            f"{', '.join(unused)} given without the stage that uses them (refine=True for the "
+            "NLP's, simulate=True for sim_options); drop them or ask for the stage"
+        )
+
+
+def _crossing(ground: Terrain, settings: dict[str, Any]):
+    """The validated MIQP task and its built crossing, or the
+    InfeasibleCrossingError the geometric pre-check found (the MIQP stage's
+    failure, not bad input). Bad settings raise here, before anything runs."""
+    from footfall import miqp
+    from footfall.miqp.formulation import build
+
+    if "min_com_height" in settings:
+        raise ParameterError(
+            "min_com_height is the NLP's COM height bound: give it as min_com_height=; the "
+            "MIQP's bound above the stance feet is miqp_settings['min_com_above_feet']"
+        )
+    task = miqp.make_task(ground, **settings)
+    try:
+        return task, build(task)
+    except miqp.InfeasibleCrossingError as e:
+        return task, e
+
+
+def _nlp_record(refinement: Refinement, nlp_settings) -> dict[str, Any]:
+    """The NLP stage's settings as pipeline.json records them."""
+    return {
+        "solver": refinement.solver,
+        "solver_options": dict(refinement.solver_options or {}),
+        "foothold_mode": refinement.foothold_mode,
+        "min_com_height": refinement.options.min_com_height,
+        "force_gating": refinement.options.force_gating,
+        "settings": dict(nlp_settings or {}),
+        "guess": refinement.guess,
+    }
+
+
+def _next_stage(result, name, asked, given, run, say, line) -> Any:
+    """Record stage `name` in `result`: "not asked for" when asked = (flag,
+    False), "skipped" when the plan it needs is missing (given = (plan, why)),
+    else say `line`, run it on the plan and keep its record. Returns what the
+    stage produced (None if it did not run)."""
+    flag, wanted = asked
+    plan, missing = given
+    if not wanted:
+        result.stages.append(Stage(name, message=f"not asked for ({flag})"))
+        return None
+    if plan is None:
+        result.stages.append(Stage(name, message=f"skipped: {missing}"))
+        return None
+    say(line)
+    stage, product = run(plan)
+    result.stages.append(stage)
+    return product
 
 
 def _size(crossing) -> str:

@@ -58,8 +58,6 @@ SIM_FLAGS = ("contact",)
 
 
 def register(subparsers) -> None:
-    from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT
-
     p = subparsers.add_parser(
         "cross",
         help=HELP,
@@ -72,7 +70,23 @@ def register(subparsers) -> None:
         metavar="NAME|FILE",
         help="registered terrain or terrain JSON file (default: gap)",
     )
-    m = p.add_argument_group("MIQP: contacts and footholds")
+    _miqp_arguments(p.add_argument_group("MIQP: contacts and footholds"))
+    _nlp_arguments(p.add_argument_group("NLP refinement and check (with --refine)"))
+    _sim_arguments(p.add_argument_group("simulation (with --simulate)"))
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/cross"),
+        metavar="DIR",
+        help="output folder (default: out/cross)",
+    )
+    p.add_argument("--no-animation", action="store_true", help="skip the HTML animations")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.set_defaults(func=run)
+
+
+def _miqp_arguments(m) -> None:
+    """The MIQP's flags: the crossing task and the solve's limits."""
     m.add_argument(
         "--start",
         type=finite_float,
@@ -174,7 +188,12 @@ def register(subparsers) -> None:
         f"{100 * DEFAULT_GAP:g}%%)",
     )
     m.add_argument("--verbose", action="store_true", help="print the MIQP solver's log")
-    g = p.add_argument_group("NLP refinement and check (with --refine)")
+
+
+def _nlp_arguments(g) -> None:
+    """The NLP refinement's flags (they need --refine)."""
+    from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT
+
     g.add_argument(
         "--refine",
         action="store_true",
@@ -209,7 +228,10 @@ def register(subparsers) -> None:
         "(reference)",
     )
     g.add_argument("--nlp-solver", choices=("snopt", "ipopt"), help="NLP solver (default: snopt)")
-    s = p.add_argument_group("simulation (with --simulate)")
+
+
+def _sim_arguments(s) -> None:
+    """The simulation's flags (they need --simulate)."""
     s.add_argument(
         "--simulate",
         action="store_true",
@@ -220,16 +242,6 @@ def register(subparsers) -> None:
         choices=("point", "hydroelastic"),
         help="simulated contact model (default: point)",
     )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=Path("out/cross"),
-        metavar="DIR",
-        help="output folder (default: out/cross)",
-    )
-    p.add_argument("--no-animation", action="store_true", help="skip the HTML animations")
-    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    p.set_defaults(func=run)
 
 
 def _given(args, names) -> list[str]:

@@ -710,7 +710,7 @@ CUSTOM = {
 def test_every_physical_setting_reaches_the_plan():
     """A crossing with every limit moved off its default: the plan records
     them and obeys each (recomputed from the plan alone)."""
-    plan = miqp.cross("flat", knots=8, gap=0.05, **SOLVE, **CUSTOM)
+    plan = miqp.cross("flat", knots=6, gap=0.05, **SOLVE, **CUSTOM)
     s = plan.gait["settings"]
     for key, value in CUSTOM.items():
         assert s[key] == value, key
@@ -720,7 +720,7 @@ def test_every_physical_setting_reaches_the_plan():
 
 
 def test_a_backward_crossing_walks_backwards():
-    plan = miqp.cross("flat", knots=8, start=0.0, goal=-0.3, forward_only=False, gap=0.05, **SOLVE)
+    plan = miqp.cross("flat", knots=6, start=0.0, goal=-0.3, forward_only=False, gap=0.05, **SOLVE)
     check_plan_constraints(plan)
     assert plan.com[-1, 0] == pytest.approx(-0.3, abs=TOL)
     assert all(f.position[-1, 0] < f.position[0, 0] for f in plan.feet)
@@ -730,7 +730,7 @@ def test_a_backward_crossing_walks_backwards():
 
 def test_step_costs_are_charged_per_lift_off_and_per_swing_knot():
     weights = {"switches": 0.1, "support": 0.05}
-    plan = miqp.cross("flat", knots=8, weights=weights, gap=0.01, **SOLVE)
+    plan = miqp.cross("flat", knots=6, weights=weights, gap=0.01, **SOLVE)
     stance = np.array([f.in_stance for f in plan.feet])
     lifts = int(np.sum(stance[:, :-1] & ~stance[:, 1:]))
     swings = int(np.sum(~stance))

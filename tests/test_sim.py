@@ -319,9 +319,8 @@ def test_cli_simulate(tmp_path, capsys):
     # bad input: one line, exit status 2, no traceback
     assert main(["simulate", str(tmp_path / "missing.json")]) == 2
     assert "no such plan file" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as e:
-        main(["simulate", str(path), "--push", "soon"])
-    assert e.value.code == 2
+    assert main(["simulate", str(path), "--push", "soon"]) == 2
+    assert "--push takes TIME,IMPULSE" in capsys.readouterr().err
 
 
 # ------------------------------------------------- walks rigid contact allows

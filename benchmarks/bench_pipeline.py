@@ -24,14 +24,13 @@ import numpy as np
 
 from footfall import miqp
 from footfall.errors import FootfallError
+from footfall.miqp.task import DEFAULT_KNOTS, DEFAULT_MIN_SWING_KNOTS
 from footfall.nlp import NlpOptions
+from footfall.nlp.problem import FOOTHOLD_MODES
 from footfall.nlp.refine import refine
 from footfall.pipeline import (
-    DEFAULT_KNOTS,
-    DEFAULT_MIN_SWING_KNOTS,
-    FOOTHOLD_MODES,
     NLP_GUESSES,
-    PIPELINE_MIN_COM_HEIGHT,
+    REFINE_MIN_COM_HEIGHT,
     foothold_shift,
     judge_simulation,
     nlp_ready,
@@ -40,20 +39,8 @@ from footfall.pipeline import (
 
 def miqp_plan(terrain: str, limit: str, knots: int, min_swing: int):
     kind, value = limit.split(":")
-    opts: dict = {}
-    time_limit = 60.0
-    if kind == "nodes":
-        opts = {"params": {"limits/nodes": int(value)}}
-    else:
-        time_limit = float(value)
-    return miqp.cross(
-        terrain,
-        knots=knots,
-        min_swing_knots=min_swing,
-        time_limit=time_limit,
-        gap=0.05,
-        solver_options=opts,
-    )
+    limits = {"node_limit": int(value)} if kind == "nodes" else {"time_limit": float(value)}
+    return miqp.cross(terrain, knots=knots, min_swing_knots=min_swing, gap=0.05, **limits)
 
 
 def main() -> None:
@@ -67,7 +54,7 @@ def main() -> None:
     )
     ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS)
     ap.add_argument("--min-swing", type=int, default=DEFAULT_MIN_SWING_KNOTS)
-    ap.add_argument("--min-com-height", type=float, default=PIPELINE_MIN_COM_HEIGHT)
+    ap.add_argument("--min-com-height", type=float, default=REFINE_MIN_COM_HEIGHT)
     ap.add_argument(
         "--guesses",
         nargs="+",

@@ -267,6 +267,7 @@ def _option_cases(plan_file: Path, rng: random.Random) -> list[tuple[str, list[s
             "--clearance": ["-0.01", "1"],
             "--min-com-height": ["0", "-0.07", "2"],
             "--strides": ["0", "-3", "1000000"],
+            "--period-slack": ["-0.1", "2"],
         },
         ("show", plan_file): {"--strides": ["0", "10000"], "--fps": ["0", "-30", "1e6"]},
         ("simulate", plan_file): {
@@ -314,6 +315,9 @@ def _option_cases(plan_file: Path, rng: random.Random) -> list[tuple[str, list[s
         ["plan", "walk", "--cost", "cheap"],
         ["plan", "walk", "--force-gating", "never"],
         ["plan", "walk", "--solver-option", "no equals sign"],
+        ["plan", "walk", "--robot", "spot"],
+        ["plan", "walk", "--robot", ""],
+        ["robots", "--all"],
         ["simulate", plan_file, "--contact", "soft"],
         ["simulate", plan_file, "--controller", "mpc"],
         ["simulate", plan_file, "--interpolation", "quintic"],
@@ -405,7 +409,7 @@ def test_bad_option_values_are_refused(tmp_path, capsys, good_plan):
     plan_file, _ = good_plan
     rng = random.Random(SEED + 2)
     cases = [
-        (case, [*argv, "--out", tmp_path / f"o{k}"] if argv and argv[0] != "gaits" else argv)
+        (case, [*argv, "--out", tmp_path / f"o{k}"] if argv[0] not in ("gaits", "robots") else argv)
         for k, (case, argv) in enumerate(_option_cases(plan_file, rng))
         if argv != ["nosuchcommand"] and argv
     ]

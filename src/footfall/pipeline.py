@@ -58,6 +58,9 @@ DEFAULT_FOOTHOLD_MODE = "guess"
 #: The NLP's COM height bound when it refines an MIQP plan [m] (the NLP's own
 #: default is 0.07): the MIQP's plans often need the body lower.
 REFINE_MIN_COM_HEIGHT = 0.06
+#: The NLP solver that refines an MIQP plan: the pipeline's defaults were
+#: measured with it (the NLP's own default is footfall.nlp.solve.DEFAULT_SOLVER).
+REFINE_SOLVER = "snopt"
 #: The simulation stage passes when the robot stays up, finishes the reference
 #: and travels at least this share of the planned distance.
 MIN_DISTANCE_FRACTION = 0.8
@@ -519,7 +522,7 @@ def cross_pipeline(
         nlp_guess: where the NLP starts: "default" (its own guess: the body
             at constant speed, the default) or "reference" (the MIQP plan's
             trajectory, :func:`footfall.nlp.guess.guess_from_plan`).
-        nlp_solver: "snopt" (default) or "ipopt"; nlp_solver_options:
+        nlp_solver: "snopt" (:data:`REFINE_SOLVER`) or "ipopt"; nlp_solver_options:
             passed to it (e.g. ``{"Major iterations limit": 500}``).
             The NLP arguments apply only with ``refine``; given without it,
             they are refused.
@@ -731,19 +734,18 @@ def _refinement(
         options = NlpOptions(min_com_height=min_com_height, **extra)
     except TypeError as e:
         raise ParameterError(f"unknown NLP setting: {e}") from None
-    solver = defaults["solver"] if nlp_solver is None else nlp_solver
+    solver = REFINE_SOLVER if nlp_solver is None else nlp_solver
     return Refinement(options, foothold_mode, solver, nlp_solver_options, guess)
 
 
 def _refine_defaults() -> dict[str, Any]:
-    """The defaults of :func:`footfall.nlp.refine.refine` (solver, guess), read
-    from its signature so that they live in one place."""
+    """The default of :func:`footfall.nlp.refine.refine`'s guess, read from its
+    signature so that it lives in one place."""
     import inspect
 
     from footfall.nlp.refine import refine
 
-    params = inspect.signature(refine).parameters
-    return {name: params[name].default for name in ("solver", "guess")}
+    return {"guess": inspect.signature(refine).parameters["guess"].default}
 
 
 def _final_animation(result: PipelineResult, out_dir: Path) -> None:

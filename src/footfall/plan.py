@@ -13,9 +13,14 @@ physics with nothing but the file and the shipped URDF. Layout (version 1)::
     t                 [N] knot times [s], t[0] = 0
     q, v              [N][nq], [N][nv] generalized positions / velocities
     feet              list of {name, frame, point [3] (in frame) [m],
+                               radius [m], rolling (bool; optional, default
+                               a point foot: 0, false),
                                in_stance [N] bool,
-                               position [N][3] world [m],
+                               position [N][3] world, where the foot touches [m],
                                force [N-1][3] world, over interval n [N]}
+                      A point foot touches at `point`; a rolling foot is the
+                      sphere of `radius` centred at `point`, touching `radius`
+                      below its centre, and rolls without slipping.
     com               [N][3] centre of mass, world [m]
     com_velocity      [N][3] [m/s]
     angular_momentum  [N][3] about the COM, world axes [kg m^2/s]
@@ -30,6 +35,9 @@ physics with nothing but the file and the shipped URDF. Layout (version 1)::
                       segments [m]; the ground is solid below each segment and
                       absent (a gap) where no segment is
     gait              the gait settings (name, speed, stride, knots, schedule)
+    robot_spec        the robot as footfall knows it (footfall.robot.Robot.to_dict:
+                      URDF, body, base joint, feet, body box, nominal pose), so
+                      that a plan of a robot of one's own can be reloaded
     solver            the solver report (status, success, iterations, times, cost, violation)
 
 All vectors are 3D in the world frame, even for the planar robot.
@@ -55,14 +63,28 @@ FLAT_TERRAIN = {"name": "flat", "regions": [{"x_min": -100.0, "x_max": 100.0, "h
 
 @dataclass
 class FootTrajectory:
-    """One foot's part of a plan: schedule, positions and forces."""
+    """One foot's part of a plan: schedule, positions and forces.
+
+    Attributes:
+        name, frame: the foot and the body frame it is fixed in.
+        point: [3] in `frame` [m]: the contact point of a point foot, the
+            sphere's centre of a rolling one.
+        in_stance: [N] bool.
+        position: [N, 3] world [m]: where the foot touches (a rolling foot:
+            `radius` below its centre).
+        force: [N-1, 3] world [N], constant over interval n.
+        radius: the foot sphere's radius [m] (0: a point foot).
+        rolling: the sphere rolls on the ground (else `point` is pinned).
+    """
 
     name: str
     frame: str
-    point: np.ndarray  # [3] contact point in `frame` [m]
-    in_stance: np.ndarray  # [N] bool
-    position: np.ndarray  # [N, 3] world [m]
-    force: np.ndarray  # [N-1, 3] world [N], constant over interval n
+    point: np.ndarray
+    in_stance: np.ndarray
+    position: np.ndarray
+    force: np.ndarray
+    radius: float = 0.0
+    rolling: bool = False
 
 
 @dataclass
@@ -90,6 +112,7 @@ class Plan:
     gait: dict[str, Any] = field(default_factory=dict)
     solver: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
+    robot_spec: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def for_robot(cls, robot, **fields) -> Plan:
@@ -100,7 +123,8 @@ class Plan:
 
         return cls(
             robot=robot.name,
-            urdf=robot.urdf,
+            urdf=robot.to_dict()["urdf"],
+            robot_spec=robot.to_dict(),
             position_names=fields.pop("position_names", robot.position_names),
             velocity_names=fields.pop("velocity_names", robot.velocity_names),
             gravity=fields.pop("gravity", GRAVITY.copy()),
@@ -125,6 +149,22 @@ class Plan:
     def stride(self) -> float:
         """Forward travel of the COM over the plan [m]."""
         return float(self.com[-1, 0] - self.com[0, 0])
+
+    def robot_model(self):
+        """The plan's :class:`footfall.robot.Robot`: the registered one of its
+        name, unless the plan describes another (a robot of one's own, or a
+        variant), which is then rebuilt from the plan's ``robot_spec``."""
+        from footfall.robot import ROBOTS, Robot
+
+        known = ROBOTS.get(self.robot)
+        if known is not None and (not self.robot_spec or known.to_dict() == self.robot_spec):
+            return known
+        if self.robot_spec:
+            return Robot.from_dict(self.robot_spec, source=f"plan of robot {self.robot!r}")
+        raise PlanFileError(
+            f"the plan's robot {self.robot!r} is not registered, and the plan carries no "
+            "robot description (made by an older footfall); register the robot first"
+        )
 
     def foot(self, name: str) -> FootTrajectory:
         for f in self.feet:
@@ -178,6 +218,8 @@ class Plan:
                     "name": f.name,
                     "frame": f.frame,
                     "point": arr(f.point),
+                    "radius": float(f.radius),
+                    "rolling": bool(f.rolling),
                     "in_stance": [bool(s) for s in f.in_stance],
                     "position": arr(f.position),
                     "force": arr(f.force),
@@ -196,6 +238,7 @@ class Plan:
             "gait": _jsonable(self.gait),
             "solver": _jsonable(self.solver),
             "extra": _jsonable(self.extra),
+            "robot_spec": _jsonable(self.robot_spec),
         }
 
     @classmethod
@@ -234,10 +277,14 @@ class Plan:
                         in_stance=_stance(fd, f"feet[{k}]"),
                         position=_array(fd, "position", 2, rows=n, cols=3, where=f"feet[{k}]"),
                         force=_array(fd, "force", 2, rows=n - 1, cols=3, where=f"feet[{k}]"),
+                        radius=float(fd.get("radius", 0.0)),
+                        rolling=bool(fd.get("rolling", False)),
                     )
                 )
                 if feet[-1].in_stance.shape != (n,):
                     raise PlanFileError(f"{source}: feet[{k}].in_stance must have {n} entries")
+                if not (np.isfinite(feet[-1].radius) and feet[-1].radius >= 0):
+                    raise PlanFileError(f"{source}: feet[{k}].radius must be >= 0 m")
             plan = cls(
                 robot=str(data["robot"]),
                 urdf=str(data["urdf"]),
@@ -260,6 +307,7 @@ class Plan:
                 gait=dict(data.get("gait", {})),
                 solver=dict(data.get("solver", {})),
                 extra=dict(data.get("extra", {})),
+                robot_spec=dict(data.get("robot_spec") or {}),
             )
         except PlanFileError:
             raise

@@ -192,7 +192,7 @@ def _miqp_arguments(m) -> None:
 
 def _nlp_arguments(g) -> None:
     """The NLP refinement's flags (they need --refine)."""
-    from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT
+    from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT, REFINE_SOLVER
 
     g.add_argument(
         "--refine",
@@ -227,7 +227,11 @@ def _nlp_arguments(g) -> None:
         help="where the NLP starts: its own guess (default) or the MIQP plan's trajectory "
         "(reference)",
     )
-    g.add_argument("--nlp-solver", choices=("snopt", "ipopt"), help="NLP solver (default: snopt)")
+    g.add_argument(
+        "--nlp-solver",
+        choices=("snopt", "ipopt"),
+        help=f"NLP solver (default: {REFINE_SOLVER})",
+    )
 
 
 def _sim_arguments(s) -> None:

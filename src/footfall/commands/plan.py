@@ -6,6 +6,7 @@ from pathlib import Path
 
 from footfall.commands import DefaultsHelpFormatter, number_in, writable_folder
 from footfall.errors import FootfallError, ParameterError
+from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
 
 # Sizes past these cannot be meant (100000 knots ran for minutes at 1.6 GB);
 # they are refused before any work.
@@ -61,6 +62,17 @@ def register(sub) -> None:
         f"({KNOTS[0]}-{KNOTS[1]} knots)",
     )
     p.add_argument(
+        "--robot",
+        default="planar_littledog",
+        help="robot to plan for (see `footfall robots`)",
+    )
+    p.add_argument(
+        "--period-slack",
+        type=number_in(0.0, 1.0),
+        help="let the cycle last T (1 +- SLACK) instead of exactly T = stride / speed "
+        "(the paper: 0.1); the plan then moves faster or slower than asked [-]",
+    )
+    p.add_argument(
         "--min-com-height",
         type=number_in(0.0, 0.2, "m", open_lo=True),
         help="lower bound on COM height [m] (default: 0.07, or the gait's)",
@@ -78,13 +90,19 @@ def register(sub) -> None:
         default="shaped",
         help="cost: 'shaped' (default) or 'paper' (eq. 5 exactly)",
     )
-    p.add_argument("--solver", choices=["snopt", "ipopt"], default="snopt", help="NLP solver")
+    p.add_argument(
+        "--solver",
+        choices=SOLVERS,
+        default=DEFAULT_SOLVER,
+        help="NLP solver: ipopt (CasADi, exact Hessians) or snopt (Drake's, as in the paper)",
+    )
     p.add_argument(
         "--solver-option",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="solver option, repeatable (e.g. 'Major iterations limit=500')",
+        help="solver option, repeatable, e.g. 'max_iter=500' (IPOPT) or "
+        "'Major iterations limit=500' (SNOPT)",
     )
     p.add_argument(
         "--keep-failed",
@@ -153,7 +171,10 @@ def run(args) -> int:
         kwargs["min_com_height"] = args.min_com_height
     if args.force_gating is not None:
         kwargs["force_gating"] = args.force_gating
-    options = NlpOptions.for_gait(gait, cost=args.cost, **kwargs)
+    if args.period_slack is not None:
+        kwargs["period_slack"] = args.period_slack
+    robot = footfall.get_robot(args.robot)
+    options = NlpOptions.for_gait(gait, robot, cost=args.cost, **kwargs)
     try:
         plan = footfall.plan(
             gait,
@@ -163,6 +184,7 @@ def run(args) -> int:
             friction=args.friction,
             clearance=args.clearance,
             schedule=schedule,
+            robot=robot.name,
             solver=args.solver,
             solver_options=parse_options(args.solver_option),
             keep_failed=args.keep_failed,

@@ -9,8 +9,9 @@ from footfall.errors import ParameterError
 from footfall.gaits import GAITS, Gait, get_gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import FAMILIES, GaitProblem
-from footfall.nlp.solve import SOLVERS, SolveResult, require_success, solve
+from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS, SolveResult, require_success, solve
 from footfall.plan import Plan
+from footfall.robot import get_robot
 
 __all__ = ["FAMILIES", "GaitProblem", "NlpOptions", "SOLVERS", "SolveResult", "plan_gait", "solve"]
 
@@ -26,7 +27,7 @@ def plan_gait(
     clearance: float | None = None,
     schedule=None,
     cost: str | None = None,
-    solver: str = "snopt",
+    solver: str = DEFAULT_SOLVER,
     solver_options: dict | None = None,
     keep_failed: bool = False,
     options: NlpOptions | None = None,
@@ -43,7 +44,8 @@ def plan_gait(
             (eq. 5 exactly); not together with ``options``, which hold a cost.
         options: the formulation settings (default: the gait's
             ``nlp_options`` with ``cost``).
-        solver: "snopt" (default) or "ipopt"; solver_options: passed through.
+        solver: "ipopt" (default: CasADi's, exact Hessians) or "snopt" (Drake's);
+            solver_options: passed through.
         keep_failed: return the plan of a failed solve instead of raising.
 
     Raises:
@@ -78,7 +80,8 @@ def plan_gait(
         changes["knots"] = knots
     if changes:
         g = g.with_(**changes)
-    opts = options or NlpOptions.for_gait(g, **({} if cost is None else {"cost": cost}))
+    costs = {} if cost is None else {"cost": cost}
+    opts = options or NlpOptions.for_gait(g, get_robot(robot), **costs)
     problem = GaitProblem(g, robot=robot, options=opts)
     result = problem.solve(solver=solver, solver_options=solver_options)
     return require_success(result, keep_failed=keep_failed)

@@ -14,6 +14,7 @@ from footfall.errors import ParameterError, ScheduleError
 from footfall.gaits import Gait
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.problem import GaitProblem
+from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.plan import Plan
 
 #: Where :func:`refine` starts the solver (besides a Plan).
@@ -30,9 +31,8 @@ def problem_from_plan(
     phase's terrain segment and to seed the guess; "target" also adds a cost
     pulling the footholds to them.
     """
-    from footfall.robot import get_robot
 
-    robot = get_robot(reference.robot)
+    robot = reference.robot_model()
     names = [f.name for f in reference.feet]
     if sorted(names) != sorted(robot.foot_names):
         raise ScheduleError(f"plan feet {names} do not match robot feet {robot.foot_names}")
@@ -69,7 +69,7 @@ def refine(
     reference: Plan,
     *,
     foothold_mode: str = "guess",
-    solver: str = "snopt",
+    solver: str = DEFAULT_SOLVER,
     solver_options: dict | None = None,
     options: NlpOptions | None = None,
     keep_failed: bool = False,

@@ -352,9 +352,13 @@ def test_stepping_stones_pipeline_gives_a_checked_plan_on_the_stones(tmp_path):
 def test_without_refine_the_pipeline_is_the_miqp_alone(tmp_path):
     """`footfall cross` without --refine or --simulate: the same pipeline and
     defaults, with only the MIQP stage asked for; it exits 0 on a plan."""
+    from footfall.miqp import make_task
+
+    task = make_task("gap")
+    assert (task.knots, task.min_swing_knots) == (20, 2), "the measured defaults"
     out = tmp_path / "out"
-    r = _cli("--terrain", "gap", "--node-limit", "1", "--no-figures", "--no-animation",
-             "--out", str(out))  # fmt: skip
+    r = _cli("--terrain", "gap", "--knots", "8", "--min-swing", "1", "--node-limit", "1",
+             "--no-figures", "--no-animation", "--out", str(out))  # fmt: skip
     assert r.returncode == 0, r.stderr
     record = json.loads((out / "pipeline.json").read_text())
     stages = {s["name"]: s for s in record["stages"]}
@@ -362,10 +366,10 @@ def test_without_refine_the_pipeline_is_the_miqp_alone(tmp_path):
     for name in ("nlp", "check", "sim"):
         assert stages[name]["status"] == "skipped" and "not asked for" in stages[name]["message"]
     settings = record["settings"]["miqp"]
-    assert (settings["knots"], settings["min_swing_knots"]) == (20, 2), "the pipeline defaults"
+    assert (settings["knots"], settings["min_swing_knots"]) == (8, 1)
     assert settings["node_limit"] == 1 and settings["time_limit"] is None
     plan = Plan.load(out / "miqp" / "plan.json")
-    assert plan.method == "miqp" and plan.knots == 20
+    assert plan.method == "miqp" and plan.knots == 8
     assert stages["miqp"]["numbers"]["schedule"] == plan.gait["schedule"]
     assert stages["miqp"]["numbers"]["nodes"] == 1
     assert not (out / "nlp").exists() and not (out / "sim").exists()

@@ -841,7 +841,7 @@ def test_a_node_limit_alone_stops_the_solve_and_repeats_exactly():
     assert resolve_limits(None, None, 0.05) == (DEFAULT_TIME_LIMIT, None)
     assert resolve_limits(None, 10, 0.05) == (None, 10)
     assert resolve_limits(30.0, 10, 0.05) == (30.0, 10)
-    cr = miqp.build_crossing("flat", knots=6, min_swing_knots=1)
+    cr = miqp.build_crossing("flat", knots=5, min_swing_knots=1)
     a = miqp.solve_crossing(cr, node_limit=3, gap=0.0)
     b = miqp.solve_crossing(cr, node_limit=3, gap=0.0)
     assert a.solver["status"] == "nodelimit" and a.solver["nodes"] == 3

@@ -46,6 +46,7 @@ __all__ = [
     "available_solvers",
     "build_crossing",
     "cross",
+    "make_task",
     "solve_crossing",
 ]
 

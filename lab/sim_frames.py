@@ -1,6 +1,7 @@
 """Probe: side-view stick figures of a simulation at a few times, beside the plan.
 
-    python lab/sim_frames.py --robot sagittal_littledog --gait walk --controller pd --out /tmp/frames.png
+    python lab/sim_frames.py --robot sagittal_littledog --gait walk --controller pd \
+        --out /tmp/frames.png
 """
 
 from __future__ import annotations
@@ -19,9 +20,6 @@ def links(robot, q, plant, ctx):
     for f in robot.feet:
         X = plant.GetBodyByName(f.frame).EvalPoseInWorld(ctx)
         out[f.name + "_foot"] = X.multiply(np.asarray(f.centre))[[0, 2]]
-        # the upper leg: the parent of the foot link
-        body = plant.GetBodyByName(f.frame)
-        joint = [plant.get_joint(j) for j in plant.GetJointIndices() if plant.get_joint(j).child_body().index() == body.index()][0]
         out[f.name + "_knee"] = X.translation()[[0, 2]]
         hip = plant.GetJointByName(f.hip_joint)
         out[f.name + "_hip"] = hip.child_body().EvalPoseInWorld(ctx).translation()[[0, 2]]
@@ -33,9 +31,8 @@ def draw(ax, robot, pts, colour, alpha=1.0):
         xs = [pts[f.name + "_hip"][0], pts[f.name + "_knee"][0], pts[f.name + "_foot"][0]]
         zs = [pts[f.name + "_hip"][1], pts[f.name + "_knee"][1], pts[f.name + "_foot"][1]]
         ax.plot(xs, zs, "-o", color=colour, alpha=alpha, ms=3)
-    b = pts["body"]
-    ax.plot([pts[robot.feet[0].name + "_hip"][0], pts[robot.feet[1].name + "_hip"][0]],
-            [pts[robot.feet[0].name + "_hip"][1], pts[robot.feet[1].name + "_hip"][1]], "-", color=colour, lw=4, alpha=alpha)
+    hips = [pts[f.name + "_hip"] for f in robot.feet]
+    ax.plot([h[0] for h in hips], [h[1] for h in hips], "-", color=colour, lw=4, alpha=alpha)
 
 
 def main():

@@ -156,7 +156,10 @@ def longer_legs_robot(tmp_path, length=0.13):
         text = text.replace(old, new)
     urdf = tmp_path / "long_legs.urdf"
     urdf.write_text(text.replace('name="planar_littledog"', 'name="long_legs"'))
-    feet = tuple(Foot(f.name, f.frame, (0.0, 0.0, -length), f.hip_joint, length) for f in base.feet)
+    feet = tuple(
+        Foot(f.name, f.frame, (0.0, 0.0, -length), f.hip_joint, length, radius=f.radius)
+        for f in base.feet
+    )
     return dataclasses.replace(
         base, name="long_legs", urdf=str(urdf), feet=feet, nominal={"base_y": length}
     )

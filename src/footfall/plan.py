@@ -330,6 +330,14 @@ class Plan:
             raise PlanFileError(f"{source}: missing field {e.args[0]!r}") from None
         except (TypeError, ValueError) as e:
             raise PlanFileError(f"{source}: malformed plan ({e})") from None
+        if not plan.robot.strip():
+            raise PlanFileError(f"{source}: the plan names no robot")
+        spec_name = plan.robot_spec.get("name") if plan.robot_spec else plan.robot
+        if spec_name != plan.robot:
+            raise PlanFileError(
+                f"{source}: the plan's robot {plan.robot!r} is not the robot it describes "
+                f"({spec_name!r}); the file was edited or is corrupt"
+            )
         return plan
 
     def save(self, path: str | os.PathLike) -> Path:

@@ -196,6 +196,20 @@ class RobotFunctions:
             joint = plant.get_joint_actuator(JointActuatorIndex(a)).joint()
             self.effort[joint.velocity_start()] = float(limits[a])
         self.leg_spheres = _leg_spheres(robot, self._links)
+        for foot in robot.feet:  # the foot must be one of its leg's collision spheres
+            if not any(
+                link == foot.frame
+                and np.allclose(c, foot.centre, atol=1e-9)
+                and abs(r - foot.radius) < 1e-9
+                for link, c, r in self.leg_spheres[foot.name]
+            ):
+                found = [(c, r) for link, c, r in self.leg_spheres[foot.name] if link == foot.frame]
+                raise FootfallError(
+                    f"robot {robot.name!r}: foot {foot.name!r} is a sphere of radius "
+                    f"{foot.radius} m centred at {tuple(foot.centre.round(6))} in {foot.frame!r}, "
+                    f"but the URDF's collision spheres there are {found or 'none'}; make "
+                    "Foot.point, radius and rolling match the URDF"
+                )
 
     # --------------------------------------------------------------- build
     def _standard_points(self) -> list[tuple[str, tuple]]:

@@ -22,9 +22,13 @@
 
   Foot: a sphere of radius 0.0103 m centred at (-0.0265, 0, -0.0985) in the
   front lower leg's frame, (+0.0265, 0, -0.0985) in the back one's. Shank
-  collision: LittleDog's capsule (radius 0.012 m) shortened from 0.09 to
-  0.08 m, so that only the foot sphere can touch the ground while the shank
-  tilts less than 80 degrees from vertical.
+  collision: a capsule of radius 0.006 m (the shank rod) from 3 to 83 mm below
+  the knee, along the line of LittleDog's published capsule (0.012 m radius,
+  an envelope of the leg, fatter than the foot), so that the foot sphere stays
+  the lowest point of a tilted shank. LittleDog's legs hang beside its body
+  (their hip pitch axes are 0.06 m out, the body is 0.055 m half wide), so
+  footfall's simulation does not collide the legs with the body; the front
+  and back legs of one side are in one plane and do collide.
 
   Limits, where LittleDog publishes none (chosen, not measured):
   effort 5 N m per merged joint, 2.5 N m per real motor, the straight-leg
@@ -95,8 +99,8 @@
       <material name="front_orange"/>
     </visual>
     <collision name="front_shank">
-      <origin xyz="-0.0265 0.07 -0.043" rpy="0 0 0"/>
-      <geometry><capsule radius="0.012" length="0.08"/></geometry>
+      <origin xyz="-0.0265 0 -0.043" rpy="0 0 0"/>
+      <geometry><capsule radius="0.006" length="0.08"/></geometry>
     </collision>
     <collision name="front_foot">
       <origin xyz="-0.0265 0 -0.0985" rpy="0 0 0"/>
@@ -148,8 +152,8 @@
       <material name="back_blue"/>
     </visual>
     <collision name="back_shank">
-      <origin xyz="0.0265 0.07 -0.043" rpy="0 0 0"/>
-      <geometry><capsule radius="0.012" length="0.08"/></geometry>
+      <origin xyz="0.0265 0 -0.043" rpy="0 0 0"/>
+      <geometry><capsule radius="0.006" length="0.08"/></geometry>
     </collision>
     <collision name="back_foot">
       <origin xyz="0.0265 0 -0.0985" rpy="0 0 0"/>

@@ -182,6 +182,7 @@ def build_world(
             f"robot {robot.name}: no collision geometry on the frames of feet {missing}; "
             "the URDF needs a <collision> on each foot link"
         )
+    _legs_pass_the_body(plant, scene_graph, robot, instance)
 
     # Ground: rigid (for hydroelastic) half-space or boxes on the world body.
     ground_props = ProximityProperties()
@@ -291,3 +292,21 @@ def _is_foot_sphere(inspector, gid, foot) -> bool:
     shape = inspector.GetShape(gid)
     centre = inspector.GetPoseInFrame(gid).translation()
     return isinstance(shape, Sphere) and np.allclose(centre, foot.centre, atol=1e-6)
+
+
+def _legs_pass_the_body(plant, scene_graph, robot, instance) -> None:
+    """The legs of a sagittal model hang beside the body (a real quadruped's
+    do): their collision geometry does not collide with the body's."""
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+    main = plant.GetBodyByName(robot.body, instance)
+    legs = [
+        plant.get_body(i)
+        for i in plant.GetBodyIndices(instance)
+        if plant.get_body(i).index() != main.index()
+    ]
+    body_set = GeometrySet(plant.GetCollisionGeometriesForBody(main))
+    leg_set = GeometrySet([g for b in legs for g in plant.GetCollisionGeometriesForBody(b)])
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeBetween(body_set, leg_set)
+    )

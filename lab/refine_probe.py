@@ -39,7 +39,9 @@ def main():
             t0 = time.perf_counter()
             r = problem.solve(solver=solver)
             ok = r.success and r.to_plan().check().ok
-            line.append(f"{solver}: {'ok' if ok else 'FAIL'} {time.perf_counter() - t0:.2f} s {r.report.iterations} it")
+            seconds = time.perf_counter() - t0
+            verdict = "ok" if ok else "FAIL"
+            line.append(f"{solver}: {verdict} {seconds:.2f} s {r.report.iterations} it")
         line.append(legacy(reference))
         print(" | ".join(line), flush=True)
 
@@ -78,7 +80,9 @@ def legacy(reference) -> str:
     t0 = time.perf_counter()
     r = problem.solve("snopt")
     ok = r.success and r.to_plan().check().ok
-    return f"before (snopt): {'ok' if ok else 'FAIL'} {time.perf_counter() - t0:.2f} s {r.report['iterations']} it"
+    seconds = time.perf_counter() - t0
+    verdict = "ok" if ok else "FAIL"
+    return f"before (snopt): {verdict} {seconds:.2f} s {r.report['iterations']} it"
 
 
 if __name__ == "__main__":

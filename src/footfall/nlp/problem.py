@@ -70,8 +70,7 @@ from footfall.nlp.structure import H_SCALE, Spec, Structure
 from footfall.robot import GRAVITY, Robot, get_robot
 
 PITCH_LIMIT = np.pi / 3  # [rad]; keeps the box's lower corners its lowest points
-LEG_GAP = 0.005  # [m] between the collision spheres of two legs
-SHANK_CLEARANCE = 0.02  # [m] a leg's parts other than the foot keep this far off the ground
+LEG_GAP = 0.005  # [m] between the collision spheres of two legs, and of a shank and the ground
 STEP_BOUNDS = (0.5, 2.0)  # each time step within these multiples of T/(N-1) (eq. 2)
 
 FAMILIES = (
@@ -155,38 +154,6 @@ def stance_runs(S: np.ndarray) -> list[np.ndarray]:
         else:
             n += 1
     return runs
-
-
-def swing_clearance(S: np.ndarray, periodic: bool, eps: float) -> np.ndarray:
-    """[N] how high a foot must be at each of its swing knots [m]: eps sin(pi
-    k / (K + 1)) at the k-th of K knots of a swing (eps at mid-swing, less
-    next to lift-off and touchdown, so that a foot need not jump eps within
-    one knot however fine the grid); 0 in stance. A periodic row's swing may
-    wrap from knot N-2 round to knot 1 (knot N-1 is knot 0)."""
-    N = len(S)
-    out = np.zeros(N)
-    M = N - 1 if periodic else N  # the distinct knots
-    s = np.asarray(S[:M], dtype=bool)
-    if s.all() or not s.any():
-        out[~np.asarray(S, dtype=bool)] = eps
-        return out
-    start = int(np.argmax(s)) if periodic else 0  # begin at a stance knot
-    k = 0
-    while k < M:
-        i = (start + k) % M if periodic else k
-        if s[i]:
-            k += 1
-            continue
-        run = []
-        while k < M and not s[(start + k) % M if periodic else k]:
-            run.append((start + k) % M if periodic else k)
-            k += 1
-        K = len(run)
-        for j, n in enumerate(run, start=1):
-            out[n] = eps * np.sin(np.pi * j / (K + 1))
-    if periodic:
-        out[N - 1] = out[0]
-    return out
 
 
 def _col(c) -> str:
@@ -428,20 +395,8 @@ class GaitProblem:
         (legs may not cross), and those that are not a foot (a shank) stay off
         the ground."""
         self._rows("legs_apart", LEG_GAP, np.inf)
-        # a swinging leg's shank keeps SHANK_CLEARANCE off the ground, a
-        # standing one LEG_GAP (on a tilted stance shank more cannot be had)
         ground = self.ground if self.flat else 0.0  # the terrain's rows measure from its profile
-        counts = [self.structure.shank_spheres(f) for f in self.robot.feet]
-        # in swing: from LEG_GAP at lift-off and touchdown to SHANK_CLEARANCE mid-swing
-        swing = [swing_clearance(s, self.gait.periodic, 1.0) for s in self.stance]
-        margin = np.concatenate(
-            [
-                (LEG_GAP + (SHANK_CLEARANCE - LEG_GAP) * swing[i])[:, None].repeat(c, axis=1)
-                for i, c in enumerate(counts)
-            ],
-            axis=1,
-        )
-        self._rows("above_ground", ground + margin, np.inf)
+        self._rows("above_ground", ground + LEG_GAP, np.inf)
 
     def _add_contact_forces(self):
         V, loaded = self.vars, self.loaded
@@ -510,8 +465,7 @@ class GaitProblem:
             if not self.flat:
                 self._bound(V.r[i, stand, 0], fh["x_min"][i, stand], fh["x_max"][i, stand])
             swing = np.flatnonzero(~S[i])
-            lift = swing_clearance(S[i], self.gait.periodic, eps)
-            self._bound(V.r[i, swing, 1], self.ground + lift[swing], np.inf)
+            self._bound(V.r[i, swing, 1], self.ground + eps, np.inf)
         # no slip over intervals with the foot down at both ends (x only: the
         # height is fixed already)
         both = (S[:, :-1] & S[:, 1:]).T
@@ -532,15 +486,7 @@ class GaitProblem:
             return
         lb = np.concatenate(
             [
-                np.stack(
-                    [
-                        np.where(
-                            s, -np.inf, swing_clearance(s, self.gait.periodic, self.gait.clearance)
-                        )
-                        for s in self.stance
-                    ],
-                    axis=1,
-                ),
+                np.where(self.stance.T, -np.inf, self.gait.clearance),
                 np.full((self.N, 2), self.options.body_clearance),
             ],
             axis=1,

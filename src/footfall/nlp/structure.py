@@ -389,13 +389,6 @@ class Structure:
         ]
         return apart, shins
 
-    def shank_spheres(self, foot) -> int:
-        """How many of `foot`'s leg collision spheres are not the foot itself."""
-        return sum(
-            not (link == foot.frame and np.allclose(c, foot.centre, atol=1e-9))
-            for link, c, _ in self.model.leg_spheres[foot.name]
-        )
-
     def _contact(self, foot, q):
         """Where `foot` touches the ground, in the plane [m], and for a rolling
         foot its sphere's angle in the side view [rad] (None for a point foot)."""

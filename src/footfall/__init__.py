@@ -13,6 +13,7 @@ so ``import footfall`` stays cheap)::
     >>> footfall.simulate(plan, strides=1).fell           # doctest: +SKIP
     >>> footfall.cross("gap", node_limit=1).table()       # doctest: +SKIP
     >>> footfall.compare(["quick"], out="runs/compare")   # doctest: +SKIP
+    >>> footfall.sweep("walk", [0.3, 0.4], [0.15, 0.2])   # doctest: +SKIP
 
 and the data types :class:`Plan`, :class:`Gait`, :class:`Terrain`,
 :class:`Robot` and :class:`FootfallError` (every error footfall raises on
@@ -43,6 +44,7 @@ __all__ = [
     "get_robot",
     "plan",
     "simulate",
+    "sweep",
 ]
 
 # name -> module of the data types and registries, imported on first use
@@ -130,6 +132,16 @@ def compare(tasks=None, **options):
     return run(tasks, **options)
 
 
+def sweep(gait, speeds, strides, **options):
+    """Plan a gait at every point of a speed [m/s] x stride [m] grid on a Dask
+    cluster (``footfall sweep``): a pandas DataFrame, one row per point.
+    `options` are those of :func:`footfall.sweeps.sweep` (robot, simulate,
+    out, scheduler, workers, max_iter, progress)."""
+    from footfall.sweeps import sweep as run
+
+    return run(gait, speeds, strides, **options)
+
+
 def _plan(plan):
     """A Plan, or the plan file at this path."""
     if isinstance(plan, (str, bytes)) or hasattr(plan, "__fspath__"):
@@ -150,5 +162,5 @@ class _Package(types.ModuleType):
         super().__setattr__(name, value)
 
 
-_FUNCTIONS = ("plan", "check", "cross", "simulate", "compare")
+_FUNCTIONS = ("plan", "check", "cross", "simulate", "compare", "sweep")
 sys.modules[__name__].__class__ = _Package

@@ -16,7 +16,7 @@ import sys
 
 from footfall.errors import FootfallError
 
-COMMANDS = ["plan", "gaits", "robots", "show", "simulate", "cross", "compare"]
+COMMANDS = ["plan", "gaits", "robots", "show", "simulate", "cross", "compare", "sweep"]
 
 
 class Parser(argparse.ArgumentParser):

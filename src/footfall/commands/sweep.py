@@ -1,0 +1,101 @@
+"""`footfall sweep GAIT`: plan a gait over a speed x stride grid on Dask; write the
+row table DIR/sweep.parquet and the atlas DIR/atlas.png."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from footfall.commands import DefaultsHelpFormatter, writable_folder
+from footfall.errors import ParameterError
+
+
+def grid_axis(text: str, option: str, unit: str) -> list[float]:
+    """``A:B:K`` -> K values from A to B, evenly spaced; a single number -> [A]."""
+    import numpy as np
+
+    parts = text.split(":")
+    try:
+        if len(parts) == 1:
+            return [float(parts[0])]
+        if len(parts) == 3:
+            a, b, k = float(parts[0]), float(parts[1]), int(parts[2])
+            if k >= 1 and (k > 1 or a == b):
+                return np.linspace(a, b, k).tolist()
+    except ValueError:
+        pass
+    raise ParameterError(
+        f"{option} takes A:B:K, K values from A to B [{unit}] (K a whole number >= 1, "
+        f"e.g. 0.2:0.6:5), or one value; got {text!r}"
+    )
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="plan a gait over a grid of speeds x strides, on Dask",
+        description=(
+            "Plan GAIT at every point of a speed x stride grid with the fixed-mode NLP, check "
+            "each plan and measure its cost of transport, on a Dask cluster (a local one by "
+            "default: one worker process per core). Each finished point is a row appended to "
+            "DIR/sweep.parquet; a sweep into a folder that has rows runs only the missing "
+            "points. Draws the atlas DIR/atlas.png (heatmaps over speed x stride)."
+        ),
+        formatter_class=DefaultsHelpFormatter,
+    )
+    p.add_argument("gait", help="gait name (see `footfall gaits`)")
+    p.add_argument(
+        "--speed",
+        metavar="A:B:K",
+        help="mean forward speeds: K from A to B, or one value [m/s] (default: the gait's)",
+    )
+    p.add_argument(
+        "--stride",
+        metavar="A:B:K",
+        help="forward travel per cycle: K from A to B, or one value [m] (default: the gait's)",
+    )
+    p.add_argument("--robot", default="planar_littledog", help="robot to plan for")
+    p.add_argument(
+        "--simulate",
+        action="store_true",
+        help="also run each converged plan in Drake's physics for 5 strides (survival, "
+        "speed ratio, landing error)",
+    )
+    p.add_argument("--out", type=Path, required=True, help="sweep folder (rows and atlas)")
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="a running Dask scheduler to use (its workers need footfall installed); "
+        "default: start a local cluster",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        help="worker processes of the local cluster (default: one per core)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import footfall
+    from footfall.viz.atlas import plot_atlas
+
+    gait = footfall.get_gait(args.gait)
+    speeds = grid_axis(args.speed, "--speed", "m/s") if args.speed else [gait.speed]
+    strides = grid_axis(args.stride, "--stride", "m") if args.stride else [gait.stride]
+    out = writable_folder(args.out)
+    rows = footfall.sweep(
+        gait,
+        speeds,
+        strides,
+        robot=args.robot,
+        simulate=args.simulate,
+        out=out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+    )
+    print(f"wrote {out / 'sweep.parquet'} (this grid: {len(rows)} rows)")
+    print(f"wrote {plot_atlas(rows, out / 'atlas.png')}")
+    errors = int(rows["error"].notna().sum())
+    if errors:
+        print(f"{errors} points ended in an error (the 'error' column); run again to retry them")
+    return 1 if errors else 0

@@ -107,7 +107,12 @@ def _scheduler_address(proc, timeout=60.0) -> str:
 def test_separate_scheduler_and_workers_give_the_same_rows(local_rows, tmp_path):
     """`dask scheduler` and two `dask worker` processes on loopback, as a cluster is used."""
     _, expected = local_rows
-    procs = [_start("dask_scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard")]
+    procs = [
+        _start(
+            "dask_scheduler",
+            *("--host", "127.0.0.1", "--port", "0", "--dashboard-address", "127.0.0.1:0"),
+        )
+    ]
     try:
         address = _scheduler_address(procs[0])
         for _ in range(2):
@@ -119,7 +124,8 @@ def test_separate_scheduler_and_workers_give_the_same_rows(local_rows, tmp_path)
                     "127.0.0.1",
                     "--nthreads",
                     "1",
-                    "--no-dashboard",
+                    "--dashboard-address",
+                    "127.0.0.1:0",
                     stderr=subprocess.DEVNULL,
                 )
             )
@@ -158,19 +164,10 @@ def _kill_a_worker_when_rows_appear(client, out: Path, rows_first: int, killed: 
 
 @pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path):
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     killed = []
-    with (
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    with sweeps.local_cluster(2) as cluster, Client(cluster) as client:
         watcher = _kill_a_worker_when_rows_appear(client, tmp_path, 1, killed)
         rows = footfall.sweep(
             "walk",
@@ -193,20 +190,11 @@ def test_a_crashed_task_is_a_row_with_its_error_and_resume_reruns_it(tmp_path):
     it is a row saying so, not a lost point; the next sweep into the folder runs
     only it (and nothing that finished)."""
     import dask
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     killed = []
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        with (
-            LocalCluster(
-                n_workers=2,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-            ) as cluster,
-            Client(cluster) as client,
-        ):
+        with sweeps.local_cluster(2) as cluster, Client(cluster) as client:
             watcher = _kill_a_worker_when_rows_appear(client, tmp_path, 2, killed)
             rows = footfall.sweep(
                 "walk",

@@ -277,18 +277,26 @@ def local_workers() -> int:
         return os.cpu_count() or 1
 
 
+def local_cluster(workers: int | None = None):
+    """The default cluster of a sweep: a Dask LocalCluster of ``workers`` processes
+    (default: one per core) of one thread each, on loopback only."""
+    from dask.distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers or local_workers(),
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+    )
+
+
 def _connect(scheduler: str | None, workers: int | None):
     """A Dask client, and the local cluster it started (None for a given scheduler)."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=workers or local_workers(),
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-        )
+        cluster = local_cluster(workers)
         return Client(cluster), cluster
     try:
         client = Client(scheduler, timeout=CONNECT_TIMEOUT)

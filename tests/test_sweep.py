@@ -162,23 +162,24 @@ def _kill_a_worker_when_rows_appear(client, out: Path, rows_first: int, killed: 
     return thread
 
 
-@pytest.mark.slow
-def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path):
+def _sweep_killing_a_worker(out: Path, rows_first: int):
+    """The 3 x 3 sweep on a 2-worker LocalCluster, one worker SIGKILLed once
+    `rows_first` rows are on disk; the rows, and (pid, rows on disk then)."""
     from dask.distributed import Client
 
     killed = []
     with sweeps.local_cluster(2) as cluster, Client(cluster) as client:
-        watcher = _kill_a_worker_when_rows_appear(client, tmp_path, 1, killed)
+        watcher = _kill_a_worker_when_rows_appear(client, out, rows_first, killed)
         rows = footfall.sweep(
-            "walk",
-            SPEEDS,
-            STRIDES,
-            out=tmp_path,
-            scheduler=cluster.scheduler_address,
-            progress=False,
+            "walk", SPEEDS, STRIDES, out=out, scheduler=cluster.scheduler_address, progress=False
         )
         watcher.join(timeout=5)
-    pid, rows_then = killed[0]
+    return rows, killed[0]
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path):
+    rows, (pid, rows_then) = _sweep_killing_a_worker(tmp_path, 1)
     assert rows_then < 9  # the kill came in the middle of the sweep
     assert len(rows) == 9 and rows["error"].isna().all() and rows["converged"].all()
     assert len(sweeps.read_table(tmp_path)) == 9
@@ -190,21 +191,9 @@ def test_a_crashed_task_is_a_row_with_its_error_and_resume_reruns_it(tmp_path):
     it is a row saying so, not a lost point; the next sweep into the folder runs
     only it (and nothing that finished)."""
     import dask
-    from dask.distributed import Client
 
-    killed = []
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        with sweeps.local_cluster(2) as cluster, Client(cluster) as client:
-            watcher = _kill_a_worker_when_rows_appear(client, tmp_path, 2, killed)
-            rows = footfall.sweep(
-                "walk",
-                SPEEDS,
-                STRIDES,
-                out=tmp_path,
-                scheduler=cluster.scheduler_address,
-                progress=False,
-            )
-            watcher.join(timeout=5)
+        rows, _ = _sweep_killing_a_worker(tmp_path, 2)
     assert len(rows) == 9
     crashed = rows[rows["error"].notna()]
     assert len(crashed) >= 1
@@ -248,6 +237,7 @@ def test_cli_sweep_writes_table_and_atlas_and_resumes(tmp_path, capsys):
         (["--stride", "0"], "strides must be positive numbers [m]"),
         (["--robot", "robbie"], "unknown robot 'robbie'"),
         (["--workers", "0"], "workers must be a whole number >= 1"),
+        (["--max-iter", "0"], "max_iter must be a whole number >= 1"),
         (["--workers", "2", "--scheduler", "tcp://127.0.0.1:9"], "a given scheduler has its own"),
         (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
         (["--scheduler", "nonsense"], "cannot reach the Dask scheduler"),
@@ -261,6 +251,16 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch,
     assert stderr.startswith("footfall sweep: error: ") and message in stderr, stderr
     assert "Traceback" not in stderr and stderr.count("error:") == 1
     assert not (tmp_path / "new").exists()
+
+
+def test_help_names_units_and_only_meaningful_defaults(capsys):
+    from footfall.cli import build_parser
+
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["sweep", "--help"])
+    text = capsys.readouterr().out
+    assert "[m/s]" in text and "[m]" in text and "tcp://HOST:PORT" in text
+    assert "(default: None)" not in text and "(default: False)" not in text
 
 
 def test_unknown_gait_and_unwritable_out(tmp_path, capsys):
@@ -346,7 +346,7 @@ def _fake_rows(simulate: bool) -> pd.DataFrame:
     rows = []
     for i, s in enumerate([0.3, 0.4, 0.5]):
         for j, d in enumerate([0.1, 0.2]):
-            row = sweeps._blank_row("planar_littledog", "walk", s, d, simulate)
+            row = sweeps._blank_row("planar_littledog", "walk", s, d, simulate, None)
             if (i, j) == (0, 0):
                 row.update(status="error", error="RuntimeError: boom")
             elif (i, j) == (0, 1):

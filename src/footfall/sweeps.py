@@ -57,6 +57,7 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("converged", "bool", "the solver converged to a feasible local optimum"),
     ("status", "string", "the solver's status words, or 'error'"),
     ("iterations", "int64", "solver iterations"),
+    ("max_iter", "int64", "the iteration limit asked (null: footfall's default)"),
     ("cost", "float64", "the NLP's objective at the solution [-]"),
     ("solve_time", "float64", "solver wall time [s]"),
     ("build_time", "float64", "problem build time [s] (milliseconds with a cached structure)"),
@@ -102,12 +103,12 @@ def _key(robot: str, gait: str, speed: float, stride: float) -> tuple:
     return (robot, gait, round(float(speed), 9), round(float(stride), 9))
 
 
-def _blank_row(robot: str, gait: str, speed: float, stride: float, simulate: bool) -> dict:
+def _blank_row(
+    robot: str, gait: str, speed: float, stride: float, simulate: bool, max_iter: int | None
+) -> dict:
     row = dict.fromkeys(COLUMN_NAMES)
-    row.update(
-        robot=robot, gait=gait, speed=float(speed), stride=float(stride), simulated=bool(simulate)
-    )
-    row["converged"] = False
+    row.update(robot=robot, gait=gait, speed=float(speed), stride=float(stride))
+    row.update(simulated=bool(simulate), max_iter=max_iter, converged=False)
     return row
 
 
@@ -117,17 +118,22 @@ def _message(e: BaseException) -> str:
 
 
 def run_point(
-    robot: str, gait: Gait | str, speed: float, stride: float, simulate: bool = False
+    robot: str,
+    gait: Gait | str,
+    speed: float,
+    stride: float,
+    simulate: bool = False,
+    max_iter: int | None = None,
 ) -> dict:
     """One point of a sweep, as a row (a dict of :data:`COLUMNS`); never raises:
     an exception becomes the row's ``error``. This is the Dask task: it takes a
     robot name, a gait (plain data) and numbers, returns plain values, and
     builds everything else (problem, solver, plant) in the worker."""
     t0 = time.perf_counter()
-    row = _blank_row(robot, getattr(gait, "name", gait), speed, stride, simulate)
+    row = _blank_row(robot, getattr(gait, "name", gait), speed, stride, simulate, max_iter)
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     try:
-        _measure(row, gait, simulate)
+        _measure(row, gait)
     except Exception as e:  # a point that fails is a row that says why
         row["error"] = _message(e)
         row["status"] = row["status"] or "error"  # what ran before the exception stays
@@ -135,12 +141,17 @@ def run_point(
     return row
 
 
-def _measure(row: dict, gait: Gait | str, simulate: bool) -> None:
+def _measure(row: dict, gait: Gait | str) -> None:
     import footfall
     from footfall.energy import effort, simulated_effort
 
     plan = footfall.plan(
-        gait, robot=row["robot"], speed=row["speed"], stride=row["stride"], keep_failed=True
+        gait,
+        robot=row["robot"],
+        speed=row["speed"],
+        stride=row["stride"],
+        solver_options=None if row["max_iter"] is None else {"max_iter": row["max_iter"]},
+        keep_failed=True,
     )
     s = plan.solver
     row.update(
@@ -160,7 +171,7 @@ def _measure(row: dict, gait: Gait | str, simulate: bool) -> None:
     e = effort(plan)
     row["cost_of_transport"] = e.cost_of_transport
     row["peak_torque"] = e.peak_torque
-    if simulate:
+    if row["simulated"]:
         from footfall.sim import simulate as run_simulation
 
         sim = run_simulation(plan)
@@ -395,6 +406,7 @@ def sweep(
     out: str | os.PathLike | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
+    max_iter: int | None = None,
     progress: Callable[[str], None] | bool = True,
 ):
     """Plan ``gait`` at every (speed, stride) of the grid, on a Dask cluster.
@@ -412,6 +424,9 @@ def sweep(
         scheduler: the address of a running Dask scheduler (``tcp://HOST:PORT``),
             whose workers must have footfall installed; None starts a local
             cluster of ``workers`` processes, one thread each (default: one per core).
+        max_iter: IPOPT's iteration limit per point (default: footfall's,
+            3000): bounds the time spent on points that do not converge.
+            Rows made with another limit are run again.
         progress: True prints a line per point to stderr; a callable gets the
             lines instead; False is silent.
 
@@ -442,6 +457,11 @@ def sweep(
             )
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ParameterError(f"workers must be a whole number >= 1, got {workers!r}")
+    if max_iter is not None and (
+        isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1
+    ):
+        raise ParameterError(f"max_iter must be a whole number >= 1, got {max_iter!r}")
+    settings = {"simulate": bool(simulate), "max_iter": max_iter}
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if progress is True else progress
     say = say or None
     rows = {}
@@ -451,20 +471,25 @@ def sweep(
 
     def finished(key) -> bool:
         row = rows.get(key)
-        return row is not None and row["error"] is None and (row["simulated"] or not simulate)
+        return (
+            row is not None
+            and row["error"] is None
+            and (row["simulated"] or not simulate)
+            and row["max_iter"] == max_iter
+        )
 
     todo = [key for key in keys if not finished(key)]
     mine = [rows[key] for key in keys if finished(key)]
     found = f", {len(keys) - len(todo)} of them already in {out}" if out is not None else ""
     header = f"sweep {g.name} on {r.name}: {_count(len(keys), 'point')}{found}"
     if todo:
-        mine += _run(todo, keys, g, r, simulate, out, scheduler, workers, say, header)
+        mine += _run(todo, keys, g, r, settings, out, scheduler, workers, say, header)
     elif say:
         say(f"{header}; nothing to run")
     return to_frame(mine)
 
 
-def _run(todo, keys, g, r, simulate, out, scheduler, workers, say, header: str) -> list[dict]:
+def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) -> list[dict]:
     from dask.distributed import as_completed
 
     client, cluster = _connect(scheduler, workers)
@@ -492,7 +517,7 @@ def _run(todo, keys, g, r, simulate, out, scheduler, workers, say, header: str) 
                 g,
                 speed,
                 stride,
-                simulate,
+                **settings,
                 key=f"footfall-point-{r.name}-{g.name}-{speed:.9g}-{stride:.9g}-{token}",
             )
             futures[future] = (speed, stride)
@@ -501,7 +526,7 @@ def _run(todo, keys, g, r, simulate, out, scheduler, workers, say, header: str) 
             try:
                 row = future.result()
             except Exception as e:  # noqa: BLE001 - the worker crashed, e.g. KilledWorker
-                row = _blank_row(r.name, g.name, speed, stride, simulate)
+                row = _blank_row(r.name, g.name, speed, stride, **settings)
                 row.update(status="error", error=f"the task's worker crashed: {_message(e)}")
             if out is not None:
                 _write_row(Path(out), row)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from footfall.commands import DefaultsHelpFormatter, writable_folder
 from footfall.errors import ParameterError
+from footfall.nlp.solve import IPOPT_DEFAULTS
+from footfall.robot import ROBOTS
 
 
 def grid_axis(text: str, option: str, unit: str) -> list[float]:
@@ -53,14 +55,20 @@ def register(sub) -> None:
         metavar="A:B:K",
         help="forward travel per cycle: K from A to B, or one value [m] (default: the gait's)",
     )
-    p.add_argument("--robot", default="planar_littledog", help="robot to plan for")
+    p.add_argument(
+        "--robot",
+        default="planar_littledog",
+        help=f"robot to plan for ({', '.join(sorted(ROBOTS))})",
+    )
     p.add_argument(
         "--simulate",
         action="store_true",
         help="also run each converged plan in Drake's physics for 5 strides (survival, "
         "speed ratio, landing error)",
     )
-    p.add_argument("--out", type=Path, required=True, help="sweep folder (rows and atlas)")
+    p.add_argument(
+        "--out", type=Path, required=True, metavar="DIR", help="sweep folder (rows and atlas)"
+    )
     p.add_argument(
         "--scheduler",
         metavar="tcp://HOST:PORT",
@@ -68,8 +76,16 @@ def register(sub) -> None:
         "default: start a local cluster",
     )
     p.add_argument(
+        "--max-iter",
+        type=int,
+        metavar="N",
+        help="IPOPT iteration limit per point, to bound the time spent on points that do not "
+        f"converge (default: {IPOPT_DEFAULTS['max_iter']})",
+    )
+    p.add_argument(
         "--workers",
         type=int,
+        metavar="N",
         help="worker processes of the local cluster (default: one per core)",
     )
     p.set_defaults(func=run)
@@ -92,6 +108,7 @@ def run(args) -> int:
         out=out,
         scheduler=args.scheduler,
         workers=args.workers,
+        max_iter=args.max_iter,
     )
     print(f"wrote {out / 'sweep.parquet'} (this grid: {len(rows)} rows)")
     print(f"wrote {plot_atlas(rows, out / 'atlas.png')}")

@@ -197,7 +197,7 @@ def test_a_crashed_task_is_a_row_with_its_error_and_resume_reruns_it(tmp_path):
     assert len(rows) == 9
     crashed = rows[rows["error"].notna()]
     assert len(crashed) >= 1
-    assert crashed["error"].str.contains("worker crashed: KilledWorker").all()
+    assert crashed["error"].str.startswith("the cluster lost the task: KilledWorker").all()
     assert (crashed["status"] == "error").all() and not crashed["converged"].any()
     good = rows[rows["error"].isna()].set_index(["speed", "stride"])
     # a crash's temporary file is ignored and cleaned up

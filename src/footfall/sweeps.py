@@ -71,7 +71,7 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("speed_ratio", "float64", "simulated mean speed / planned speed [-]"),
     ("landing_error", "float64", "worst |simulated - planned| landing spot [m]"),
     ("sim_cost_of_transport", "float64", "the CoT of the simulated torques, if it survived [-]"),
-    ("error", "string", "why the point has no result: the exception, or the worker's crash"),
+    ("error", "string", "why the point has no (full) result: the exception, or the lost task"),
     ("worker", "string", "host:pid of the worker process that ran the point"),
     ("task_time", "float64", "wall time of the whole task on the worker [s]"),
 )
@@ -525,9 +525,9 @@ def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) 
             speed, stride = futures[future]
             try:
                 row = future.result()
-            except Exception as e:  # noqa: BLE001 - the worker crashed, e.g. KilledWorker
+            except Exception as e:  # noqa: BLE001 - workers died under it (KilledWorker), ...
                 row = _blank_row(r.name, g.name, speed, stride, **settings)
-                row.update(status="error", error=f"the task's worker crashed: {_message(e)}")
+                row.update(status="error", error=f"the cluster lost the task: {_message(e)}")
             if out is not None:
                 _write_row(Path(out), row)
             progress.point(row)

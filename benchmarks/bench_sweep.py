@@ -12,8 +12,9 @@ table written, as a user runs it. Prints per run and as medians:
 * Dask's overhead per task on 1 worker: (sweep wall time - the time the tasks
   took inside the worker) / points [s], against the median walk solve time
   (target <= 5 %); and the round trip of an empty Dask task, its floor;
-* the load average before and after each run (other work on the machine
-  takes cores from the workers).
+* the load average before and after each run, and how many cores' worth of
+  CPU two busy processes get against one just before each pair of runs
+  (other work on the machine takes cores from the workers).
 
     python benchmarks/bench_sweep.py [--speeds 4] [--strides 4] [--repeats 3]
 """
@@ -31,6 +32,26 @@ import numpy as np
 
 def _noop(x):
     return x
+
+
+def _spin(seconds: float) -> int:
+    """Count loop turns for `seconds` of wall time (pure CPU work)."""
+    n, stop = 0, time.perf_counter() + seconds
+    while time.perf_counter() < stop:
+        n += 1
+    return n
+
+
+def free_cores(seconds: float = 2.0) -> float:
+    """How many cores' worth of CPU two busy processes get right now, against
+    one: about 2 on an idle 2-core machine, about 1 when others take a core."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2) as pool:
+        pool.submit(_spin, 0.1).result()  # start the processes
+        one = pool.submit(_spin, seconds).result()
+        two = sum(f.result() for f in [pool.submit(_spin, seconds) for _ in range(2)])
+    return two / one
 
 
 def empty_task_round_trip(client, n: int = 200) -> float:
@@ -88,6 +109,7 @@ def main() -> None:
         floor = empty_task_round_trip(clusters[1][1])
         runs = {1: [], 2: []}
         for k in range(args.repeats):
+            print(f"run {k + 1}: two busy processes get {free_cores():.2f}x the CPU of one")
             for n in (1, 2):
                 r = sweep_once(clusters[n][0].scheduler_address, speeds, strides)
                 runs[n].append(r)

@@ -450,17 +450,15 @@ def sweep(
         for s in _grid_values(speeds, "speed", "m/s")
         for d in _grid_values(strides, "stride", "m")
     ]
-    if workers is not None:
-        if scheduler is not None:
-            raise ParameterError(
-                "workers sets the size of the local cluster; a given scheduler has its own workers"
-            )
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ParameterError(f"workers must be a whole number >= 1, got {workers!r}")
-    if max_iter is not None and (
-        isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1
-    ):
-        raise ParameterError(f"max_iter must be a whole number >= 1, got {max_iter!r}")
+    if workers is not None and scheduler is not None:
+        raise ParameterError(
+            "workers sets the size of the local cluster; a given scheduler has its own workers"
+        )
+    for name, value in (("workers", workers), ("max_iter", max_iter)):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < 1
+        ):
+            raise ParameterError(f"{name} must be a whole number >= 1, got {value!r}")
     settings = {"simulate": bool(simulate), "max_iter": max_iter}
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if progress is True else progress
     say = say or None

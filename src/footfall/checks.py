@@ -511,6 +511,37 @@ def _inverse_dynamics(plan, plant, context, frames, h) -> np.ndarray:
     return out
 
 
+def joint_torques(plan) -> np.ndarray:
+    """The joint torques u [N-1, nu] [N m] the plan needs over each interval, in
+    actuator order: the inverse dynamics of :func:`check_joint_torques`.
+
+    Raises:
+        PlanFileError: the plan's URDF cannot be found or parsed, or does not
+            match the plan's positions, velocities or foot frames.
+    """
+    model = _load_model(str(resolve_urdf(plan)))
+    plant = model.plant
+    if (
+        list(plan.position_names) != model.position_names
+        or list(plan.velocity_names) != model.velocity_names
+    ):
+        raise PlanFileError(
+            f"the plan's positions {plan.position_names} are not its URDF's "
+            f"{model.position_names}; re-plan with this footfall"
+        )
+    missing = [f.frame for f in plan.feet if not plant.HasFrameNamed(f.frame)]
+    if missing:
+        raise PlanFileError(f"the plan's URDF has no foot frames {missing}")
+    frames = [plant.GetFrameByName(f.frame) for f in plan.feet]
+    generalized = _inverse_dynamics(plan, plant, plant.CreateDefaultContext(), frames, plan.h)
+    return _actuation(generalized, model.B)
+
+
+def _actuation(generalized: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Generalized forces [K, nv] -> the actuation u [K, nu] that gives their actuated part."""
+    return generalized @ np.linalg.pinv(B).T
+
+
 def _frame_indices(plant):
     from pydrake.multibody.tree import FrameIndex
 
@@ -1091,7 +1122,7 @@ def check_joint_torques(d: _Data) -> Check:
     B, effort = d.model.B, d.model.effort
     if d.generalized is None or not d.generalized.size or not B.size:
         return _skip("joint_torques", "no interval or no actuator", d.tol["torque_tol"], "N m")
-    u = d.generalized @ np.linalg.pinv(B).T  # [N-1, nu]
+    u = _actuation(d.generalized, B)  # [N-1, nu]
     excess = (np.abs(u) - effort).clip(min=0.0)
     value, k = _worst(excess.max(axis=1))
     j = int(np.argmax(np.abs(u[k]) / effort))

@@ -437,15 +437,7 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
     plant = model.plant
     context = plant.CreateDefaultContext()
     world = plant.world_frame()
-    frames = []
-    for foot in plan.feet:
-        if not plant.HasFrameNamed(foot.frame):
-            known = sorted({plant.get_frame(i).name() for i in _frame_indices(plant)})
-            raise PlanFileError(
-                f"foot {foot.name!r} is on frame {foot.frame!r}, which the URDF does not "
-                f"have; frames: {', '.join(known)}"
-            )
-        frames.append(plant.GetFrameByName(foot.frame))
+    frames = _foot_frames(plan, plant)
     n = data.n
     com = np.zeros((n, 3))
     H = np.zeros((n, 3))
@@ -476,6 +468,20 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
     data.angle = angle
     data.generalized = _inverse_dynamics(plan, plant, context, frames, h)
     return data
+
+
+def _foot_frames(plan, plant) -> list:
+    """The plant frame of each of the plan's feet."""
+    frames = []
+    for foot in plan.feet:
+        if not plant.HasFrameNamed(foot.frame):
+            known = sorted({plant.get_frame(i).name() for i in _frame_indices(plant)})
+            raise PlanFileError(
+                f"foot {foot.name!r} is on frame {foot.frame!r}, which the URDF does not "
+                f"have; frames: {', '.join(known)}"
+            )
+        frames.append(plant.GetFrameByName(foot.frame))
+    return frames
 
 
 def _inverse_dynamics(plan, plant, context, frames, h) -> np.ndarray:
@@ -517,22 +523,16 @@ def joint_torques(plan) -> np.ndarray:
 
     Raises:
         PlanFileError: the plan's URDF cannot be found or parsed, or does not
-            match the plan's positions, velocities or foot frames.
+            match the plan's velocities or foot frames.
     """
     model = _load_model(str(resolve_urdf(plan)))
-    plant = model.plant
-    if (
-        list(plan.position_names) != model.position_names
-        or list(plan.velocity_names) != model.velocity_names
-    ):
+    if list(plan.velocity_names) != model.velocity_names:
         raise PlanFileError(
-            f"the plan's positions {plan.position_names} are not its URDF's "
-            f"{model.position_names}; re-plan with this footfall"
+            f"the plan's velocities {plan.velocity_names} are not its URDF's "
+            f"{model.velocity_names}; re-plan with this footfall"
         )
-    missing = [f.frame for f in plan.feet if not plant.HasFrameNamed(f.frame)]
-    if missing:
-        raise PlanFileError(f"the plan's URDF has no foot frames {missing}")
-    frames = [plant.GetFrameByName(f.frame) for f in plan.feet]
+    plant = model.plant
+    frames = _foot_frames(plan, plant)
     generalized = _inverse_dynamics(plan, plant, plant.CreateDefaultContext(), frames, plan.h)
     return _actuation(generalized, model.B)
 

@@ -18,8 +18,9 @@ file per finished point, each written whole under a temporary name and then
 renamed, so a crash at any moment leaves every finished point and nothing
 half-written. ``pandas.read_parquet("DIR/sweep.parquet")`` (or
 :func:`read_table`) merges them. A sweep into a folder that already holds rows
-runs only the points missing there (or that ended in an error, or that lack
-the simulation asked for now): an interrupted sweep resumes where it stopped.
+runs only the points missing there (or that ended in an error, lack the
+simulation asked for now, or were made with another iteration limit): an
+interrupted sweep resumes where it stopped.
 
     >>> import footfall
     >>> rows = footfall.sweep("walk", [0.3, 0.4], [0.15, 0.2], out="runs/atlas")  # doctest: +SKIP

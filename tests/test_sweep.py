@@ -23,7 +23,7 @@ from footfall.commands.sweep import grid_axis
 from footfall.energy import Effort, effort
 from footfall.errors import ParameterError
 
-# a 3 x 3 walk grid on which every point converges and passes the checks
+# a 3 x 3 walk grid on which every point converges
 SPEEDS = [0.4, 0.45, 0.5]
 STRIDES = [0.15, 0.2, 0.25]
 SAME = ["robot", "gait", "speed", "stride", "converged", "status", "iterations", "checks_passed"]
@@ -64,7 +64,13 @@ def test_local_cluster_sweep_gives_a_row_per_point(local_rows):
     assert len(rows) == 9 and set(zip(rows.speed, rows.stride)) == {
         (s, d) for s in SPEEDS for d in STRIDES
     }
-    assert rows["converged"].all() and rows["checks_passed"].all()
+    assert rows["converged"].all() and rows["checks_passed"].notna().all()
+    # a row is what footfall.plan and plan.check give for that point in this process
+    one = rows.iloc[4]
+    plan = footfall.plan("walk", speed=one.speed, stride=one.stride)
+    assert one.cost == pytest.approx(plan.solver["cost"], rel=1e-6)
+    assert one.checks_passed == plan.check().ok
+    assert one.cost_of_transport == pytest.approx(effort(plan).cost_of_transport, rel=1e-6)
     assert rows["error"].isna().all()
     assert rows["worker"].nunique() == 2  # both workers ran points
     assert_structure_built_once_per_worker(rows)

@@ -437,15 +437,7 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
     plant = model.plant
     context = plant.CreateDefaultContext()
     world = plant.world_frame()
-    frames = []
-    for foot in plan.feet:
-        if not plant.HasFrameNamed(foot.frame):
-            known = sorted({plant.get_frame(i).name() for i in _frame_indices(plant)})
-            raise PlanFileError(
-                f"foot {foot.name!r} is on frame {foot.frame!r}, which the URDF does not "
-                f"have; frames: {', '.join(known)}"
-            )
-        frames.append(plant.GetFrameByName(foot.frame))
+    frames = _foot_frames(plan, plant)
     n = data.n
     com = np.zeros((n, 3))
     H = np.zeros((n, 3))
@@ -476,6 +468,20 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
     data.angle = angle
     data.generalized = _inverse_dynamics(plan, plant, context, frames, h)
     return data
+
+
+def _foot_frames(plan, plant) -> list:
+    """The plant frame of each of the plan's feet."""
+    frames = []
+    for foot in plan.feet:
+        if not plant.HasFrameNamed(foot.frame):
+            known = sorted({plant.get_frame(i).name() for i in _frame_indices(plant)})
+            raise PlanFileError(
+                f"foot {foot.name!r} is on frame {foot.frame!r}, which the URDF does not "
+                f"have; frames: {', '.join(known)}"
+            )
+        frames.append(plant.GetFrameByName(foot.frame))
+    return frames
 
 
 def _inverse_dynamics(plan, plant, context, frames, h) -> np.ndarray:
@@ -509,6 +515,31 @@ def _inverse_dynamics(plan, plant, context, frames, h) -> np.ndarray:
             f -= J.T @ F
         out[k - 1] = f
     return out
+
+
+def joint_torques(plan) -> np.ndarray:
+    """The joint torques u [N-1, nu] [N m] the plan needs over each interval, in
+    actuator order: the inverse dynamics of :func:`check_joint_torques`.
+
+    Raises:
+        PlanFileError: the plan's URDF cannot be found or parsed, or does not
+            match the plan's velocities or foot frames.
+    """
+    model = _load_model(str(resolve_urdf(plan)))
+    if list(plan.velocity_names) != model.velocity_names:
+        raise PlanFileError(
+            f"the plan's velocities {plan.velocity_names} are not its URDF's "
+            f"{model.velocity_names}; re-plan with this footfall"
+        )
+    plant = model.plant
+    frames = _foot_frames(plan, plant)
+    generalized = _inverse_dynamics(plan, plant, plant.CreateDefaultContext(), frames, plan.h)
+    return _actuation(generalized, model.B)
+
+
+def _actuation(generalized: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Generalized forces [K, nv] -> the actuation u [K, nu] that gives their actuated part."""
+    return generalized @ np.linalg.pinv(B).T
 
 
 def _frame_indices(plant):
@@ -1091,7 +1122,7 @@ def check_joint_torques(d: _Data) -> Check:
     B, effort = d.model.B, d.model.effort
     if d.generalized is None or not d.generalized.size or not B.size:
         return _skip("joint_torques", "no interval or no actuator", d.tol["torque_tol"], "N m")
-    u = d.generalized @ np.linalg.pinv(B).T  # [N-1, nu]
+    u = _actuation(d.generalized, B)  # [N-1, nu]
     excess = (np.abs(u) - effort).clip(min=0.0)
     value, k = _worst(excess.max(axis=1))
     j = int(np.argmax(np.abs(u[k]) / effort))

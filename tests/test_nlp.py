@@ -103,6 +103,33 @@ def test_walk_does_not_rock(walk_plan):
     assert np.abs(np.diff(pitch)).max() < 0.25  # [rad] per knot
 
 
+@pytest.fixture(scope="module")
+def knee_plans():
+    """The four shipped gaits on the knee robot, from the default guess (21 knots)."""
+    return {
+        g: footfall.plan(g, robot="sagittal_littledog", keep_failed=True)
+        for g in ("walk", "run", "bound", "pronk")
+    }
+
+
+@pytest.mark.parametrize("gait", ["walk", "run", "bound", "pronk"])
+def test_knee_robot_gaits_hold_in_rigid_contact(knee_plans, gait, tmp_path):
+    """On the knee robot every shipped gait converges, passes the physics
+    checks, pushes on no foot while it lifts off, moves at the asked speed
+    and needs almost no help from outside at the unactuated base."""
+    plan = knee_plans[gait]
+    assert plan.succeeded, plan.solver["status"]
+    g = footfall.get_gait(gait)
+    report = saved_and_loaded(plan, tmp_path).check()
+    assert report.ok, report.table()
+    assert report["liftoff_impulse"].value < 1e-6  # [N s]
+    assert report["joint_torques"].ok
+    assert report["base_wrench"].value < 0.1, report["base_wrench"]  # [m g]
+    assert plan.stride / plan.duration == pytest.approx(g.speed, rel=0.02)
+    if gait == "run":
+        assert len(report.flight_knots) >= 3
+
+
 def test_knee_walk_stays_level():
     """With knees the walk needs no pitch at all to lift a foot."""
     plan = footfall.plan("walk", robot="sagittal_littledog")

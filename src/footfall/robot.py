@@ -202,6 +202,22 @@ class Robot:
         plant.Finalize()
         return plant
 
+    def leg_joints(self, plant, foot: Foot) -> list:
+        """The joints of ``plant`` from this robot's body down to ``foot``'s
+        frame, hip first (Drake Joint objects)."""
+        body = plant.GetFrameByName(foot.frame).body()
+        root = plant.GetBodyByName(self.body).index()
+        by_child = {
+            plant.get_joint(j).child_body().index(): plant.get_joint(j)
+            for j in plant.GetJointIndices()
+        }
+        chain = []
+        while body.index() != root and body.index() in by_child:
+            joint = by_child[body.index()]
+            chain.append(joint)
+            body = joint.parent_body()
+        return chain[::-1]
+
     @cached_property
     def _facts(self) -> dict:
         plant = self.make_plant()
@@ -303,11 +319,11 @@ SAGITTAL_LITTLEDOG = Robot(
     body_box=(0.165, 0.055, 0.025),
     nominal=_HOME,
     # rigid contact (no push on a foot over the interval in which it lifts
-    # off), landings at most 0.3 m/s, the body at least 0.11 m up and 20% of
+    # off), landings at most 0.5 m/s, the body at least 0.11 m up and 20% of
     # each motor's torque left to the tracking controller
     nlp_options={
         "force_gating": "both",
-        "touchdown_speed": 0.3,
+        "touchdown_speed": 0.5,
         "min_com_height": 0.11,
         "effort_fraction": 0.8,
     },

@@ -47,7 +47,14 @@ class RobotModel:
             (f.name, self.plant.GetFrameByName(f.frame), f.centre, f.radius) for f in robot.feet
         ]
         # Per foot: the velocity indices of the joints between the body and it.
-        self.leg_joints = [self._chain(f.frame) for f in robot.feet]
+        self.leg_joints = [
+            sorted(
+                j.velocity_start() + k
+                for j in robot.leg_joints(self.plant, f)
+                for k in range(j.num_velocities())
+            )
+            for f in robot.feet
+        ]
         self.effort = self.plant.GetEffortUpperLimits()
         self.q_lower = self.plant.GetPositionLowerLimits()
         self.q_upper = self.plant.GetPositionUpperLimits()
@@ -87,21 +94,6 @@ class RobotModel:
             )
         out["vfoot"] = [J @ v for J in out["J"]]
         return out
-
-    def _chain(self, frame: str) -> list[int]:
-        """Velocity indices of the joints from the robot's body down to `frame`."""
-        plant, body = self.plant, self.plant.GetFrameByName(frame).body()
-        root = self.plant.GetBodyByName(self.robot.body).index()
-        joints = {
-            plant.get_joint(j).child_body().index(): plant.get_joint(j)
-            for j in plant.GetJointIndices()
-        }
-        chain = []
-        while body.index() != root and body.index() in joints:
-            joint = joints[body.index()]
-            chain += [joint.velocity_start() + k for k in range(joint.num_velocities())]
-            body = joint.parent_body()
-        return sorted(chain)
 
     def contact_consistent_velocity(self, q: np.ndarray, v: np.ndarray, stance) -> np.ndarray:
         """The velocity closest to v (in the kinetic-energy metric) at which

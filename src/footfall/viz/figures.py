@@ -62,7 +62,8 @@ class Pose2D:
 
     body: np.ndarray  # [4, 2] corners of the body box
     com: np.ndarray  # [2]
-    hips: dict[str, np.ndarray]  # foot name -> [2] leg-frame origin
+    hips: dict[str, np.ndarray]  # foot name -> [2] hip joint
+    legs: dict[str, np.ndarray]  # foot name -> [k, 2] hip, knee(s), foot centre
     foot_centres: dict[str, np.ndarray]  # foot name -> [2] centre of the foot sphere
     foot_points: dict[str, np.ndarray]  # foot name -> [2] contact point
 
@@ -90,6 +91,7 @@ class PlanKinematics:
                 f"plan velocities {plan.velocity_names} lack {missing} of robot {self.robot.name!r}"
             )
         self._v_index = np.array([plan.velocity_names.index(n) for n in vnames])
+        self._leg_joints = {f.name: self.robot.leg_joints(self.plant, f) for f in self.robot.feet}
 
     def plant_q(self, q_plan: np.ndarray) -> np.ndarray:
         """Positions in the plan's order -> the plant's order."""
@@ -131,15 +133,25 @@ class PlanKinematics:
         hx, _, hz = self.robot.body_box
         corners = np.array([[hx, 0, hz], [-hx, 0, hz], [-hx, 0, -hz], [hx, 0, -hz]])
         body = np.array([X_WB.multiply(c)[[0, 2]] for c in corners])
-        hips, centres, points = {}, {}, {}
+        hips, legs, centres, points = {}, {}, {}, {}
         for foot in self.robot.feet:
             X_WL = plant.GetFrameByName(foot.frame).CalcPoseInWorld(ctx)
-            p = np.asarray(foot.point, dtype=float)
-            hips[foot.name] = X_WL.translation()[[0, 2]]
-            points[foot.name] = X_WL.multiply(p)[[0, 2]]
-            centres[foot.name] = X_WL.multiply(p + [0.0, 0.0, self.robot.foot_radius])[[0, 2]]
+            centre = X_WL.multiply(foot.centre)[[0, 2]]
+            joints = [
+                j.frame_on_child().CalcPoseInWorld(ctx).translation()[[0, 2]]
+                for j in self._leg_joints[foot.name]
+            ]
+            hips[foot.name] = joints[0] if joints else X_WL.translation()[[0, 2]]
+            legs[foot.name] = np.array([*joints, centre]) if joints else np.array([hips[foot.name], centre])
+            centres[foot.name] = centre
+            # the ground touches a rolling sphere straight below its centre
+            points[foot.name] = (
+                centre - [0.0, foot.radius]
+                if foot.rolling
+                else X_WL.multiply(np.asarray(foot.point, dtype=float))[[0, 2]]
+            )
         com = plant.CalcCenterOfMassPositionInWorld(ctx)[[0, 2]]
-        return Pose2D(body, com, hips, centres, points)
+        return Pose2D(body, com, hips, legs, centres, points)
 
 
 def check_drawable(plan: Plan) -> PlanKinematics:
@@ -581,13 +593,14 @@ def _draw_robot(
     z = 10
     for i, foot in enumerate(plan.feet):
         color = foot_color(foot.name, i)
-        hip, centre = pose.hips[foot.name], pose.foot_centres[foot.name]
+        leg, centre = pose.legs[foot.name], pose.foot_centres[foot.name]
         ax.plot(
-            [hip[0], centre[0]],
-            [hip[1], centre[1]],
+            leg[:, 0],
+            leg[:, 1],
             color=color,
             linewidth=3.2,
             solid_capstyle="round",
+            solid_joinstyle="round",
             alpha=alpha,
             zorder=z,
         )
@@ -615,17 +628,18 @@ def _draw_robot(
         )
     )
     for foot in plan.feet:
-        ax.add_patch(
-            Circle(
-                pose.hips[foot.name],
-                0.006,
-                facecolor="white",
-                edgecolor="#2f343a",
-                linewidth=0.8,
-                alpha=alpha,
-                zorder=z + 3,
+        for joint in pose.legs[foot.name][:-1]:  # hip, then any knee
+            ax.add_patch(
+                Circle(
+                    joint,
+                    0.006,
+                    facecolor="white",
+                    edgecolor="#2f343a",
+                    linewidth=0.8,
+                    alpha=alpha,
+                    zorder=z + 3,
+                )
             )
-        )
     # COM symbol: a circle on the body.
     ax.add_patch(
         Circle(

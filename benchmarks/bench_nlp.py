@@ -5,16 +5,19 @@ the build time of the problem (cold: its structure built in this process;
 cached: built before), the solve time, iterations, cost and convergence, for
 
 * ``ipopt``  CasADi's IPOPT with exact Hessians (the default solver),
-* ``snopt``  Drake's SNOPT on the same formulation,
-* ``today``  the formulation footfall shipped before its CasADi NLP (Drake
-  symbolic rows, SNOPT), measured in the same run: the baseline of the ratio.
+* ``snopt``  Drake's SNOPT on the same formulation, measured in the same run:
+  the baseline of the ratio.
+
+(The formulation footfall shipped before its CasADi NLP, Drake symbolic rows
+solved by SNOPT, was measured against this one on 2026-12-20 and then
+removed; the numbers are in the README and lab/notebook.md.)
 
 Then the walk on denser grids (21, 41, 81 knots) with IPOPT, and with
 --startup the wall time of ``footfall plan walk`` in a fresh process and
 what its imports cost.
 
     python benchmarks/bench_nlp.py [--runs 5] [--gaits walk run] [--no-snopt]
-        [--no-today] [--knots 21 41 81] [--startup]
+        [--knots 21 41 81] [--startup]
 """
 
 from __future__ import annotations
@@ -48,29 +51,6 @@ def measure_new(gait, solver: str, runs: int) -> dict:
         "solve": statistics.median(r.report.solve_time for r in results),
         "iterations": statistics.median(r.report.iterations or 0 for r in results),
         "cost": results[0].report.cost,
-        "ok": f"{sum(r.success for r in results)}/{runs}",
-    }
-
-
-def measure_today(gait, runs: int) -> dict:
-    """The formulation shipped before (Drake symbolic rows, SNOPT), with the
-    presets it shipped with (the rigid walks solved with unscaled time steps)."""
-    from footfall.nlp.legacy.options import NlpOptions as LegacyOptions
-    from footfall.nlp.legacy.problem import GaitProblem as LegacyProblem
-
-    g = get_gait(gait)
-    rigid_walk = g.nlp_options.get("body_clearance", 0.0) > 0
-    options = LegacyOptions(**{**g.nlp_options, "scale_time_steps": not rigid_walk})
-    t0 = time.perf_counter()
-    problem = LegacyProblem(g, options=options)
-    build = time.perf_counter() - t0
-    results = [problem.solve(solver="snopt") for _ in range(runs)]
-    return {
-        "cold": build,
-        "cached": build,
-        "solve": statistics.median(r.report["solve_time"] for r in results),
-        "iterations": statistics.median(r.report["iterations"] or 0 for r in results),
-        "cost": results[0].report["cost"],
         "ok": f"{sum(r.success for r in results)}/{runs}",
     }
 
@@ -113,26 +93,23 @@ def main() -> None:
     )
     ap.add_argument("--runs", type=int, default=5, help="solves per measurement (median)")
     ap.add_argument("--gaits", nargs="+", default=list(GAITS))
-    ap.add_argument("--no-snopt", action="store_true", help="skip SNOPT on the new formulation")
-    ap.add_argument("--no-today", action="store_true", help="skip the formulation shipped before")
+    ap.add_argument("--no-snopt", action="store_true", help="skip SNOPT (and the ratio)")
     ap.add_argument("--knots", nargs="+", type=int, default=[21, 41, 81], help="walk grids")
     ap.add_argument("--startup", action="store_true", help="time `footfall plan walk` end to end")
     args = ap.parse_args()
 
     print(
         f"{'gait':<11}{'solver':<7}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"
-        f"{'cost':>9}{'ok':>6}{'today/ipopt':>13}"
+        f"{'cost':>9}{'ok':>6}{'snopt/ipopt':>13}"
     )
     for gait in args.gaits:
         rows = {"ipopt": measure_new(gait, "ipopt", args.runs)}
         if not args.no_snopt:
             rows["snopt"] = measure_new(gait, "snopt", args.runs)
-        if not args.no_today:
-            rows["today"] = measure_today(gait, args.runs)
         for name, r in rows.items():
             ratio = ""
-            if name == "ipopt" and "today" in rows:
-                ratio = f"{rows['today']['solve'] / r['solve']:.1f}x"
+            if name == "ipopt" and "snopt" in rows:
+                ratio = f"{rows['snopt']['solve'] / r['solve']:.1f}x"
             print(
                 f"{gait:<11}{name:<7}{r['cold']:11.3f}{r['cached']:8.3f}{r['solve']:8.3f}"
                 f"{r['iterations']:6.0f}{r['cost']:9.1f}{r['ok']:>6}{ratio:>13}",

@@ -8,10 +8,14 @@ masses). Prints one table row per gait and perturbation: survived or fell
 (when, why), distance and mean speed against the plan. A synthetic
 double-support sway (no stepping) is included as a reference row set.
 
-    python benchmarks/perturbation_table.py
+    python benchmarks/perturbation_table.py [--robot planar_littledog]
         [--gaits ds-walk-0.1 ds-walk-0.2 amble shuffle walk run]
         [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd]
         [--no-sway] [--knots N]
+
+The controller is the robot's (``Robot.controller``) unless given. Not yet
+in the table: an actuation delay and sensor noise (the simulation has
+neither).
 
 Gaits: any name of the gait registry (walk, run, rigid-walk, rigid-run,
 bound, pronk, amble, shuffle), or ds-walk-0.1 / ds-walk-0.2: walks with
@@ -33,7 +37,7 @@ import numpy as np
 import footfall
 import footfall.sim as fs
 
-PUSHES = (0.25, 0.5, 1.0, 2.0, -0.5, -1.0)  # [N s]
+PUSHES = (0.25, 0.5, 1.0, -0.25, -0.5, -1.0)  # [N s]
 FRICTIONS = (0.5, 0.75, 1.25, 1.5)  # x the plan's mu
 MASS_ERRORS = (-0.1, 0.1)
 
@@ -53,6 +57,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
+    ap.add_argument("--robot", default="planar_littledog", help="robot name or robot file")
     ap.add_argument(
         "--gaits",
         nargs="+",
@@ -60,7 +65,7 @@ def main() -> None:
     )
     ap.add_argument("--strides", type=int, default=5)
     ap.add_argument("--contact", choices=["point", "hydroelastic"], default="point")
-    ap.add_argument("--controller", choices=list(fs.CONTROLLERS), default="lqr")
+    ap.add_argument("--controller", choices=list(fs.CONTROLLERS), help="default: the robot's")
     ap.add_argument("--no-sway", action="store_true", help="skip the double-support reference rows")
     ap.add_argument("--knots", type=int, default=None, help="plan the gaits with this many knots")
     args = ap.parse_args()
@@ -73,16 +78,16 @@ def main() -> None:
         plans.append(
             ("sway", double_support_plan(lambda s: 0.02 * np.sin(2 * np.pi * s), 1.0, True))
         )
+    robot = footfall.get_robot(args.robot)
     for g in args.gaits:
         if g.startswith("ds-walk-"):
             speed = float(g.split("-")[-1])
             plan = rigid_contact_walk(speed, speed / 2)
-        elif args.knots is None:
-            plan = footfall.plan(g)
         else:
-            plan = footfall.plan(g, knots=args.knots)
+            plan = footfall.plan(g, robot=robot, knots=args.knots)
         plans.append((g, plan))
-    print(f"controller {args.controller}, {args.contact} contact, {args.strides} strides")
+    controller = args.controller or f"{robot.controller} (the robot's)"
+    print(f"{robot.name}, controller {controller}, {args.contact} contact, {args.strides} strides")
     print(
         f"{'gait':<11} {'perturbation':<28} {'result':<44} {'distance [m]':>13} {'speed [m/s]':>12}"
     )

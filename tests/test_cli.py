@@ -207,3 +207,44 @@ def test_plan_simulate_explains_a_fall_from_a_push_on_a_lifting_foot(tmp_path, c
     assert "note, liftoff_impulse" in stdout and "FELL at" in stdout
     assert "hint:" in stdout and "shuffle" in stdout
     assert json.loads((out / "sim" / "sim.json").read_text())["metrics"]["fell"] is True
+
+
+def test_a_robot_file_plans_checks_and_simulates(tmp_path, capsys):
+    """`footfall robots --json` gives a robot file; an edited copy is a new
+    robot for every command, without registering it in Python."""
+    code, stdout, _ = run_cli(capsys, "robots", "--json", "sagittal_littledog")
+    assert code == 0
+    spec = json.loads(stdout)
+    spec["name"] = "stiff_dog"
+    spec["nlp_options"]["effort_fraction"] = 0.9
+    path = tmp_path / "stiff_dog.json"
+    path.write_text(json.dumps(spec))
+    out = tmp_path / "walk"
+    code, stdout, _ = run_cli(
+        capsys, "plan", "walk", "--robot", path, "--out", out, "--no-figures", "--no-animation"
+    )
+    assert code == 0, stdout
+    assert "nlp plan for stiff_dog" in stdout and "pass" in stdout
+    plan = Plan.load(out / "plan.json")
+    assert plan.robot_model().name == "stiff_dog" and plan.check().ok
+    code, stdout, _ = run_cli(
+        capsys, "simulate", out / "plan.json", "--strides", 1, "--no-animation", "--no-figures"
+    )
+    assert code == 0 and "pd controller" in stdout
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('{"name": "x"}', "lacks 'feet'"),
+        ("[1, 2]", "expected a JSON object"),
+        ("{", "is not JSON"),
+    ],
+)
+def test_a_bad_robot_file_is_a_one_line_error(tmp_path, capsys, text, message):
+    path = tmp_path / "robot.json"
+    path.write_text(text)
+    out = tmp_path / "out"
+    code, _, err = run_cli(capsys, "plan", "walk", "--robot", path, "--out", out)
+    assert code == 2 and message in err and "Traceback" not in err
+    assert not out.exists()

@@ -58,6 +58,15 @@ def test_crossing_schedule_walks_from_rest_to_rest(distance):
     assert g.stride == pytest.approx(distance) and g.period == pytest.approx(distance / 0.3)
 
 
+def test_nlp_crosses_a_terrain_task_with_a_checked_plan():
+    """The NLP's own crossing of a terrain task (rest to rest, its default solver)."""
+    from footfall.comparison import TASKS, _solve_nlp
+
+    plan = _solve_nlp(TASKS["step_down"])
+    assert plan.succeeded and not plan.periodic
+    assert plan.check().ok
+
+
 def test_reach_error_is_zero_for_an_exact_plan_and_sees_a_moved_foot(walk_plan):
     err = reach_error(walk_plan)
     assert err.shape == (walk_plan.knots, 2) and err.max() < 1e-5

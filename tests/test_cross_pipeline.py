@@ -225,13 +225,13 @@ def test_nlp_that_does_not_converge_fails_at_the_nlp_stage(tmp_path):
     result = cross_pipeline(
         "gap",
         **ROOT,
-        nlp_solver_options={"Major iterations limit": 3},
+        nlp_solver_options={"max_iter": 3},
         out=tmp_path,
     )
     assert result.failed_stage is not None and result.failed_stage.name == "nlp"
     nlp = result.stage("nlp")
     assert "did not converge from the MIQP's guess" in nlp.message
-    assert "SNOPT info 32" in nlp.message  # the iteration limit
+    assert "Maximum_Iterations_Exceeded" in nlp.message
     assert [a.foothold_mode for a in nlp.numbers.attempts] == ["guess", "target"]
     assert not nlp.numbers.success and nlp.numbers.foothold_mode == "target"
     assert result.stage("miqp").ok
@@ -385,7 +385,7 @@ def test_the_two_com_bounds_are_told_apart():
 def test_stage_arguments_without_their_stage_are_refused(tmp_path):
     for kwargs in (
         {"refine": False, "foothold_mode": "target"},
-        {"refine": False, "nlp_solver_options": {"Major iterations limit": 5}},
+        {"refine": False, "nlp_solver_options": {"max_iter": 5}},
         {"simulate": False, "sim_options": {"contact": "hydroelastic"}},
     ):
         with pytest.raises(ParameterError, match="without the stage that uses them"):

@@ -507,6 +507,42 @@ def test_planned_gait_walks_five_strides_at_speed(gait, request):
     assert 0.8 <= m["speed_ratio"] <= 1.2
 
 
+# ------------------------------------------------------------ the knee robot
+@pytest.fixture(scope="module")
+def knee_walk():
+    return footfall.plan("walk", robot="sagittal_littledog")
+
+
+@pytest.mark.parametrize("contact", ["point", "hydroelastic"])
+def test_knee_walk_stays_up_for_ten_strides(knee_walk, contact):
+    """The paper's walk (0.4 m/s, 0.2 m) on the knee robot, under its default
+    controller (feed-forward + joint PD): ten strides without a fall, both
+    feet landing every stride, moving forward near the planned speed."""
+    r = fs.simulate(knee_walk, strides=10, contact=contact)
+    m = r.metrics
+    assert m["controller"] == "pd"
+    assert not m["fell"], m["fall_reason"]
+    assert m["finished"]
+    assert m["touchdowns"]["landed"] == m["touchdowns"]["planned"] == 20
+    assert 0.85 <= m["speed_ratio"] <= 1.15
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 17's tracking targets are not met yet: the joint PD keeps the knee walk up, "
+    "but the back foot slides about 30 mm per stance and landings are up to 10 cm and 0.1 s "
+    "off their plan (lab/notebook.md, 2026-12-20)",
+)
+def test_knee_walk_lands_where_and_when_planned(knee_walk):
+    r = fs.simulate(knee_walk, strides=10)
+    m = r.metrics
+    assert 0.9 <= m["speed_ratio"] <= 1.1
+    assert abs(m["touchdowns"]["worst_error"]["error"]) <= 0.01  # [m]
+    assert abs(m["touchdowns"]["worst_delay"]["delay"]) <= 0.02  # [s]
+    for foot, slip in m["slip"].items():
+        assert slip["distance"] <= 0.005 * 10, foot  # [m]: 5 mm per stance
+
+
 class _Feet:
     """A stand-in for RobotModel in the landing tests: one foot whose
     contact point is at base_x."""

@@ -53,7 +53,6 @@ FLAT_DISTANCE = 0.4  # [m] the MIQP's flat crossing: two walking strides
 # than 20 and fails faster where the schedule does not fit (lab/notebook.md).
 CYCLE_KNOTS = 14
 CYCLE_LENGTH = 0.25  # [m] the longest forward travel per such cycle
-NLP_ITERATIONS = 1000  # SNOPT major iterations for a terrain crossing
 
 
 @dataclass(frozen=True)
@@ -344,7 +343,7 @@ def _solve_nlp(task: Task) -> Plan:
     start = terrain.start if terrain.start is not None else 0.0
     goal = terrain.goal if terrain.goal is not None else start + FLAT_DISTANCE
     problem = GaitProblem(crossing_gait(goal - start, task.speed), terrain=terrain, start_x=start)
-    return require_success(problem.solve(solver_options={"Major iterations limit": NLP_ITERATIONS}))
+    return require_success(problem.solve())
 
 
 def _miqp_settings(task: Task) -> dict[str, Any]:

@@ -45,6 +45,7 @@ from footfall.errors import FootfallError, ParameterError, SolveFailedError
 from footfall.miqp.solvers import DEFAULT_GAP
 from footfall.nlp.problem import FOOTHOLD_MODES
 from footfall.nlp.refine import GUESSES as NLP_GUESSES
+from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.plan import FootTrajectory, Plan, _jsonable, write_json
 from footfall.terrain import Terrain, get_terrain
 
@@ -58,9 +59,6 @@ DEFAULT_FOOTHOLD_MODE = "guess"
 #: The NLP's COM height bound when it refines an MIQP plan [m] (the NLP's own
 #: default is 0.07): the MIQP's plans often need the body lower.
 REFINE_MIN_COM_HEIGHT = 0.06
-#: The NLP solver that refines an MIQP plan: the pipeline's defaults were
-#: measured with it (the NLP's own default is footfall.nlp.solve.DEFAULT_SOLVER).
-REFINE_SOLVER = "snopt"
 #: The simulation stage passes when the robot stays up, finishes the reference
 #: and travels at least this share of the planned distance.
 MIN_DISTANCE_FRACTION = 0.8
@@ -522,8 +520,9 @@ def cross_pipeline(
         nlp_guess: where the NLP starts: "default" (its own guess: the body
             at constant speed, the default) or "reference" (the MIQP plan's
             trajectory, :func:`footfall.nlp.guess.guess_from_plan`).
-        nlp_solver: "snopt" (:data:`REFINE_SOLVER`) or "ipopt"; nlp_solver_options:
-            passed to it (e.g. ``{"Major iterations limit": 500}``).
+        nlp_solver: "ipopt" (the NLP's default,
+            :data:`footfall.nlp.solve.DEFAULT_SOLVER`) or "snopt";
+            nlp_solver_options: passed to it (e.g. ``{"max_iter": 500}``).
             The NLP arguments apply only with ``refine``; given without it,
             they are refused.
         sim_options: keyword arguments of :func:`footfall.sim.simulate`
@@ -734,7 +733,7 @@ def _refinement(
         options = NlpOptions(min_com_height=min_com_height, **extra)
     except TypeError as e:
         raise ParameterError(f"unknown NLP setting: {e}") from None
-    solver = REFINE_SOLVER if nlp_solver is None else nlp_solver
+    solver = DEFAULT_SOLVER if nlp_solver is None else nlp_solver
     return Refinement(options, foothold_mode, solver, nlp_solver_options, guess)
 
 

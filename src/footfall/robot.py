@@ -79,6 +79,8 @@ class Robot:
         planar: True when the robot moves in the x-z plane only.
         nlp_options: this robot's defaults for :class:`footfall.nlp.NlpOptions`
             fields (a gait's preset and explicit options override them).
+        controller: the simulation's tracking controller for this robot
+            ("lqr", "qp" or "pd", see :func:`footfall.sim.simulate`).
     """
 
     name: str
@@ -91,6 +93,7 @@ class Robot:
     nominal: dict[str, float] = field(default_factory=dict)
     planar: bool = True
     nlp_options: dict = field(default_factory=dict)
+    controller: str = "lqr"
 
     @property
     def foot_radius(self) -> float:
@@ -111,6 +114,7 @@ class Robot:
             "nominal": {k: float(v) for k, v in self.nominal.items()},
             "planar": bool(self.planar),
             "nlp_options": dict(self.nlp_options),
+            "controller": self.controller,
         }
 
     @classmethod
@@ -140,9 +144,15 @@ class Robot:
                 nominal={str(k): float(v) for k, v in dict(data.get("nominal", {})).items()},
                 planar=bool(data.get("planar", True)),
                 nlp_options=dict(data.get("nlp_options", {})),
+                controller=str(data.get("controller", "lqr")),
             )
-        except (KeyError, TypeError, ValueError) as e:
-            raise FootfallError(f"{source}: not a robot description ({e!r})") from None
+        except KeyError as e:
+            raise FootfallError(
+                f"{source}: not a robot description: it lacks {e.args[0]!r} "
+                "(see `footfall robots --json NAME` for a complete one)"
+            ) from None
+        except (TypeError, ValueError) as e:
+            raise FootfallError(f"{source}: not a robot description ({e})") from None
         if not robot.urdf_path.is_file():
             raise FootfallError(f"{source}: robot {robot.name!r} has no URDF at {robot.urdf_path}")
         return robot
@@ -327,16 +337,45 @@ SAGITTAL_LITTLEDOG = Robot(
         "min_com_height": 0.11,
         "effort_fraction": 0.8,
     },
+    # the knee walk stays up under joint PD with the plan's torques; the LQR
+    # and the QP let a shank hit the ground within a stride (lab/notebook.md)
+    controller="pd",
 )
 
 ROBOTS: dict[str, Robot] = {r.name: r for r in (PLANAR_LITTLEDOG, SAGITTAL_LITTLEDOG)}
 
 
 def get_robot(name: str | Robot) -> Robot:
-    """Look a robot up by name; an unknown name lists the known ones."""
+    """Look a robot up by name, or read a robot file (``*.json``, see
+    :func:`load_robot`); an unknown name lists the known ones."""
     if isinstance(name, Robot):
         return name
+    if str(name).endswith(".json"):
+        return load_robot(name)
     try:
         return ROBOTS[name]
     except KeyError:
         raise UnknownNameError("robot", name, list(ROBOTS)) from None
+
+
+def load_robot(path: str | Path) -> Robot:
+    """A robot from a JSON file of :meth:`Robot.to_dict`'s fields; a relative
+    ``urdf`` is read from the file's folder. ``footfall robots --json NAME``
+    prints a shipped robot's file to start from."""
+    import json
+
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as e:
+        raise FootfallError(f"cannot read robot file {path}: {e.strerror}") from None
+    except json.JSONDecodeError as e:
+        raise FootfallError(f"robot file {path} is not JSON: {e}") from None
+    if not isinstance(data, dict):
+        raise FootfallError(f"robot file {path}: expected a JSON object of robot fields")
+    urdf = data.get("urdf")
+    if isinstance(urdf, str) and not Path(urdf).is_absolute():
+        local = path.parent / urdf
+        if local.is_file():
+            data = {**data, "urdf": str(local.resolve())}
+    return Robot.from_dict(data, source=f"robot file {path}")

@@ -41,7 +41,7 @@ import numpy as np
 
 from footfall.errors import FootfallError, ParameterError, ScheduleError
 from footfall.gaits import Gait, get_gait
-from footfall.robot import ROBOTS, Robot, get_robot
+from footfall.robot import Robot, get_robot
 
 TABLE = "sweep.parquet"  # the table's folder inside DIR
 CONNECT_TIMEOUT = 10.0  # [s] to reach a given scheduler
@@ -119,7 +119,7 @@ def _message(e: BaseException) -> str:
 
 
 def run_point(
-    robot: str,
+    robot: Robot | str,
     gait: Gait | str,
     speed: float,
     stride: float,
@@ -128,13 +128,14 @@ def run_point(
 ) -> dict:
     """One point of a sweep, as a row (a dict of :data:`COLUMNS`); never raises:
     an exception becomes the row's ``error``. This is the Dask task: it takes a
-    robot name, a gait (plain data) and numbers, returns plain values, and
-    builds everything else (problem, solver, plant) in the worker."""
+    robot and a gait (plain data, or registry names) and numbers, returns plain
+    values, and builds everything else (problem, solver, plant) in the worker."""
     t0 = time.perf_counter()
-    row = _blank_row(robot, getattr(gait, "name", gait), speed, stride, simulate, max_iter)
+    name = getattr(robot, "name", robot)
+    row = _blank_row(name, getattr(gait, "name", gait), speed, stride, simulate, max_iter)
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     try:
-        _measure(row, gait)
+        _measure(row, robot, gait)
     except Exception as e:  # a point that fails is a row that says why
         row["error"] = _message(e)
         row["status"] = row["status"] or "error"  # what ran before the exception stays
@@ -142,13 +143,13 @@ def run_point(
     return row
 
 
-def _measure(row: dict, gait: Gait | str) -> None:
+def _measure(row: dict, robot: Robot | str, gait: Gait | str) -> None:
     import footfall
     from footfall.energy import effort, simulated_effort
 
     plan = footfall.plan(
         gait,
-        robot=row["robot"],
+        robot=robot,
         speed=row["speed"],
         stride=row["stride"],
         solver_options=None if row["max_iter"] is None else {"max_iter": row["max_iter"]},
@@ -417,7 +418,7 @@ def sweep(
             data); its settings other than speed and stride stay.
         speeds: mean forward speeds [m/s]; strides: travel per cycle [m]
             (positive; each the grid's axis, duplicates dropped).
-        robot: a registered robot name (workers look it up by name).
+        robot: a robot, a registered robot name or a robot file (`footfall.robot.load_robot`).
         simulate: also run each converged plan in Drake (5 strides).
         out: the sweep folder: rows go to ``out/sweep.parquet`` as they
             finish, and points already there are not run again (None: keep
@@ -441,10 +442,6 @@ def sweep(
     """
     require_sweep_packages()
     g, r = get_gait(gait), get_robot(robot)
-    if ROBOTS.get(r.name) is not r:
-        raise ParameterError(
-            f"robot {r.name!r} is not registered; a sweep's workers look robots up by name"
-        )
     _check_pair(g, r)
     grid = [
         (s, d)
@@ -512,7 +509,7 @@ def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) 
             speed, stride = keys[key]
             future = client.submit(
                 run_point,
-                r.name,
+                r,
                 g,
                 speed,
                 stride,

@@ -192,7 +192,8 @@ def _miqp_arguments(m) -> None:
 
 def _nlp_arguments(g) -> None:
     """The NLP refinement's flags (they need --refine)."""
-    from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT, REFINE_SOLVER
+    from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
+    from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT
 
     g.add_argument(
         "--refine",
@@ -229,8 +230,8 @@ def _nlp_arguments(g) -> None:
     )
     g.add_argument(
         "--nlp-solver",
-        choices=("snopt", "ipopt"),
-        help=f"NLP solver (default: {REFINE_SOLVER})",
+        choices=SOLVERS,
+        help=f"NLP solver (default: {DEFAULT_SOLVER})",
     )
 
 

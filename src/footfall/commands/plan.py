@@ -64,7 +64,8 @@ def register(sub) -> None:
     p.add_argument(
         "--robot",
         default="planar_littledog",
-        help="robot to plan for (see `footfall robots`)",
+        help="robot to plan for: a name (see `footfall robots`) or a robot file "
+        "(.json; `footfall robots --json NAME` prints one to start from)",
     )
     p.add_argument(
         "--period-slack",
@@ -184,7 +185,7 @@ def run(args) -> int:
             friction=args.friction,
             clearance=args.clearance,
             schedule=schedule,
-            robot=robot.name,
+            robot=robot,
             solver=args.solver,
             solver_options=parse_options(args.solver_option),
             keep_failed=args.keep_failed,

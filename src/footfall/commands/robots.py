@@ -10,13 +10,24 @@ def register(sub) -> None:
         description="List the registered robots: mass [kg], actuated joints with their "
         "effort [N m] and speed [rad/s] limits, feet, and the gaits made for each.",
     )
+    p.add_argument(
+        "--json",
+        metavar="NAME",
+        help="print robot NAME as a robot file instead: edit it (URDF, feet, options) and "
+        "pass it as --robot FILE.json",
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from footfall.gaits import GAITS
-    from footfall.robot import ROBOTS
+    from footfall.robot import ROBOTS, get_robot
 
+    if args.json:
+        import json
+
+        print(json.dumps(get_robot(args.json).to_dict(), indent=2))
+        return 0
     for robot in ROBOTS.values():
         lim = robot.limits()
         joints = [
@@ -33,4 +44,5 @@ def run(args) -> int:
         print(f"    joints: {', '.join(joints)}")
         print(f"    feet: {feet}")
         print(f"    gaits: {gaits}")
+        print(f"    simulated with: the {robot.controller} controller (`footfall simulate`)")
     return 0

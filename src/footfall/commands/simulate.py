@@ -92,9 +92,8 @@ def register(sub) -> None:
     p.add_argument(
         "--controller",
         choices=list(CONTROLLERS),
-        default="lqr",
-        help="time-varying LQR around the plan (default), whole-body QP, or "
-        "inverse-dynamics feed-forward + joint PD",
+        help="time-varying LQR around the plan, whole-body QP, or inverse-dynamics "
+        "feed-forward + joint PD (default: the plan's robot's, see `footfall robots`)",
     )
     p.add_argument(
         "--gain",
@@ -123,13 +122,14 @@ def run(args) -> int:
     from footfall.plan import Plan
     from footfall.sim import run_and_save
 
-    gains = CONTROLLERS[args.controller].from_text(args.gain) if args.gain else None
     if args.friction is not None and args.friction_scale is not None:
         raise ParameterError(
             "--friction (the simulated mu) and --friction-scale (a multiple of the plan's mu) "
             "say the same thing; give one"
         )
     plan = Plan.load(args.plan)
+    controller = args.controller or plan.robot_model().controller
+    gains = CONTROLLERS[controller].from_text(args.gain) if args.gain else None
     out = writable_folder(args.out or args.plan.parent / "sim")
     result = run_and_save(
         plan,
@@ -142,7 +142,7 @@ def run(args) -> int:
         friction=args.friction,
         friction_scale=args.friction_scale,
         mass_error=args.mass_error,
-        controller=args.controller,
+        controller=controller,
         gains=gains,
         settle=args.settle,
     )

@@ -58,7 +58,7 @@ def register(sub) -> None:
     p.add_argument(
         "--robot",
         default="planar_littledog",
-        help=f"robot to plan for ({', '.join(sorted(ROBOTS))})",
+        help=f"robot to plan for: a name ({', '.join(sorted(ROBOTS))}) or a robot file (.json)",
     )
     p.add_argument(
         "--simulate",

@@ -66,6 +66,7 @@ from footfall.gaits import Gait, get_gait
 from footfall.nlp.costs import WEIGHT_NAMES
 from footfall.nlp.model import RobotFunctions, robot_functions
 from footfall.nlp.options import NlpOptions
+from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.nlp.structure import H_SCALE, Spec, Structure
 from footfall.robot import GRAVITY, Robot, get_robot
 
@@ -578,7 +579,11 @@ class GaitProblem:
         return initial_guess(self)
 
     def solve(
-        self, solver: str = "ipopt", solver_options: dict | None = None, guess=None, duals=None
+        self,
+        solver: str = DEFAULT_SOLVER,
+        solver_options: dict | None = None,
+        guess=None,
+        duals=None,
     ):
         from footfall.nlp.solve import solve
 

@@ -73,7 +73,8 @@ def simulate(
             simulated robot (0.1 = 10 % heavier than the controller believes).
 
     Keyword-only options (their defaults live in :func:`footfall.sim.run.run`):
-        controller: "lqr" (the default: time-varying LQR around the plan,
+        controller: the robot's (``Robot.controller``, the default), or
+            "lqr" (time-varying LQR around the plan,
             impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
             QP with a phase clock, :mod:`footfall.sim.qp`) or "pd"
             (inverse-dynamics feed-forward + joint PD, :mod:`footfall.sim.pd`).

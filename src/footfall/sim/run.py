@@ -118,7 +118,7 @@ def run(
     friction: float | None = None,
     friction_scale: float | None = None,
     mass_error: float = 0.0,
-    controller: str = "lqr",
+    controller: str | None = None,
     time_step: float = 1e-3,
     discrete_approximation: str = "lagged",
     gains: Gains | None = None,
@@ -136,6 +136,8 @@ def run(
     from pydrake.systems.analysis import Simulator
 
     t_setup = time.perf_counter()
+    if controller is None:
+        controller = plan.robot_model().controller
     gains = controller_gains(controller, gains)
     if strides is None:
         strides = 5 if plan.periodic else 1

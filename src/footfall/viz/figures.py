@@ -141,8 +141,10 @@ class PlanKinematics:
                 j.frame_on_child().CalcPoseInWorld(ctx).translation()[[0, 2]]
                 for j in self._leg_joints[foot.name]
             ]
-            hips[foot.name] = joints[0] if joints else X_WL.translation()[[0, 2]]
-            legs[foot.name] = np.array([*joints, centre]) if joints else np.array([hips[foot.name], centre])
+            if not joints:  # a leg fixed to the body: drawn from its frame's origin
+                joints = [X_WL.translation()[[0, 2]]]
+            hips[foot.name] = joints[0]
+            legs[foot.name] = np.array([*joints, centre])
             centres[foot.name] = centre
             # the ground touches a rolling sphere straight below its centre
             points[foot.name] = (

@@ -197,6 +197,7 @@ def test_a_crashed_task_is_a_row_with_its_error_and_resume_reruns_it(tmp_path):
     it is a row saying so, not a lost point; the next sweep into the folder runs
     only it (and nothing that finished)."""
     import dask
+    import distributed  # noqa: F401 - loads its config, which set() below must not drop on exit
 
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         rows, _ = _sweep_killing_a_worker(tmp_path, 2)

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import footfall
 from footfall.cli import main
 from footfall.plan import FootTrajectory, Plan
 from footfall.robot import get_robot
@@ -394,11 +395,31 @@ def test_replay_rejects_bad_settings(plan):
 def test_hip_limits_are_read_from_the_urdf(plan):
     from footfall.viz.figures import PlanKinematics
 
-    joints = {j["joint"]: j for j in PlanKinematics(plan).hip_joints()}
+    (hips,) = PlanKinematics(plan).joint_levels()
+    joints = {j["joint"]: j for j in hips}
     assert set(joints) == {"front_hip", "back_hip"}
     for j in joints.values():
         assert j["q_limits"] == (-1.2, 1.2) and j["v_limits"] == (-15.0, 15.0)
     assert joints["front_hip"]["q_name"] == "front_hip_q"
+
+
+def test_knees_are_drawn_and_plotted(tmp_path):
+    """The knee robot's legs are drawn hip - knee - foot, with the thigh's
+    URDF length, and its joint figure has a row of knees with their limits."""
+    from footfall.viz.figures import PlanKinematics, plot_joints
+
+    knee_plan = footfall.plan("walk", robot="sagittal_littledog")
+    kin = PlanKinematics(knee_plan)
+    hips, knees = kin.joint_levels()
+    assert [j["joint"] for j in knees] == ["front_knee", "back_knee"]
+    assert knees[0]["q_limits"] == (-1.0, 3.1) and knees[1]["q_limits"] == (-3.1, 1.0)
+    pose = kin.pose(knee_plan.q[5])
+    for f in knee_plan.feet:
+        hip, knee, foot = pose.legs[f.name]
+        assert np.linalg.norm(knee - hip) == pytest.approx(0.0751, abs=1e-9)  # thigh [m]
+        assert np.linalg.norm(foot - knee) == pytest.approx(0.1020, abs=1e-3)  # shank [m]
+        np.testing.assert_allclose(pose.foot_points[f.name], foot - [0.0, 0.0103], atol=1e-12)
+    assert plot_joints(knee_plan, tmp_path / "joints.png").stat().st_size > 10_000
 
 
 def test_snapshot_pose_puts_the_feet_where_the_plan_says(plan):

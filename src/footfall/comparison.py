@@ -130,7 +130,8 @@ class Settings:
     Attributes:
         knots: MIQP knots N (the refined plan keeps them).
         min_swing_knots: the MIQP's shortest swing [knots].
-        time_limit: MIQP time limit [s] (None: 60 s, or none with a node limit).
+        time_limit: MIQP time limit [s] (None: :data:`DEFAULT_TIME_LIMIT`, or none
+            with a node limit).
         gap: MIQP relative gap to stop at.
         node_limit: stop the MIQP after this many branch-and-bound nodes
             (None: no limit). A node limit, unlike a time limit, gives the

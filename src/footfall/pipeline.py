@@ -500,7 +500,7 @@ def cross_pipeline(
             friction, flight, min_com_above_feet [m], ...); the NLP keeps
             the knots.
         miqp_solver: "scip" or "gurobi".
-        time_limit: MIQP solver time limit [s] (None: 60 s, or none when a
+        time_limit: MIQP solver time limit [s] (None: DEFAULT_TIME_LIMIT, 20 s, or none when a
             node limit is given); node_limit: stop the MIQP after this many
             branch-and-bound nodes (the same plan on any machine).
         gap: MIQP relative optimality gap to stop at (0.05 = 5%).

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from footfall.commands import finite_float, integer, writable_folder
 from footfall.errors import ParameterError
+from footfall.miqp.solvers import DEFAULT_TIME_LIMIT
 from footfall.miqp.task import DEFAULT_KNOTS, KNOT_RANGE
 
 DESCRIPTION = """\
@@ -64,7 +65,8 @@ def register(sub) -> None:
         type=finite_float,
         default=None,
         metavar="S",
-        help="MIQP time limit per task [s], at most 86400 (default: 60, or none with a node limit)",
+        help="MIQP time limit per task [s], at most 86400 (default: "
+        f"{DEFAULT_TIME_LIMIT:g}, or none with a node limit)",
     )
     p.add_argument(
         "--node-limit",

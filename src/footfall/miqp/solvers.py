@@ -37,7 +37,9 @@ from footfall.errors import (
 )
 from footfall.miqp.program import Program
 
-DEFAULT_TIME_LIMIT = 60.0  # [s]: at 20 knots the MIQP rarely proves a 5% gap sooner
+# [s]: at 20 knots the MIQP rarely proves a 5% gap within a minute, and the NLP
+# refines its 20 s plans on every terrain (lab/notebook.md, 2026-12-20)
+DEFAULT_TIME_LIMIT = 20.0
 DEFAULT_GAP = 0.05  # relative optimality gap to stop at
 MAX_TIME_LIMIT = 86400.0  # [s]
 MAX_NODE_LIMIT = 10**9

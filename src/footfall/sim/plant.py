@@ -113,14 +113,6 @@ def build_world(
     Returns a :class:`World` whose ``diagram`` is None: the caller adds its
     controller and builds the diagram.
     """
-    from pydrake.geometry import (
-        AddCompliantHydroelasticProperties,
-        AddRigidHydroelasticProperties,
-        Box,
-        HalfSpace,
-        ProximityProperties,
-    )
-    from pydrake.math import RigidTransform
     from pydrake.multibody.plant import (
         AddMultibodyPlant,
         CoulombFriction,
@@ -152,10 +144,49 @@ def build_world(
         plant, scene_graph = AddMultibodyPlant(config, builder)
     instance = robot.add_to(plant)
     mu = CoulombFriction(friction, friction)
+    foot_geoms, body_geoms = _robot_contact(plant, scene_graph, robot, instance, contact, mu)
+    _legs_pass_the_body(plant, scene_graph, robot, instance)
+    ground_geoms = _add_ground(plant, terrain, contact, mu)
+    if pd_gains is not None:
+        from pydrake.multibody.tree import PdControllerGains
+
+        # (The per-instance index list is only filled in by Finalize.)
+        for index in plant.GetJointActuatorIndices():
+            if plant.get_joint_actuator(index).model_instance() != instance:
+                continue
+            plant.get_mutable_joint_actuator(index).set_controller_gains(
+                PdControllerGains(p=float(pd_gains[0]), d=float(pd_gains[1]))
+            )
+    extras = {}
+    if before_finalize is not None:
+        extras["before_finalize"] = before_finalize(plant)
+    with quiet_drake():
+        plant.Finalize()
+    return World(
+        diagram=None,
+        plant=plant,
+        scene_graph=scene_graph,
+        robot_instance=instance,
+        contact=contact,
+        drake_contact_model=CONTACT_MODELS[contact],
+        friction=float(friction),
+        terrain=terrain,
+        foot_geometries=foot_geoms,
+        body_geometries=body_geoms,
+        ground_geometries=ground_geoms,
+        extras=extras,
+    )
+
+
+def _robot_contact(plant, scene_graph, robot: Robot, instance, contact: str, mu):
+    """Give every collision geometry of the robot friction ``mu`` (and the
+    feet compliant hydroelastic properties for ``contact="hydroelastic"``);
+    return (foot name -> geometry id, the other geometry ids)."""
+    from pydrake.geometry import AddCompliantHydroelasticProperties, ProximityProperties
+
     inspector = scene_graph.model_inspector()
     source = plant.get_source_id()
 
-    # Robot geometries: friction everywhere, compliant hydroelastic feet.
     foot_frames = {f.frame: f.name for f in robot.feet}
     foot_geoms: dict[str, object] = {}
     body_geoms = []
@@ -182,9 +213,16 @@ def build_world(
             f"robot {robot.name}: no collision geometry on the frames of feet {missing}; "
             "the URDF needs a <collision> on each foot link"
         )
-    _legs_pass_the_body(plant, scene_graph, robot, instance)
+    return foot_geoms, body_geoms
 
-    # Ground: rigid (for hydroelastic) half-space or boxes on the world body.
+
+def _add_ground(plant, terrain: Terrain, contact: str, mu) -> list:
+    """The ground on the world body: a half-space for one wide flat region,
+    else one box per terrain region (rigid hydroelastic for
+    ``contact="hydroelastic"``); returns the collision geometry ids."""
+    from pydrake.geometry import AddRigidHydroelasticProperties, Box, HalfSpace, ProximityProperties
+    from pydrake.math import RigidTransform
+
     ground_props = ProximityProperties()
     ground_props.AddProperty("material", "coulomb_friction", mu)
     ground_props.AddProperty("material", "hunt_crossley_dissipation", HUNT_CROSSLEY_DISSIPATION)
@@ -216,35 +254,7 @@ def build_world(
                 plant.RegisterCollisionGeometry(world, X, shape, f"ground_{k}", ground_props)
             )
             plant.RegisterVisualGeometry(world, X, shape, f"ground_visual_{k}", colour)
-    if pd_gains is not None:
-        from pydrake.multibody.tree import PdControllerGains
-
-        # (The per-instance index list is only filled in by Finalize.)
-        for index in plant.GetJointActuatorIndices():
-            if plant.get_joint_actuator(index).model_instance() != instance:
-                continue
-            plant.get_mutable_joint_actuator(index).set_controller_gains(
-                PdControllerGains(p=float(pd_gains[0]), d=float(pd_gains[1]))
-            )
-    extras = {}
-    if before_finalize is not None:
-        extras["before_finalize"] = before_finalize(plant)
-    with quiet_drake():
-        plant.Finalize()
-    return World(
-        diagram=None,
-        plant=plant,
-        scene_graph=scene_graph,
-        robot_instance=instance,
-        contact=contact,
-        drake_contact_model=CONTACT_MODELS[contact],
-        friction=float(friction),
-        terrain=terrain,
-        foot_geometries=foot_geoms,
-        body_geometries=body_geoms,
-        ground_geometries=ground_geoms,
-        extras=extras,
-    )
+    return ground_geoms
 
 
 def scale_masses(plant, context, scale: float) -> None:

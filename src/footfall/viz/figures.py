@@ -32,7 +32,6 @@ FOOT_COLORS = {"front": "#e6731a", "back": "#2673d9"}
 BODY_COLOR = "#59616b"
 GROUND_COLOR = "#b9ad9c"
 GROUND_EDGE = "#6b5f50"
-LIMIT_COLOR = "#c0392b"
 FORCE_COLOR = "#2a9d8f"
 ARROW_CAP = 0.12  # longest force arrow in the snapshots [m]; longer ones are cut and labelled
 _FALLBACK = ["#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"]
@@ -100,30 +99,33 @@ class PlanKinematics:
     def plant_v(self, v_plan: np.ndarray) -> np.ndarray:
         return np.asarray(v_plan)[..., self._v_index]
 
-    def hip_joints(self) -> list[dict[str, Any]]:
-        """Per foot: hip joint name, plan column of its angle and rate, URDF limits."""
-        out = []
+    def joint_levels(self) -> list[list[dict[str, Any]]]:
+        """The legs' joints by level (hips, then knees, ...): per joint its
+        foot, name, plan columns of its angle and rate, and URDF limits."""
+        names_q = self.plant.GetPositionNames(add_model_instance_prefix=False)
+        names_v = self.plant.GetVelocityNames(add_model_instance_prefix=False)
+        levels: list[list[dict[str, Any]]] = []
         for foot in self.robot.feet:
-            j = self.plant.GetJointByName(foot.hip_joint)
-            qname = self.plant.GetPositionNames(add_model_instance_prefix=False)[j.position_start()]
-            vname = self.plant.GetVelocityNames(add_model_instance_prefix=False)[j.velocity_start()]
-            out.append(
-                {
-                    "foot": foot.name,
-                    "joint": foot.hip_joint,
-                    "q_name": qname,
-                    "v_name": vname,
-                    "q_limits": (
-                        float(j.position_lower_limits()[0]),
-                        float(j.position_upper_limits()[0]),
-                    ),
-                    "v_limits": (
-                        float(j.velocity_lower_limits()[0]),
-                        float(j.velocity_upper_limits()[0]),
-                    ),
-                }
-            )
-        return out
+            for level, j in enumerate(self._leg_joints[foot.name]):
+                if level == len(levels):
+                    levels.append([])
+                levels[level].append(
+                    {
+                        "foot": foot.name,
+                        "joint": j.name(),
+                        "q_name": names_q[j.position_start()],
+                        "v_name": names_v[j.velocity_start()],
+                        "q_limits": (
+                            float(j.position_lower_limits()[0]),
+                            float(j.position_upper_limits()[0]),
+                        ),
+                        "v_limits": (
+                            float(j.velocity_lower_limits()[0]),
+                            float(j.velocity_upper_limits()[0]),
+                        ),
+                    }
+                )
+        return levels
 
     def pose(self, q_plan: np.ndarray) -> Pose2D:
         """Side-view geometry of the robot at one position vector (plan order)."""
@@ -315,55 +317,63 @@ def plot_modes(plan: Plan, path: str | os.PathLike) -> Path:
     return _save(fig, Path(path))
 
 
+def _level_name(joints: list[dict[str, Any]], row: int) -> str:
+    """ "hip" for the joints front_hip and back_hip: what their names share
+    once each foot's name is taken off."""
+    rest = {j["joint"].removeprefix(j["foot"]).strip("_") for j in joints}
+    return rest.pop() if len(rest) == 1 and "" not in rest else f"joint {row + 1}"
+
+
 def plot_joints(plan: Plan, path: str | os.PathLike, kin: PlanKinematics | None = None) -> Path:
-    """Hip angles [rad] and rates [rad/s] against time, with the URDF limits."""
+    """Every leg joint's angle [rad] and rate [rad/s] against time, a row per
+    level of the legs (hips, then knees), with each joint's URDF limits
+    (dashed, in its leg's colour)."""
     kin = kin or PlanKinematics(plan)
-    fig = _figure(8.0, 5.6)
-    ax_q, ax_v = fig.subplots(2, 1, sharex=True)
-    joints = kin.hip_joints()
-    for ax, key, col, unit in ((ax_q, "q", "q_name", "rad"), (ax_v, "v", "v_name", "rad/s")):
-        _style(ax)
-        data_lo, data_hi = np.inf, -np.inf
-        for i, j in enumerate(joints):
-            y = plan.position(j[col]) if key == "q" else plan.velocity(j[col])
-            ax.plot(
-                plan.t,
-                y,
-                _knot_style(plan),
-                color=foot_color(j["foot"], i),
-                markersize=3.5,
-                linewidth=1.8,
-                label=f"{j['joint']}",
-            )
-            data_lo, data_hi = min(data_lo, y.min()), max(data_hi, y.max())
-        lo = max(j[f"{key}_limits"][0] for j in joints)
-        hi = min(j[f"{key}_limits"][1] for j in joints)
-        span = max(data_hi - data_lo, 1e-3)
-        view_lo, view_hi = data_lo - 0.15 * span, data_hi + 0.15 * span
-        if np.isfinite(lo) and np.isfinite(hi):
-            margin = 0.08 * (hi - lo)
-            view_lo, view_hi = min(view_lo, lo - margin), max(view_hi, hi + margin)
-            for b, far in ((lo, view_lo), (hi, view_hi)):
-                ax.axhspan(min(b, far), max(b, far), color=LIMIT_COLOR, alpha=0.08, linewidth=0)
-                ax.axhline(b, color=LIMIT_COLOR, linestyle="--", linewidth=1.0)
-            ax.text(
-                plan.t[-1],
-                hi,
-                f"URDF limit ±{hi:g} {unit}  ",
-                color=LIMIT_COLOR,
-                ha="right",
-                va="bottom",
-                fontsize=8,
-            )
-        ax.set_ylim(view_lo, view_hi)
-        ax.axhline(0.0, color="#999999", linewidth=0.6)
-    ax_q.set_ylabel("hip angle [rad]\n(+ = foot forward)")
-    ax_v.set_ylabel("hip rate [rad/s]")
-    ax_v.set_xlabel("t [s]")
-    ax_q.legend(
-        loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False, ncols=len(joints)
+    levels = kin.joint_levels()
+    fig = _figure(10.0, 0.9 + 2.9 * len(levels))
+    axes = fig.subplots(len(levels), 2, sharex=True, squeeze=False)
+    columns = (("q", "q_name", "angle [rad]"), ("v", "v_name", "rate [rad/s]"))
+    for row, joints in enumerate(levels):
+        level = _level_name(joints, row)
+        for col, (key, name, unit) in enumerate(columns):
+            ax = axes[row, col]
+            _style(ax)
+            values = []
+            for i, j in enumerate(joints):
+                y = plan.position(j[name]) if key == "q" else plan.velocity(j[name])
+                color = foot_color(j["foot"], i)
+                ax.plot(
+                    plan.t,
+                    y,
+                    _knot_style(plan),
+                    color=color,
+                    markersize=3.5,
+                    linewidth=1.8,
+                    label=j["joint"],
+                )
+                limits = [b for b in j[f"{key}_limits"] if np.isfinite(b)]
+                for b in limits:
+                    ax.axhline(b, color=color, linestyle="--", linewidth=0.9, alpha=0.7)
+                values += [*y, *limits]
+            span = max(np.ptp(values), 1e-3)
+            ax.set_ylim(min(values) - 0.08 * span, max(values) + 0.08 * span)
+            ax.axhline(0.0, color="#999999", linewidth=0.6)
+            ax.set_ylabel(f"{level} {unit}")
+        axes[row, 0].legend(
+            loc="lower left",
+            bbox_to_anchor=(0.0, 1.0),
+            fontsize=8,
+            frameon=False,
+            ncols=len(joints),
+        )
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 1].set_title(
+        "dashed: URDF limits; angles counter-clockwise + in the side view",
+        fontsize=8,
+        loc="right",
+        color="#555555",
     )
-    ax_q.set_title("Hip joints", fontsize=10, loc="left")
     fig.suptitle(_title(plan), fontsize=10)
     return _save(fig, Path(path))
 

@@ -179,6 +179,10 @@ def _ipopt_solver(problem, settings: dict):
     s = problem.structure
     key = ("ipopt", repr(sorted(settings.items())))
     if key not in s.solvers:
+        # MUMPS's KKT systems are too small for threaded BLAS: the OpenBLAS that
+        # CasADi's IPOPT plugin loads here would spin a second core for no gain
+        # (lab/notebook.md); a user's own setting is kept.
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         nlp = {"x": s.x, "p": s.p, "f": s.f, "g": s.g}
         opts = {
             "ipopt": dict(settings),

@@ -248,3 +248,10 @@ def test_a_bad_robot_file_is_a_one_line_error(tmp_path, capsys, text, message):
     code, _, err = run_cli(capsys, "plan", "walk", "--robot", path, "--out", out)
     assert code == 2 and message in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_cross_refuses_a_robot_the_mixed_integer_planner_cannot_model(tmp_path, capsys):
+    out = tmp_path / "cross"
+    code, _, err = run_cli(capsys, "cross", "--robot", "sagittal_littledog", "--out", out)
+    assert code == 2 and "straight legs" in err and "footfall plan --robot" in err
+    assert not out.exists()

@@ -847,3 +847,10 @@ def test_a_node_limit_alone_stops_the_solve_and_repeats_exactly():
     assert a.solver["status"] == "nodelimit" and a.solver["nodes"] == 3
     assert a.solver["time_limit"] is None and a.solver["node_limit"] == 3
     assert a.solver["cost"] == b.solver["cost"] and a.gait["schedule"] == b.gait["schedule"]
+
+
+def test_a_robot_with_knees_is_refused_with_a_pointer_to_the_nlp():
+    """The MIQP's leg model is a straight leg about its hip; it refuses the
+    knee robot up front instead of planning it with a wrong leg length."""
+    with pytest.raises(ParameterError, match="straight legs.*footfall plan --robot"):
+        miqp.build_crossing("flat", robot="sagittal_littledog", knots=8)

@@ -70,6 +70,12 @@ def register(subparsers) -> None:
         metavar="NAME|FILE",
         help="registered terrain or terrain JSON file (default: gap)",
     )
+    p.add_argument(
+        "--robot",
+        metavar="NAME|FILE",
+        help="robot to plan for (default: planar_littledog; the mixed-integer planner "
+        "models straight legs only, so far)",
+    )
     _miqp_arguments(p.add_argument_group("MIQP: contacts and footholds"))
     _nlp_arguments(p.add_argument_group("NLP refinement and check (with --refine)"))
     _sim_arguments(p.add_argument_group("simulation (with --simulate)"))
@@ -268,6 +274,7 @@ def run(args) -> int:
     if stray:
         raise ParameterError(f"{', '.join(stray)} only applies with --simulate; add it")
     fields = {
+        "robot": args.robot,
         "start": args.start,
         "goal": args.goal,
         "knots": args.knots,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from footfall.errors import ParameterError
 from footfall.robot import GRAVITY, Robot, get_robot
 
 
@@ -83,6 +84,13 @@ def _build(robot: Robot) -> CentroidalModel:
     hips, legs, limits = {}, {}, {}
     for foot in robot.feet:
         joint = plant.GetJointByName(foot.hip_joint)
+        if joint.child_body().name() != plant.GetFrameByName(foot.frame).body().name():
+            raise ParameterError(
+                f"the mixed-integer planner models straight legs (a foot on the link its hip "
+                f"turns); robot {robot.name!r} has more joints between the {foot.hip_joint} "
+                f"and the {foot.name} foot. Plan it with the NLP (`footfall plan --robot "
+                f"{robot.name}`)"
+            )
         X_BH = joint.frame_on_parent().CalcPoseInBodyFrame(ctx)
         p = X_BH.translation()
         hips[foot.name] = (float(p[0]), float(p[2]))

@@ -36,6 +36,7 @@ import numpy as np
 
 import footfall
 import footfall.sim as fs
+from footfall.sim.metrics import followed
 
 PUSHES = (0.25, 0.5, 1.0, -0.25, -0.5, -1.0)  # [N s]
 FRICTIONS = (0.5, 0.75, 1.25, 1.5)  # x the plan's mu
@@ -108,7 +109,7 @@ def main() -> None:
                 result = f"FELL at {m['fall_time']:.2f} s ({m['fall_reason'][:26]})"
             elif not m["finished"]:
                 result = f"up, but {m['phase_lag']:.2f} s behind the plan"
-            elif m["planned_distance"] > 0.01 and m["distance"] < 0.8 * m["planned_distance"]:
+            elif not followed(m):
                 result = f"up, but only {m['distance'] / m['planned_distance']:.0%} of the distance"
             else:
                 result = "survived"

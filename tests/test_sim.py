@@ -596,3 +596,19 @@ def test_touchdowns_match_each_planned_landing_to_the_nearest_contact():
     # a run that stops before the landing reports it as not landed
     td = touchdowns(ref, t[:400], force[:400] * 0, x[:400], _Feet())
     assert td["landed"] == 0 and td["events"][0]["time"] is None and td["worst_error"] is None
+
+
+@pytest.mark.parametrize(
+    "fell, finished, distance, expected",
+    [
+        (False, True, 0.8, True),
+        (False, True, 0.79, False),
+        (False, False, 1.0, False),
+        (True, True, 1.0, False),
+    ],
+)
+def test_a_run_follows_its_plan_when_up_finished_and_far_enough(fell, finished, distance, expected):
+    from footfall.sim.metrics import followed
+
+    m = {"fell": fell, "finished": finished, "distance": distance, "planned_distance": 1.0}
+    assert followed(m) is expected

@@ -308,7 +308,8 @@ def test_a_failing_point_is_a_row_with_its_error():
 def test_simulated_point_has_the_simulation_columns():
     row = sweeps.run_point("planar_littledog", "rigid-walk", 0.4, 0.2, simulate=True)
     assert row["error"] is None and row["converged"] and row["simulated"]
-    assert isinstance(row["survived"], bool)
+    assert isinstance(row["survived"], bool) and isinstance(row["followed"], bool)
+    assert row["survived"] or not row["followed"]
     assert math.isfinite(row["speed_ratio"]) and row["landing_error"] >= 0
     if row["survived"]:
         assert row["sim_cost_of_transport"] > 0
@@ -366,6 +367,7 @@ def _fake_rows(simulate: bool) -> pd.DataFrame:
                     checks_passed=(i, j) != (1, 0),
                     cost_of_transport=0.2 + 0.1 * i,
                     survived=(j == 1) if simulate else None,
+                    followed=(j == 1 and i == 1) if simulate else None,
                 )
             rows.append(row)
     return sweeps.to_frame(rows)

@@ -59,9 +59,6 @@ DEFAULT_FOOTHOLD_MODE = "guess"
 #: The NLP's COM height bound when it refines an MIQP plan [m] (the NLP's own
 #: default is 0.07): the MIQP's plans often need the body lower.
 REFINE_MIN_COM_HEIGHT = 0.06
-#: The simulation stage passes when the robot stays up, finishes the reference
-#: and travels at least this share of the planned distance.
-MIN_DISTANCE_FRACTION = 0.8
 
 # The files each stage writes, relative to OUT (removed at the start of a run
 # so that a folder never mixes the outputs of two runs).
@@ -759,8 +756,11 @@ def _final_animation(result: PipelineResult, out_dir: Path) -> None:
 def judge_simulation(metrics: dict[str, Any]) -> tuple[bool, str]:
     """Did the simulated robot do what the plan says? (ok, one line why).
 
-    It must not fall, must finish the reference, and must travel at least
-    :data:`MIN_DISTANCE_FRACTION` of the planned distance."""
+    It must follow it (:func:`footfall.sim.metrics.followed`): not fall,
+    finish the reference, and travel at least
+    :data:`~footfall.sim.metrics.FOLLOWED_DISTANCE_FRACTION` of the planned distance."""
+    from footfall.sim.metrics import FOLLOWED_DISTANCE_FRACTION
+
     m = metrics
     d, plan_d = float(m["distance"]), float(m["planned_distance"])
     rms = 1000 * float(m["tracking"]["base_position_rms"])
@@ -774,7 +774,7 @@ def judge_simulation(metrics: dict[str, Any]) -> tuple[bool, str]:
             f"stayed up but did not finish the plan ({m['phase_lag']:.2f} s behind at the time "
             f"limit; travelled {d:.3f} of {plan_d:.3f} m)"
         )
-    if d < MIN_DISTANCE_FRACTION * plan_d:
+    if d < FOLLOWED_DISTANCE_FRACTION * plan_d:
         return False, (
             f"stayed up but did not follow the plan: travelled {d:.3f} of {plan_d:.3f} m "
             f"(base tracking RMS {rms:.0f} mm)"

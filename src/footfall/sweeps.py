@@ -69,6 +69,7 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("peak_torque", "float64", "largest planned joint torque |u| [N m]"),
     ("simulated", "bool", "a simulation was asked for this row"),
     ("survived", "bool", "the simulated robot did not fall (footfall.sim.simulate, 5 strides)"),
+    ("followed", "bool", "it also finished and travelled >= 80% of the plan's distance"),
     ("speed_ratio", "float64", "simulated mean speed / planned speed [-]"),
     ("landing_error", "float64", "worst |simulated - planned| landing spot [m]"),
     ("sim_cost_of_transport", "float64", "the CoT of the simulated torques, if it survived [-]"),
@@ -175,15 +176,23 @@ def _measure(row: dict, robot: Robot | str, gait: Gait | str) -> None:
     row["peak_torque"] = e.peak_torque
     if row["simulated"]:
         from footfall.sim import simulate as run_simulation
+        from footfall.sim.metrics import followed
 
         sim = run_simulation(plan)
         m = sim.metrics
         row["survived"] = not m["fell"]
+        row["followed"] = followed(m)
         row["speed_ratio"] = float(m["speed_ratio"])
         worst = m["touchdowns"]["worst_error"]
         row["landing_error"] = None if worst is None else abs(float(worst["error"]))
         if row["survived"]:
             row["sim_cost_of_transport"] = simulated_effort(sim).cost_of_transport
+
+
+def _has_verdict(row: dict) -> bool:
+    """A simulated row says whether the plan was followed (rows written before
+    that column existed do not; their point is run again)."""
+    return row["survived"] is None or row["followed"] is not None
 
 
 def _worker_ready() -> str:
@@ -370,7 +379,13 @@ class _Progress:
                 f"CoT {row['cost_of_transport']:.3f}, {row['solve_time']:.2f} s"
             )
             if row["simulated"]:
-                what += ", survived" if row["survived"] else ", FELL"
+                what += (
+                    ", followed in simulation"
+                    if row["followed"]
+                    else ", up in simulation, not following"
+                    if row["survived"]
+                    else ", FELL"
+                )
         elapsed = time.perf_counter() - self.t0
         left = elapsed / len(self.new) * (self.total - self.done)
         self.say(
@@ -470,7 +485,7 @@ def sweep(
         return (
             row is not None
             and row["error"] is None
-            and (row["simulated"] or not simulate)
+            and (not simulate or row["simulated"] and _has_verdict(row))
             and row["max_iter"] == max_iter
         )
 

@@ -12,6 +12,21 @@ CONTACT_FORCE_THRESHOLD = 1.0  # [N] a foot carrying more than this normal force
 LANDING_AIR_TIME = 0.01
 
 
+#: A run followed its plan when the robot stayed up, finished the reference
+#: and travelled at least this share of the planned distance.
+FOLLOWED_DISTANCE_FRACTION = 0.8
+
+
+def followed(metrics: dict) -> bool:
+    """Did the simulated robot follow its plan (see :data:`FOLLOWED_DISTANCE_FRACTION`)?"""
+    m = metrics
+    return bool(
+        not m["fell"]
+        and m["finished"]
+        and m["distance"] >= FOLLOWED_DISTANCE_FRACTION * m["planned_distance"]
+    )
+
+
 def compute_metrics(ref, log, info, model: RobotModel) -> dict:
     """All metrics as a flat-ish JSON-able dict (units in the key docs below).
 

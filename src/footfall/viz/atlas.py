@@ -23,7 +23,12 @@ OUTCOMES = (
     ("checks fail", "#f4a261"),
     ("converged, checks pass", "#2a9d8f"),
 )
-SURVIVAL = (("not simulated", "#d9d9d9"), ("fell", "#e76f51"), ("survived", "#2a9d8f"))
+SURVIVAL = (
+    ("not simulated", "#d9d9d9"),
+    ("fell", "#e76f51"),
+    ("up, not following", "#e9c46a"),
+    ("followed the plan", "#2a9d8f"),
+)
 MISSING = "#eeeeee"  # cells without a value (e.g. no cost of transport: not converged)
 ANNOTATE_MAX = 12  # write values into the cells up to this many per axis
 
@@ -46,8 +51,12 @@ def _outcome(rows) -> np.ndarray:
 
 
 def _survival(rows) -> np.ndarray:
-    sim = rows["survived"]
-    return np.where(sim.isna(), 0, np.where(sim.fillna(False).to_numpy(dtype=bool), 2, 1))
+    """0 not simulated, 1 fell, 2 stayed up without following the plan, 3 followed it."""
+    up = rows["survived"]
+    follow = rows["followed"].fillna(False).to_numpy(dtype=bool)
+    return np.where(
+        up.isna(), 0, np.where(~up.fillna(False).to_numpy(dtype=bool), 1, np.where(follow, 3, 2))
+    )
 
 
 def _axes(ax, speeds, strides) -> None:
@@ -146,7 +155,7 @@ def plot_atlas(rows, path: str | Path) -> Path:
             axes[3],
             _grid(survival, "_survival", speeds, strides),
             SURVIVAL,
-            "survival in Drake (5 strides)",
+            "in Drake (5 strides)",
         )
     for ax in axes:
         _axes(ax, speeds, strides)
@@ -154,6 +163,6 @@ def plot_atlas(rows, path: str | Path) -> Path:
     ok = int(rows["checks_passed"].fillna(False).sum())
     title = f"{gait} on {robot}: {n} points, {conv} converged, {ok} pass the physics checks"
     if simulated:
-        title += f", {int(rows['survived'].fillna(False).sum())} survive in simulation"
+        title += f", {int(rows['followed'].fillna(False).sum())} followed in simulation"
     fig.suptitle(title, fontsize=11)
     return _save(fig, Path(path))

@@ -214,7 +214,8 @@ class Robot:
 
     def leg_joints(self, plant, foot: Foot) -> list:
         """The joints of ``plant`` from this robot's body down to ``foot``'s
-        frame, hip first (Drake Joint objects)."""
+        frame, hip first (Drake Joint objects); a foot that does not hang from
+        the body raises FootfallError."""
         body = plant.GetFrameByName(foot.frame).body()
         root = plant.GetBodyByName(self.body).index()
         by_child = {
@@ -222,7 +223,12 @@ class Robot:
             for j in plant.GetJointIndices()
         }
         chain = []
-        while body.index() != root and body.index() in by_child:
+        while body.index() != root:
+            if body.index() not in by_child:
+                raise FootfallError(
+                    f"robot {self.name!r}: foot {foot.name!r} (link {foot.frame!r}) does not "
+                    f"hang from the body {self.body!r}"
+                )
             joint = by_child[body.index()]
             chain.append(joint)
             body = joint.parent_body()

@@ -156,10 +156,10 @@ class RobotFunctions:
         for row, k in enumerate(self.joint_index):
             P[6 + row, k] = 1.0
         self.P = P  # ADAM's velocity (mixed base twist, joint rates) = P v
-        self._tree_facts(plant, base)
+        self._tree_facts(plant)
         self._load_or_build()
 
-    def _tree_facts(self, plant, base) -> None:
+    def _tree_facts(self, plant) -> None:
         """Per foot: the links between the body and the foot, its hip point
         and its collision spheres; per coordinate its URDF effort limit [N m]
         (inf if unactuated)."""
@@ -167,26 +167,10 @@ class RobotFunctions:
 
         robot = self.robot
         self._links, self._hips = {}, {}
-        body_index = plant.GetBodyByName(robot.body).index()
         for foot in robot.feet:
-            body, chain = plant.GetBodyByName(foot.frame), []
-            while body.index() != body_index:
-                joint = next(
-                    (
-                        plant.get_joint(j)
-                        for j in plant.GetJointIndices(robot.model_instance(plant))
-                        if plant.get_joint(j).child_body().index() == body.index()
-                    ),
-                    None,
-                )
-                if joint is None or joint.index() == base.index():
-                    raise FootfallError(
-                        f"robot {robot.name!r}: foot {foot.name!r} (link {foot.frame!r}) does not "
-                        f"hang from the body {robot.body!r}"
-                    )
-                chain.append(body.name())
-                body = joint.parent_body()
-            self._links[foot.name] = chain
+            # the links from the foot's up to the one below the body
+            joints = robot.leg_joints(plant, foot)
+            self._links[foot.name] = [j.child_body().name() for j in reversed(joints)]
             hip = plant.GetJointByName(foot.hip_joint)
             offset = hip.frame_on_child().GetFixedPoseInBodyFrame().translation()
             self._hips[foot.name] = (hip.child_body().name(), tuple(float(c) for c in offset))

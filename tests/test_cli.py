@@ -239,11 +239,15 @@ def test_a_robot_file_plans_checks_and_simulates(tmp_path, capsys):
         ('{"name": "x"}', "lacks 'feet'"),
         ("[1, 2]", "expected a JSON object"),
         ("{", "is not JSON"),
+        (b"\x83\x00\xff", "is not text"),
     ],
 )
 def test_a_bad_robot_file_is_a_one_line_error(tmp_path, capsys, text, message):
     path = tmp_path / "robot.json"
-    path.write_text(text)
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
     out = tmp_path / "out"
     code, _, err = run_cli(capsys, "plan", "walk", "--robot", path, "--out", out)
     assert code == 2 and message in err and "Traceback" not in err

@@ -375,6 +375,8 @@ def load_robot(path: str | Path) -> Robot:
         data = json.loads(path.read_text())
     except OSError as e:
         raise FootfallError(f"cannot read robot file {path}: {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise FootfallError(f"robot file {path} is not text (a JSON robot file is)") from None
     except json.JSONDecodeError as e:
         raise FootfallError(f"robot file {path} is not JSON: {e}") from None
     if not isinstance(data, dict):

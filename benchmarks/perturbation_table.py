@@ -109,7 +109,7 @@ def main() -> None:
                 result = f"FELL at {m['fall_time']:.2f} s ({m['fall_reason'][:26]})"
             elif not m["finished"]:
                 result = f"up, but {m['phase_lag']:.2f} s behind the plan"
-            elif not followed(m):
+            elif m["planned_distance"] > 0.01 and not followed(m):  # the sway goes nowhere
                 result = f"up, but only {m['distance'] / m['planned_distance']:.0%} of the distance"
             else:
                 result = "survived"

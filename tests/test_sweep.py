@@ -191,6 +191,31 @@ def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path):
     assert len(sweeps.read_table(tmp_path)) == 9
 
 
+class _LosesItsResult:
+    """A future whose result is lost with its worker `losses` times (the scheduler
+    recomputes it), or that failed for good (status "error")."""
+
+    def __init__(self, losses: int, status: str = "lost"):
+        self.losses, self.status, self.calls = losses, status, 0
+
+    def result(self):
+        self.calls += 1
+        if self.calls <= self.losses:
+            raise RuntimeError("gather failed: the worker holding it died")
+        return {"ok": True}
+
+
+def test_a_result_lost_with_its_worker_is_waited_for_again():
+    future = _LosesItsResult(losses=1)
+    assert sweeps._gathered(future) == {"ok": True} and future.calls == 2
+    with pytest.raises(RuntimeError):
+        sweeps._gathered(_LosesItsResult(losses=5))  # gives up after its attempts
+    failed = _LosesItsResult(losses=1, status="error")
+    with pytest.raises(RuntimeError):
+        sweeps._gathered(failed)  # a task that failed for good is not waited for
+    assert failed.calls == 1
+
+
 @pytest.mark.slow
 def test_a_crashed_task_is_a_row_with_its_error_and_resume_reruns_it(tmp_path):
     """With no retries allowed, the task on a killed worker fails (KilledWorker):

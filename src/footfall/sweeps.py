@@ -500,6 +500,19 @@ def sweep(
     return to_frame(mine)
 
 
+def _gathered(future, attempts: int = 3):
+    """The future's result. A result lost with its worker before it was gathered
+    is recomputed by the scheduler, so the wait starts again (at most `attempts`
+    times); a task that failed for good (status "error") raises at once."""
+    for attempt in range(attempts):
+        try:
+            return future.result()
+        except Exception:
+            if future.status in ("error", "cancelled") or attempt == attempts - 1:
+                raise
+    raise AssertionError("unreachable")
+
+
 def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) -> list[dict]:
     from dask.distributed import as_completed
 
@@ -535,7 +548,7 @@ def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) 
         for future in as_completed(futures):
             speed, stride = futures[future]
             try:
-                row = future.result()
+                row = _gathered(future)
             except Exception as e:  # noqa: BLE001 - workers died under it (KilledWorker), ...
                 row = _blank_row(r.name, g.name, speed, stride, **settings)
                 row.update(status="error", error=f"the cluster lost the task: {_message(e)}")

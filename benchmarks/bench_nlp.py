@@ -5,6 +5,8 @@ the build time of the problem (cold: its structure built in this process;
 cached: built before), the solve time, iterations, cost and convergence, for
 
 * ``ipopt``  CasADi's IPOPT with exact Hessians (the default solver),
+* ``ipopt-c`` the same, with the derivatives as compiled C (``compiled=True``;
+  only where a C compiler is found), and the time to build or load them,
 * ``snopt``  Drake's SNOPT on the same formulation, measured in the same run:
   the baseline of the ratio.
 
@@ -16,8 +18,8 @@ Then the walk on denser grids (21, 41, 81 knots) with IPOPT, and with
 --startup the wall time of ``footfall plan walk`` in a fresh process and
 what its imports cost.
 
-    python benchmarks/bench_nlp.py [--runs 5] [--gaits walk run] [--no-snopt]
-        [--knots 21 41 81] [--startup]
+    python benchmarks/bench_nlp.py [--runs 5] [--robot NAME] [--gaits walk run]
+        [--no-snopt] [--knots 21 41 81] [--startup]
 """
 
 from __future__ import annotations
@@ -33,21 +35,32 @@ import time
 from footfall.gaits import GAITS, get_gait
 from footfall.nlp import GaitProblem
 from footfall.nlp import problem as nlp_problem
+from footfall.nlp.compiled import compiler, derivatives
+from footfall.nlp.model import cache_dir
 
 
-def measure_new(gait, solver: str, runs: int) -> dict:
-    """Build (cold and cached) and solve with the CasADi formulation."""
+def measure_new(gait, solver: str, runs: int, robot: str, compiled: bool = False) -> dict:
+    """Build (cold and cached) and solve with the CasADi formulation; with
+    `compiled`, also the time to build (or load) the compiled derivatives."""
     nlp_problem._STRUCTURES.clear()
     t0 = time.perf_counter()
-    problem = GaitProblem(gait)
+    problem = GaitProblem(gait, robot=robot)
     cold = time.perf_counter() - t0
     t0 = time.perf_counter()
-    problem = GaitProblem(gait)
+    problem = GaitProblem(gait, robot=robot)
     cached = time.perf_counter() - t0
-    results = [problem.solve(solver=solver) for _ in range(runs)]
+    library = ""
+    if compiled:
+        known = set(cache_dir().glob("nlp-*.so"))
+        t0 = time.perf_counter()
+        derivatives(problem.structure)
+        library = f"{time.perf_counter() - t0:.2f} s"
+        library += " (loaded)" if set(cache_dir().glob("nlp-*.so")) == known else " (built)"
+    results = [problem.solve(solver=solver, compiled=compiled) for _ in range(runs)]
     return {
         "cold": cold,
         "cached": cached,
+        "library": library,
         "solve": statistics.median(r.report.solve_time for r in results),
         "iterations": statistics.median(r.report.iterations or 0 for r in results),
         "cost": results[0].report.cost,
@@ -92,41 +105,55 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--runs", type=int, default=5, help="solves per measurement (median)")
-    ap.add_argument("--gaits", nargs="+", default=list(GAITS))
+    ap.add_argument("--robot", default="planar_littledog")
+    ap.add_argument("--gaits", nargs="+", help="default: every gait that suits the robot")
     ap.add_argument("--no-snopt", action="store_true", help="skip SNOPT (and the ratio)")
     ap.add_argument("--knots", nargs="+", type=int, default=[21, 41, 81], help="walk grids")
     ap.add_argument("--startup", action="store_true", help="time `footfall plan walk` end to end")
     args = ap.parse_args()
+    gaits = args.gaits or [name for name, g in GAITS.items() if g.suits(args.robot)]
+    variants = [("ipopt", "ipopt", False)]
+    if compiler() is not None:
+        variants.append(("ipopt-c", "ipopt", True))
+    if not args.no_snopt:
+        variants.append(("snopt", "snopt", False))
 
+    print(f"robot {args.robot}; ipopt-c: IPOPT with the derivatives as compiled C")
     print(
-        f"{'gait':<11}{'solver':<7}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"
-        f"{'cost':>9}{'ok':>6}{'snopt/ipopt':>13}"
+        f"{'gait':<11}{'solver':<8}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"
+        f"{'cost':>9}{'ok':>6}{'snopt/this':>12}  compiled library"
     )
-    for gait in args.gaits:
-        rows = {"ipopt": measure_new(gait, "ipopt", args.runs)}
-        if not args.no_snopt:
-            rows["snopt"] = measure_new(gait, "snopt", args.runs)
+    for gait in gaits:
+        rows = {
+            label: measure_new(gait, solver, args.runs, args.robot, compiled)
+            for label, solver, compiled in variants
+        }
         for name, r in rows.items():
             ratio = ""
-            if name == "ipopt" and "snopt" in rows:
+            if name != "snopt" and "snopt" in rows:
                 ratio = f"{rows['snopt']['solve'] / r['solve']:.1f}x"
             print(
-                f"{gait:<11}{name:<7}{r['cold']:11.3f}{r['cached']:8.3f}{r['solve']:8.3f}"
-                f"{r['iterations']:6.0f}{r['cost']:9.1f}{r['ok']:>6}{ratio:>13}",
+                f"{gait:<11}{name:<8}{r['cold']:11.3f}{r['cached']:8.3f}{r['solve']:8.3f}"
+                f"{r['iterations']:6.0f}{r['cost']:9.1f}{r['ok']:>6}{ratio:>12}  {r['library']}",
                 flush=True,
             )
 
-    print("\nthe walk on denser grids (IPOPT)")
-    first = None
+    print("\nthe walk on denser grids")
+    first = {}
     for knots in args.knots:
-        r = measure_new(get_gait("walk").with_(knots=knots), "ipopt", args.runs)
-        first = first or r["solve"]
-        print(
-            f"  {knots:3d} knots: build {r['cold']:.3f} s, solve {r['solve']:.3f} s, "
-            f"{r['iterations']:.0f} iterations, {r['ok']} converged, "
-            f"{r['solve'] / first:.1f}x the first",
-            flush=True,
-        )
+        for label, solver, compiled in variants:
+            if solver != "ipopt":
+                continue
+            walk = get_gait("walk").with_(knots=knots)
+            r = measure_new(walk, solver, args.runs, args.robot, compiled)
+            first.setdefault(label, r["solve"])
+            print(
+                f"  {knots:3d} knots, {label:<8} build {r['cold']:.3f} s, "
+                f"solve {r['solve']:.3f} s, "
+                f"{r['iterations']:.0f} iterations, {r['ok']} converged, "
+                f"{r['solve'] / first[label]:.1f}x the first  {r['library']}",
+                flush=True,
+            )
     if args.startup:
         print()
         startup("")

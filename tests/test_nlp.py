@@ -293,23 +293,51 @@ def test_touchdown_speed_limits_the_landing_foot(tmp_path):
         NlpOptions(touchdown_speed=0.0)
 
 
-def test_wrap_height_is_said_once_and_still_holds(walk_plan):
-    """A foot down at the first and the last knot of a periodic gait: its
-    height at the last knot follows from periodicity, so the problem does not
-    bound it again (a redundant row that made SNOPT's QP subproblems
-    infeasible); the solved foot must still stand on the ground there."""
+def test_what_periodicity_ties_is_bounded_at_knot_0_only_and_still_holds(walk_plan):
+    """Knot N-1 of a periodic gait repeats knot 0 (but for the base's x): its
+    joints, velocities, COM height and feet heights, and the rows that depend
+    on those only (body corners, legs apart), are bounded at knot 0 only
+    (twice made the active constraints rank deficient: the 41-knot walk
+    stalled); the solved plan must still hold them at the last knot."""
     p = GaitProblem("walk")
-    last = p.N - 1
-    wrapped = [i for i in range(len(p.robot.feet)) if p.stance[i, 0] and p.stance[i, last]]
-    assert wrapped, "the walk's schedule has a foot down across the wrap"
-    ids = {int(p.vars.r[i, last, 1]) for i in wrapped}
-    for idx, _, _ in p.families["stance"].bounds:
-        assert not ids & set(idx.tolist())
-    for i in wrapped:
-        foot = walk_plan.foot(p.robot.feet[i].name)
-        assert abs(foot.position[last, 2] - p.ground) < 1e-6
-        if p.stance[i, last - 1]:  # and it does not slip into the wrap
-            assert np.allclose(foot.position[last - 1], foot.position[last], atol=1e-6)
+    last, V = p.N - 1, p.vars
+    tied = [V.q[last, k] for k in range(p.nq) if k != p.base_x_index]
+    tied += [V.v[last], V.comdot[last], V.com[last, 1], V.r[:, last, 1]]
+    for idx in tied:
+        assert np.isneginf(p.lbx[idx]).all() and np.isposinf(p.ubx[idx]).all()
+    assert np.isfinite(p.lbx[V.com[last, 0]])  # the base's x is not tied: the stride
+    for segment in ("corners", "legs_apart"):
+        assert np.isneginf(p.lbg[p._segments[segment][last]]).all()
+        assert np.isfinite(p.lbg[p._segments[segment][0]]).all()
+    lim = p.robot.limits()
+    joints = [k for k in range(p.nq) if np.isfinite(lim["q_lower"][k])]
+    q = walk_plan.q[last, joints]
+    assert (q >= lim["q_lower"][joints] - 1e-6).all()
+    assert (q <= lim["q_upper"][joints] + 1e-6).all()
+    for i, foot in enumerate(walk_plan.feet):
+        if p.stance[i, last]:
+            assert abs(foot.position[last, 2] - p.ground) < 1e-6
+            if p.stance[i, last - 1]:  # and it does not slip into the wrap
+                assert np.allclose(foot.position[last - 1], foot.position[last], atol=1e-6)
+
+
+def test_friction_rows_bound_only_where_a_foot_may_push():
+    """Where a foot may not push its force is 0 and |f_x| <= mu f_z is a
+    constant row: it is left unbounded (held at its bound, it stalled IPOPT)."""
+    p = GaitProblem("walk")
+    rows = p._segments["friction"]  # [intervals, 2 per foot]
+    bounded = np.isfinite(p.ubg[rows])
+    np.testing.assert_array_equal(bounded, np.repeat(p.loaded.T, 2, axis=1))
+
+
+@pytest.mark.parametrize("knots", [41, 81])
+def test_the_walk_converges_on_denser_grids(knots):
+    from footfall.checks import check_plan
+    from footfall.nlp import plan_gait
+
+    plan = plan_gait(footfall.get_gait("walk").with_(knots=knots))
+    assert plan.succeeded, plan.solver["status"]
+    assert check_plan(plan).ok
 
 
 def test_stance_height_is_fixed_once_per_knot():
@@ -321,6 +349,41 @@ def test_stance_height_is_fixed_once_per_knot():
     bounded = np.isfinite(p.lbg[rows]) & np.isfinite(p.ubg[rows])  # [intervals, feet]
     assert int(bounded.sum()) == int(np.sum(p.stance[:, 1:] & p.stance[:, :-1]))
     np.testing.assert_array_equal(bounded.T, p.stance[:, 1:] & p.stance[:, :-1])
+
+
+def test_compiled_derivatives_give_the_same_solve_and_are_built_once(tmp_path, monkeypatch):
+    """compiled=True: the same derivatives as C, so the same iterates (same
+    iterations, same point); the library is built once per structure and found
+    in the cache folder by a later process (here: a fresh structure)."""
+    from footfall.nlp import compiled, problem
+
+    monkeypatch.setenv("FOOTFALL_CACHE_DIR", str(tmp_path))
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    p = GaitProblem("pronk")
+    plain, fast = p.solve(), p.solve(compiled=True)
+    assert fast.success and fast.report.compiled and not plain.report.compiled
+    assert fast.report.iterations == plain.report.iterations
+    np.testing.assert_allclose(fast.x, plain.x, atol=1e-6)
+    libraries = list(tmp_path.glob("nlp-*.so"))
+    assert len(libraries) == 1
+    built = libraries[0].stat().st_mtime_ns
+    problem._STRUCTURES.clear()  # as a new process would: build the structure again
+    again = GaitProblem("pronk").solve(compiled=True)
+    assert again.success and list(tmp_path.glob("nlp-*.so")) == libraries
+    assert libraries[0].stat().st_mtime_ns == built  # loaded, not built again
+
+
+def test_compiled_derivatives_without_a_compiler_is_a_clear_error(monkeypatch):
+    from footfall.errors import SolverUnavailableError
+    from footfall.nlp import compiled, problem
+
+    problem._STRUCTURES.clear()
+    monkeypatch.setattr(compiled, "compiler", lambda: None)
+    with pytest.raises(SolverUnavailableError, match="C compiler"):
+        GaitProblem("pronk").solve(compiled=True)
+    with pytest.raises(ParameterError, match="IPOPT"):
+        GaitProblem("pronk").solve(solver="snopt", compiled=True)
 
 
 def test_snopt_solves_the_same_formulation(tmp_path):

@@ -118,7 +118,9 @@ def test_a_solved_plan_seeds_its_own_refinement(step_down_plan):
     assert max(v for k, v in default.items() if k != "time_steps") > 1e-2
     plan = refine(step_down_plan, guess="reference")
     assert plan.succeeded and plan.check().ok
-    assert plan.solver["cost"] == pytest.approx(step_down_plan.solver["cost"], rel=1e-4)
+    # the same optimum, to IPOPT's tolerance (never a worse one)
+    assert plan.solver["cost"] == pytest.approx(step_down_plan.solver["cost"], rel=1e-3)
+    assert plan.solver["cost"] <= step_down_plan.solver["cost"] * (1 + 1e-6)
 
 
 def test_refine_rejects_an_unknown_guess(step_down_plan):

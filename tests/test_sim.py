@@ -121,6 +121,24 @@ def test_reference_repeats_strides_shifted_by_the_stride():
     assert ref.foot_x(1.25)[0] == pytest.approx(plan.feet[0].position[0, 0] + 0.25, abs=1e-9)
 
 
+def test_a_time_a_rounding_error_from_a_knot_is_at_the_knot():
+    """Feed-forward samples every dt land on the knots when the time steps are
+    multiples of dt; np.arange puts them a rounding error either side. Both
+    sides read the interval that starts at the knot, so a plan's 1e-9 s
+    change cannot switch a sample's forces (it did: the knee walk's simulated
+    speed ratio flipped between 0.83 and 0.94)."""
+    plan = standing_plan(duration=0.5, knots=6)
+    ref = make_reference(plan, strides=2)
+    for n in range(1, 10):
+        t = float(ref.t[n])
+        assert ref.interval(t - 1e-12) == ref.interval(t) == ref.interval(t + 1e-12) == n
+    assert ref.interval(float(ref.t[3]) - 1e-6) == 2  # but a microsecond before is before
+    dt = 0.001
+    samples = np.arange(ref.t[0], ref.t[-1] + 0.5 * dt, dt)
+    on_knots = [ref.interval(float(t)) for t in samples[::100]]
+    assert on_knots == list(range(len(on_knots) - 1)) + [len(ref.t) - 2]
+
+
 def test_euler_reference_is_the_backward_euler_reading_of_the_plan():
     """Velocity linear between the knot velocities, acceleration over interval
     n equal to (v[n+1] - v[n]) / h[n] (what a backward-Euler plan's force on
@@ -363,13 +381,13 @@ def assert_walks(r, strides: int = 5) -> None:
     Bounds [m, rad]: measured 0.012-0.04 rad pitch RMS and 0.05-0.09 rad joint
     RMS on the 0.1 and 0.2 m/s walks, point and hydroelastic contact; 0.12 rad
     joint RMS on the amble. The straight legs' sphere feet roll, where the
-    plan pins a point: the simulated robot walks 10-21% faster than planned
-    (the amble 1.13, the shuffle 1.21, since their plans keep the asked speed
-    exactly; lab/notebook.md, 2026-12-20)."""
+    plan pins a point: the simulated robot walks 5-28% faster than planned
+    (the amble 1.13; the shuffle 1.05-1.28 over five 1e-6 rad perturbations
+    of its plan's joint angles; lab/notebook.md, 2026-12-20)."""
     m = r.metrics
     assert not m["fell"], m["fall_reason"]
     assert m["finished"] and m["strides"] == strides
-    assert 0.8 <= m["speed_ratio"] <= 1.25
+    assert 0.8 <= m["speed_ratio"] <= 1.3
     assert m["distance"] > 0.8 * m["planned_distance"]
     # x advances in every stride, by at least half the planned stride
     assert len(m["stride_speeds"]) == strides
@@ -412,8 +430,9 @@ def test_shipped_amble_walks_five_strides():
 def test_shuffle_walks_five_strides_at_the_walk_speed():
     """`footfall plan shuffle`: 0.4 m/s (the walk's speed) with 0.1 m strides,
     a foot always down, no push on a lifting foot: it walks 5 strides, and
-    its simulated mean speed is within 25 % of the gait's 0.4 m/s too (the
-    plan itself runs at exactly that; the rolling feet add 21 %)."""
+    its simulated mean speed is near the gait's 0.4 m/s too (the plan itself
+    runs at exactly that; the rolling feet add 5-28 %: measured 1.05-1.28x
+    over five 1e-6 rad perturbations of the plan's joint angles)."""
     plan = footfall.plan("shuffle")
     assert plan.check().ok
     assert plan.check()["liftoff_impulse"].value < 1e-6  # [N s]
@@ -421,7 +440,7 @@ def test_shuffle_walks_five_strides_at_the_walk_speed():
     assert stance.any(axis=0).all()  # a foot down at every knot
     r = fs.simulate(plan, strides=5)
     assert_walks(r)
-    assert 0.8 * 0.4 <= r.metrics["mean_speed"] <= 1.25 * 0.4  # [m/s]
+    assert 0.8 * 0.4 <= r.metrics["mean_speed"] <= 1.3 * 0.4  # [m/s]
 
 
 @pytest.mark.slow

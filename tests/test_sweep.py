@@ -329,6 +329,33 @@ def test_a_failing_point_is_a_row_with_its_error():
     assert row["converged"] is False and row["worker"].endswith(f":{os.getpid()}")
 
 
+def test_a_compiled_point_says_so_and_matches_the_plain_one():
+    from footfall.nlp import compiled
+
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    plain = sweeps.run_point("planar_littledog", "pronk", 0.5, 0.2)
+    fast = sweeps.run_point("planar_littledog", "pronk", 0.5, 0.2, compiled=True)
+    assert fast["error"] is None and fast["converged"] and fast["compiled"]
+    assert plain["compiled"] is False
+    assert fast["iterations"] == plain["iterations"]
+    assert fast["cost"] == pytest.approx(plain["cost"], rel=1e-9)
+
+
+def test_a_table_written_before_the_compiled_column_still_reads(tmp_path):
+    """Rows from an older footfall, without the `compiled` column, read with it null."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    row = sweeps.run_point("planar_littledog", "walk", 0.4, -0.1)
+    old = {k: v for k, v in row.items() if k != "compiled"}
+    folder = tmp_path / "sweep.parquet"
+    folder.mkdir()
+    pq.write_table(pa.Table.from_pylist([old]), folder / "old.parquet")
+    rows = sweeps.read_table(tmp_path)
+    assert len(rows) == 1 and rows["compiled"].isna().all()
+
+
 @pytest.mark.slow
 def test_simulated_point_has_the_simulation_columns():
     row = sweeps.run_point("planar_littledog", "rigid-walk", 0.4, 0.2, simulate=True)

@@ -59,6 +59,7 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("status", "string", "the solver's status words, or 'error'"),
     ("iterations", "int64", "solver iterations"),
     ("max_iter", "int64", "the iteration limit asked (null: footfall's default)"),
+    ("compiled", "bool", "the NLP's derivatives ran as compiled C (footfall.nlp.compiled)"),
     ("cost", "float64", "the NLP's objective at the solution [-]"),
     ("solve_time", "float64", "solver wall time [s]"),
     ("build_time", "float64", "problem build time [s] (milliseconds with a cached structure)"),
@@ -106,11 +107,18 @@ def _key(robot: str, gait: str, speed: float, stride: float) -> tuple:
 
 
 def _blank_row(
-    robot: str, gait: str, speed: float, stride: float, simulate: bool, max_iter: int | None
+    robot: str,
+    gait: str,
+    speed: float,
+    stride: float,
+    simulate: bool,
+    max_iter: int | None,
+    compiled: bool = False,
 ) -> dict:
     row = dict.fromkeys(COLUMN_NAMES)
     row.update(robot=robot, gait=gait, speed=float(speed), stride=float(stride))
-    row.update(simulated=bool(simulate), max_iter=max_iter, converged=False)
+    row.update(simulated=bool(simulate), max_iter=max_iter, compiled=bool(compiled))
+    row.update(converged=False)
     return row
 
 
@@ -126,6 +134,7 @@ def run_point(
     stride: float,
     simulate: bool = False,
     max_iter: int | None = None,
+    compiled: bool = False,
 ) -> dict:
     """One point of a sweep, as a row (a dict of :data:`COLUMNS`); never raises:
     an exception becomes the row's ``error``. This is the Dask task: it takes a
@@ -133,7 +142,7 @@ def run_point(
     values, and builds everything else (problem, solver, plant) in the worker."""
     t0 = time.perf_counter()
     name = getattr(robot, "name", robot)
-    row = _blank_row(name, getattr(gait, "name", gait), speed, stride, simulate, max_iter)
+    row = _blank_row(name, getattr(gait, "name", gait), speed, stride, simulate, max_iter, compiled)
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     try:
         _measure(row, robot, gait)
@@ -154,6 +163,7 @@ def _measure(row: dict, robot: Robot | str, gait: Gait | str) -> None:
         speed=row["speed"],
         stride=row["stride"],
         solver_options=None if row["max_iter"] is None else {"max_iter": row["max_iter"]},
+        compiled=row["compiled"],
         keep_failed=True,
     )
     s = plan.solver
@@ -424,6 +434,7 @@ def sweep(
     scheduler: str | None = None,
     workers: int | None = None,
     max_iter: int | None = None,
+    compiled: bool = False,
     progress: Callable[[str], None] | bool = True,
 ):
     """Plan ``gait`` at every (speed, stride) of the grid, on a Dask cluster.
@@ -444,6 +455,10 @@ def sweep(
         max_iter: IPOPT's iteration limit per point (default: footfall's,
             3000): bounds the time spent on points that do not converge.
             Rows made with another limit are run again.
+        compiled: evaluate the NLP's derivatives as compiled C, about twice
+            as fast a solve; each worker needs a C compiler, and the first
+            build of a problem structure takes seconds (then it is cached on
+            disk).
         progress: True prints a line per point to stderr; a callable gets the
             lines instead; False is silent.
 
@@ -472,7 +487,7 @@ def sweep(
             isinstance(value, bool) or not isinstance(value, int) or value < 1
         ):
             raise ParameterError(f"{name} must be a whole number >= 1, got {value!r}")
-    settings = {"simulate": bool(simulate), "max_iter": max_iter}
+    settings = {"simulate": bool(simulate), "max_iter": max_iter, "compiled": bool(compiled)}
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if progress is True else progress
     say = say or None
     rows = {}

@@ -106,6 +106,13 @@ def register(sub) -> None:
         "'Major iterations limit=500' (SNOPT)",
     )
     p.add_argument(
+        "--compiled",
+        action="store_true",
+        help="evaluate the NLP's derivatives as compiled C (IPOPT): about twice as fast a "
+        "solve, after a build of a few seconds once per problem structure (cached on disk); "
+        "needs a C compiler",
+    )
+    p.add_argument(
         "--keep-failed",
         action="store_true",
         help="save the plan even if the solver fails (the command still exits 1)",
@@ -188,6 +195,7 @@ def run(args) -> int:
             robot=robot,
             solver=args.solver,
             solver_options=parse_options(args.solver_option),
+            compiled=args.compiled,
             keep_failed=args.keep_failed,
             options=options,
         )

@@ -83,6 +83,12 @@ def register(sub) -> None:
         f"converge (default: {IPOPT_DEFAULTS['max_iter']})",
     )
     p.add_argument(
+        "--compiled",
+        action="store_true",
+        help="evaluate the NLP's derivatives as compiled C: about twice as fast a solve; "
+        "needs a C compiler on each worker, and a few seconds once per problem structure",
+    )
+    p.add_argument(
         "--workers",
         type=int,
         metavar="N",
@@ -109,6 +115,7 @@ def run(args) -> int:
         scheduler=args.scheduler,
         workers=args.workers,
         max_iter=args.max_iter,
+        compiled=args.compiled,
     )
     print(f"wrote {out / 'sweep.parquet'} (this grid: {len(rows)} rows)")
     print(f"wrote {plot_atlas(rows, out / 'atlas.png')}")

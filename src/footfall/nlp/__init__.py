@@ -29,6 +29,7 @@ def plan_gait(
     cost: str | None = None,
     solver: str = DEFAULT_SOLVER,
     solver_options: dict | None = None,
+    compiled: bool = False,
     keep_failed: bool = False,
     options: NlpOptions | None = None,
 ) -> Plan:
@@ -46,6 +47,8 @@ def plan_gait(
             ``nlp_options`` with ``cost``).
         solver: "ipopt" (default: CasADi's, exact Hessians) or "snopt" (Drake's);
             solver_options: passed through.
+        compiled: evaluate the derivatives as compiled C (IPOPT; needs a C
+            compiler, built once per problem structure and cached on disk).
         keep_failed: return the plan of a failed solve instead of raising.
 
     Raises:
@@ -83,5 +86,5 @@ def plan_gait(
     costs = {} if cost is None else {"cost": cost}
     opts = options or NlpOptions.for_gait(g, get_robot(robot), **costs)
     problem = GaitProblem(g, robot=robot, options=opts)
-    result = problem.solve(solver=solver, solver_options=solver_options)
+    result = problem.solve(solver=solver, solver_options=solver_options, compiled=compiled)
     return require_success(result, keep_failed=keep_failed)

@@ -403,7 +403,9 @@ class GaitProblem:
         V, loaded = self.vars, self.loaded
         self._bound(V.f[:, :, 1][loaded], 0.0, self.options.max_force)
         self._bound(V.f[~loaded], 0.0, 0.0)  # no force in swing
-        self._rows("friction", -np.inf, 0.0)  # |f_x| <= mu f_z (trivial where f = 0)
+        # |f_x| <= mu f_z where a foot may push; elsewhere f = 0 makes the rows
+        # constant, and a constant row held at its bound stalls IPOPT
+        self._rows_where("friction", np.repeat(loaded.T, 2, axis=1), -np.inf, 0.0)
 
     def _add_torque_limits(self):
         """Each actuated joint's torque by inverse dynamics at the interval's
@@ -451,18 +453,11 @@ class GaitProblem:
         return min(regions, key=lambda r: min(abs(x - r.x_min), abs(x - r.x_max)))
 
     def _add_stance(self):
-        V, eps, fh, last = self.vars, self.gait.clearance, self.footholds, self.N - 1
+        V, eps, fh = self.vars, self.gait.clearance, self.footholds
         S = self.stance
         for i in range(self.nf):
             stand = np.flatnonzero(S[i])
-            # A periodic gait's last knot repeats the first: a foot standing at
-            # both has its height there fixed by periodicity already, and saying
-            # it twice makes the constraints' Jacobian rank deficient.
-            if self.gait.periodic and S[i, 0] and S[i, last]:
-                height = stand[stand != last]
-            else:
-                height = stand
-            self._bound(V.r[i, height, 1], fh["z"][i, height], fh["z"][i, height])
+            self._bound(V.r[i, stand, 1], fh["z"][i, stand], fh["z"][i, stand])
             if not self.flat:
                 self._bound(V.r[i, stand, 0], fh["x_min"][i, stand], fh["x_max"][i, stand])
             swing = np.flatnonzero(~S[i])
@@ -518,8 +513,21 @@ class GaitProblem:
                 self._bound(V.comdot[n], 0.0, 0.0)
 
     def _add_periodicity(self):
-        if self.gait.periodic:
-            self._rows("periodicity", 0.0, 0.0)
+        """Knot N-1 repeats knot 0 (but for the base's x). What that fixes at
+        the last knot is then bounded at knot 0 only: saying it twice makes the
+        active constraints' Jacobian rank deficient, and IPOPT stalls on the
+        unbounded multipliers (the 41-knot walk did)."""
+        if not self.gait.periodic:
+            return
+        self._rows("periodicity", 0.0, 0.0)
+        V, last = self.vars, self.N - 1
+        tied = [V.q[last, k] for k in range(self.nq) if k != self.base_x_index]
+        tied += [V.v[last], V.comdot[last], V.com[last, 1], V.H[last], V.r[:, last, 1]]
+        for idx in tied:
+            self.lbx[idx], self.ubx[idx] = -np.inf, np.inf
+        for segment in ("corners", "legs_apart", "above_ground"):
+            idx = self._segments[segment][last]
+            self.lbg[idx], self.ubg[idx] = -np.inf, np.inf
 
     # ------------------------------------------------------------ solution
     def variable_vector(self, values: dict[str, np.ndarray]) -> np.ndarray:
@@ -584,10 +592,19 @@ class GaitProblem:
         solver_options: dict | None = None,
         guess=None,
         duals=None,
+        compiled: bool = False,
     ):
+        """Solve the problem: see :func:`footfall.nlp.solve.solve`."""
         from footfall.nlp.solve import solve
 
-        return solve(self, solver=solver, solver_options=solver_options, guess=guess, duals=duals)
+        return solve(
+            self,
+            solver=solver,
+            solver_options=solver_options,
+            guess=guess,
+            duals=duals,
+            compiled=compiled,
+        )
 
 
 def _segment_indices(s: Structure) -> dict[str, np.ndarray]:

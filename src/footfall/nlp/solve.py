@@ -73,6 +73,7 @@ class SolveReport:
         num_variables, num_constraints: the problem's size (rows, not bounds).
         cached: the problem's structure came from the process cache.
         warm_start: the solve started from given multipliers too.
+        compiled: the derivatives were evaluated as compiled C.
         options: the solver options used.
     """
 
@@ -89,6 +90,7 @@ class SolveReport:
     num_constraints: int
     cached: bool = False
     warm_start: bool = False
+    compiled: bool = False
     options: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -135,6 +137,7 @@ def solve(
     solver_options: dict | None = None,
     guess=None,
     duals=None,
+    compiled: bool = False,
 ) -> SolveResult:
     """Solve `problem`; never raises for a failed solve (see ``SolveResult.success``).
 
@@ -142,6 +145,9 @@ def solve(
         guess: the starting point (default: :meth:`GaitProblem.initial_guess`).
         duals: (lam_g, lam_x) multipliers to warm-start IPOPT from, e.g. a
             previous SolveResult's; ignored by SNOPT.
+        compiled: evaluate the derivatives as compiled C
+            (:mod:`footfall.nlp.compiled`: built once per structure with the
+            machine's C compiler and cached on disk); IPOPT only.
     """
     name = str(solver).lower()
     if name not in SOLVERS:
@@ -149,9 +155,14 @@ def solve(
     x0 = problem.initial_guess() if guess is None else np.asarray(guess, dtype=float)
     if x0.shape != (problem.n,):
         raise ParameterError(f"initial guess has {x0.size} entries; the problem has {problem.n}")
+    if compiled and name != "ipopt":
+        raise ParameterError("compiled derivatives are for IPOPT; SNOPT evaluates its own")
     settings = _settings(name, solver_options)
-    run = _solve_ipopt if name == "ipopt" else _solve_snopt
-    x, status, success, iterations, solve_time, lam_g, lam_x = run(problem, x0, settings, duals)
+    if name == "ipopt":
+        run = _solve_ipopt(problem, x0, settings, duals, compiled)
+    else:
+        run = _solve_snopt(problem, x0, settings)
+    x, status, success, iterations, solve_time, lam_g, lam_x = run
     violations = problem.violations(x)
     report = SolveReport(
         solver=name,
@@ -167,31 +178,31 @@ def solve(
         num_constraints=problem.num_rows,
         cached=problem.cached,
         warm_start=duals is not None and name == "ipopt",
+        compiled=compiled,
         options={k: v for k, v in settings.items() if k not in ("print_level", "sb")},
     )
     return SolveResult(problem, x, report, lam_g, lam_x)
 
 
-def _ipopt_solver(problem, settings: dict):
+def _ipopt_solver(problem, settings: dict, compiled: bool = False):
     """The CasADi IPOPT solver of the problem's structure for these settings (cached)."""
     import casadi as ca
 
     s = problem.structure
-    key = ("ipopt", repr(sorted(settings.items())))
+    key = ("ipopt", compiled, repr(sorted(settings.items())))
     if key not in s.solvers:
         # MUMPS's KKT systems are too small for threaded BLAS: the OpenBLAS that
         # CasADi's IPOPT plugin loads here would spin a second core for no gain
         # (lab/notebook.md); a user's own setting is kept.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         nlp = {"x": s.x, "p": s.p, "f": s.f, "g": s.g}
-        opts = {
-            "ipopt": dict(settings),
-            "print_time": False,
-            "error_on_fail": False,
-            "grad_f": s.grad_f,
-            "jac_g": s.jac_g,
-            "hess_lag": s.hess_lag,
-        }
+        if compiled:
+            from footfall.nlp.compiled import derivatives
+
+            funs = derivatives(s)
+        else:
+            funs = {"grad_f": s.grad_f, "jac_g": s.jac_g, "hess_lag": s.hess_lag}
+        opts = {"ipopt": dict(settings), "print_time": False, "error_on_fail": False, **funs}
         try:
             s.solvers[key] = ca.nlpsol("footfall", "ipopt", nlp, opts)
         except RuntimeError as e:
@@ -207,8 +218,8 @@ def _first_line(e: Exception) -> str:
     return lines[-1] if lines else type(e).__name__
 
 
-def _solve_ipopt(problem, x0, settings, duals):
-    solver = _ipopt_solver(problem, settings)
+def _solve_ipopt(problem, x0, settings, duals, compiled):
+    solver = _ipopt_solver(problem, settings, compiled)
     args = dict(
         x0=x0, p=problem.p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg
     )
@@ -225,6 +236,7 @@ def _solve_ipopt(problem, x0, settings, duals):
                 "warm_start_mult_bound_push": 1e-9,
                 "mu_init": 1e-6,
             },
+            compiled,
         )
     t0 = time.perf_counter()
     out = solver(**args)
@@ -243,7 +255,7 @@ def _solve_ipopt(problem, x0, settings, duals):
     )
 
 
-def _solve_snopt(problem, x0, settings, duals):
+def _solve_snopt(problem, x0, settings):
     from pydrake.solvers import CommonSolverOption, SnoptSolver, SolverOptions
 
     solver = SnoptSolver()

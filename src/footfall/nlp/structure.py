@@ -71,6 +71,7 @@ class Structure:
         nz, ni: variables per knot and per interval.
         knot_rows, interval_rows, cycle_rows: the row segments.
         solvers: solvers built on this structure, made on first use.
+        compiled: grad_f, jac_g and hess_lag as compiled C, once loaded.
     """
 
     def __init__(self, model: RobotFunctions, robot, spec: Spec):
@@ -134,6 +135,8 @@ class Structure:
         self.jac_g = self._jacobian(knot, interval, Zk, Zi, PC, PI, Pk, C)
         self.hess_lag = self._hessian(knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr)
         self.solvers: dict = {}
+        #: the derivatives as compiled C, loaded on first use (footfall.nlp.compiled)
+        self.compiled: dict | None = None
 
     # ---------------------------------------------------------- derivatives
     def _interval_inputs(self):

@@ -28,6 +28,8 @@ from footfall.errors import ParameterError
 from footfall.plan import FLAT_TERRAIN, FootTrajectory, Plan
 from footfall.terrain import Terrain
 
+TIME_TIE = 1e-9  # [s]: times closer than this to a knot are at the knot
+
 
 @dataclass
 class Reference:
@@ -97,8 +99,10 @@ class Reference:
         return self.distance / max(self.duration, 1e-12)
 
     def interval(self, t: float) -> int:
-        """Index n of the interval [t_n, t_n+1) holding t (clamped)."""
-        n = int(np.searchsorted(self.t, t, side="right")) - 1
+        """Index n of the interval [t_n, t_n+1) holding t (clamped). A time
+        within TIME_TIE of a knot is at the knot: a sample clock that lands on
+        the knots (np.arange rounds) must not pick the interval by rounding."""
+        n = int(np.searchsorted(self.t, t + TIME_TIE, side="right")) - 1
         return min(max(n, 0), len(self.t) - 2)
 
     def positions(self, t: float) -> np.ndarray:

@@ -254,8 +254,10 @@ def test_a_bad_robot_file_is_a_one_line_error(tmp_path, capsys, text, message):
     assert not out.exists()
 
 
-def test_cross_refuses_a_robot_the_mixed_integer_planner_cannot_model(tmp_path, capsys):
+def test_cross_plans_the_robot_with_knees(tmp_path, capsys):
     out = tmp_path / "cross"
-    code, _, err = run_cli(capsys, "cross", "--robot", "sagittal_littledog", "--out", out)
-    assert code == 2 and "straight legs" in err and "footfall plan --robot" in err
-    assert not out.exists()
+    argv = ["cross", "--terrain", "flat", "--robot", "sagittal_littledog", "--knots", "8"]
+    argv += ["--node-limit", "5", "--no-figures", "--no-animation", "--out", out]
+    code, stdout, err = run_cli(capsys, *argv)
+    assert code == 0, err
+    assert Plan.load(out / "miqp" / "plan.json").robot == "sagittal_littledog"

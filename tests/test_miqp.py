@@ -10,6 +10,7 @@ import math
 import re
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -23,7 +24,7 @@ from footfall.errors import (
     UnknownNameError,
 )
 from footfall.miqp.centroidal import CentroidalModel
-from footfall.miqp.geometry import min_swing_knots
+from footfall.miqp.geometry import leg_reach, min_swing_knots
 from footfall.miqp.mccormick import add_bilinear, envelope
 from footfall.miqp.program import Program
 from footfall.miqp.reach import arc_hull
@@ -137,9 +138,9 @@ def check_plan_constraints(plan: Plan) -> None:
                 assert n - 1 - K >= 0, f"foot {i} lifts off at knot {n}, before a hand-over"
                 others = np.delete(stance, i, axis=0)[:, n - 1 - K : n]
                 assert others.all(), f"foot {i} lifts off at knot {n} without a hand-over"
-    # reach: foot - hip (linearised in pitch) inside the arc's hull
-    poly = arc_hull(model.leg_length[model.feet[0]], s["max_leg_angle"], s["tangents"])
+    # reach: foot - hip (linearised in pitch) inside the leg's reach polygon
     for i, foot in enumerate(model.feet):
+        poly = leg_reach(model.legs[foot], SimpleNamespace(**s))
         d = model.hip_from_com(foot)
         Jd = np.array([-d[1], d[0]])
         for n in range(N):
@@ -283,7 +284,7 @@ def test_the_formulation_is_its_families_and_each_can_be_inspected():
     assert covered == list(range(len(cr.prog.rows))), "families tile the rows, in order"
     # the reach family: A u <= b for every foot and knot
     N = cr.task.knots
-    assert len(cr.rows("reach")) == 2 * N * len(cr.reach.b)
+    assert len(cr.rows("reach")) == N * sum(len(r.b) for r in cr.reach.values())
     # optional families add nothing when not asked for
     plain = miqp.build_crossing("gap", knots=10)
     for family in ("foot_spread", "com_above_feet", "handover", "switches"):
@@ -753,7 +754,8 @@ def test_speed_sets_the_duration_and_cannot_contradict_it():
 def test_more_reach_tangents_hug_the_arc_closer():
     few = miqp.build_crossing("flat", knots=6, tangents=3)
     many = miqp.build_crossing("flat", knots=6, tangents=15)
-    assert many.reach.outer_error < few.reach.outer_error / 10
+    for foot in many.feet:
+        assert many.reach[foot].outer_error < few.reach[foot].outer_error / 10
     assert len(many.rows("reach")) - len(few.rows("reach")) == 12 * 2 * 6
 
 
@@ -849,8 +851,47 @@ def test_a_node_limit_alone_stops_the_solve_and_repeats_exactly():
     assert a.solver["cost"] == b.solver["cost"] and a.gait["schedule"] == b.gait["schedule"]
 
 
-def test_a_robot_with_knees_is_refused_with_a_pointer_to_the_nlp():
-    """The MIQP's leg model is a straight leg about its hip; it refuses the
-    knee robot up front instead of planning it with a wrong leg length."""
-    with pytest.raises(ParameterError, match="straight legs.*footfall plan --robot"):
-        miqp.build_crossing("flat", robot="sagittal_littledog", knots=8)
+def test_a_robot_with_knees_crosses_with_exact_reach():
+    """A leg with a knee reaches an area: the MIQP keeps each foot in a box
+    inside it at every allowed pitch, so every foothold has an exact pose
+    (the reach error is the pitch linearisation's, below 2 mm), with each
+    knee bent the way it bends standing."""
+    plan = miqp.cross("flat", robot="sagittal_littledog", knots=8, node_limit=20)
+    assert plan.robot == "sagittal_littledog" and plan.succeeded
+    assert plan.extra["reach_error_max"] < 2e-3
+    names = plan.position_names
+    assert (plan.q[:, names.index("front_knee_q")] > 0).all()
+    assert (plan.q[:, names.index("back_knee_q")] < 0).all()
+    assert all(f.rolling and f.radius > 0 for f in plan.feet)
+    stance = np.array([f.in_stance for f in plan.feet])
+    assert not stance.all(), "the crossing never lifts a foot"
+
+
+def test_a_knee_legs_box_lies_inside_its_workspace_at_every_pitch():
+    """workspace_box on a leg of two 0.1 m links, knee bent one way: the box
+    holds the standing foot, and every point of it is reached exactly (by the
+    leg's own IK) at pitch 0 and at +-max_pitch."""
+    from footfall.miqp.centroidal import Leg
+    from footfall.miqp.reach import workspace_box
+
+    leg = Leg(
+        joints=("hip", "knee"),
+        lower=(-1.5, -2.5),
+        upper=(1.5, 2.5),
+        nominal=(-0.6, 1.2),
+        origins=((0.0, 0.0), (0.0, -0.1)),
+        signs=(1.0, 1.0),
+        tip=(0.0, -0.2),
+        radius=0.0,
+        rolling=False,
+    )
+    box = workspace_box(leg.workspace(), leg.contact(leg.nominal), 0.2)
+    assert box.contains(leg.contact(leg.nominal)) and box.outer_error == 0.0
+    (x0, z0), (x1, z1) = box.vertices[0], box.vertices[2]
+    assert x1 - x0 > 0.05 and z1 - z0 > 0.03  # a box, not a point
+    for x in np.linspace(x0, x1, 7):
+        for z in np.linspace(z0, z1, 7):
+            for pitch in (-0.2, 0.0, 0.2):
+                a = leg.angles_for((x, z), pitch)
+                assert np.linalg.norm(leg.contact(a, pitch) - (x, z)) < 1e-9, (x, z, pitch)
+                assert a[1] >= 0  # the knee bent as when standing

@@ -47,6 +47,7 @@ from footfall.nlp.problem import FOOTHOLD_MODES
 from footfall.nlp.refine import GUESSES as NLP_GUESSES
 from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.plan import FootTrajectory, Plan, _jsonable, write_json
+from footfall.robot import get_robot
 from footfall.terrain import Terrain, get_terrain
 
 STAGES = ("miqp", "nlp", "check", "sim")
@@ -550,9 +551,9 @@ def cross_pipeline(
         "nlp_solver_options": nlp_solver_options,
     }
     _refuse_unused(refine, nlp_args, simulate, sim_options)
-    refinement = _refinement(**nlp_args)
-    time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, miqp_params)
     settings = dict(miqp_settings or {})
+    refinement = _refinement(get_robot(settings.get("robot", "planar_littledog")), **nlp_args)
+    time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, miqp_params)
     task, crossing = _crossing(ground, settings)
     solve = {
         "solver": miqp_solver,
@@ -689,6 +690,7 @@ def _size(crossing) -> str:
 
 
 def _refinement(
+    robot,
     foothold_mode=None,
     min_com_height=None,
     force_gating=None,
@@ -697,22 +699,28 @@ def _refinement(
     nlp_solver=None,
     nlp_solver_options=None,
 ) -> Refinement:
-    """The NLP stage's settings (None: the default), validated before anything runs."""
+    """The NLP stage's settings for `robot` (None: the robot's own NLP
+    options, then the pipeline's defaults), validated before anything runs."""
     from footfall.nlp import NlpOptions
+
+    own = dict(robot.nlp_options)
 
     foothold_mode = DEFAULT_FOOTHOLD_MODE if foothold_mode is None else foothold_mode
     if foothold_mode not in FOOTHOLD_MODES:
         raise ParameterError(
             f"foothold mode must be one of {', '.join(FOOTHOLD_MODES)}, got {foothold_mode!r}"
         )
-    min_com_height = REFINE_MIN_COM_HEIGHT if min_com_height is None else min_com_height
+    if min_com_height is None:
+        min_com_height = own.get("min_com_height", REFINE_MIN_COM_HEIGHT)
+    leg = max(f.leg_length for f in robot.feet)
     if not (
         isinstance(min_com_height, (int, float))
         and math.isfinite(min_com_height)
-        and 0 < min_com_height < 0.1
+        and 0 < min_com_height < leg
     ):
         raise ParameterError(
-            f"the minimum COM height must be in (0, 0.1) m for 0.1 m legs, got {min_com_height}"
+            f"the minimum COM height must be in (0, {leg:g}) m for {leg:g} m legs, "
+            f"got {min_com_height}"
         )
     defaults = _refine_defaults()
     guess = defaults["guess"] if nlp_guess is None else nlp_guess
@@ -727,7 +735,7 @@ def _refinement(
     if force_gating is not None:
         extra["force_gating"] = force_gating
     try:
-        options = NlpOptions(min_com_height=min_com_height, **extra)
+        options = NlpOptions(**{**own, **extra, "min_com_height": min_com_height})
     except TypeError as e:
         raise ParameterError(f"unknown NLP setting: {e}") from None
     solver = DEFAULT_SOLVER if nlp_solver is None else nlp_solver
@@ -855,7 +863,6 @@ def simulated_ground(terrain: Terrain) -> list[tuple[float, float, float]]:
     (a half-space reads as x from -inf to +inf)."""
     from pydrake.geometry import Box, HalfSpace
 
-    from footfall.robot import get_robot
     from footfall.sim.plant import build_world
 
     world = build_world(get_robot("planar_littledog"), terrain)

@@ -2,9 +2,10 @@
 
 Side view: x forward, z up, angles counter-clockwise (positive pitch = nose
 up). The robot is a rigid body of mass m and inertia I about its centre of
-mass (both from the URDF at the standing pose), with straight legs of length
-L hinged at the hips. Drake's angular momentum about world y is ``-H`` of the
-counter-clockwise H used here.
+mass (both from the URDF at the standing pose), with massless legs hinged at
+the hips: each leg a chain of joints about the body's y axis (:class:`Leg`),
+whatever their number. Drake's angular momentum about world y is ``-H`` of
+the counter-clockwise H used here.
 """
 
 from __future__ import annotations
@@ -18,6 +19,115 @@ from footfall.robot import GRAVITY, Robot, get_robot
 
 
 @dataclass(frozen=True)
+class Leg:
+    """A planar leg: joints about the body's y axis, hip first, read from Drake.
+
+    Angles are the joints' own (Drake's sign); positions are in the body frame
+    (x, z) relative to the hip [m].
+
+    Attributes:
+        joints: the joints' names, hip first.
+        lower, upper: joint limits [rad].
+        nominal: joint angles of the standing pose [rad].
+        origins: each joint's axis at all-zero angles [m] (the first is 0).
+        signs: +1 where a joint turns about +y, -1 about -y.
+        tip: the foot's planned point at all-zero angles [m].
+        radius: foot sphere radius [m]; rolling: the planned point is the
+            sphere's centre (the contact is `radius` below it).
+    """
+
+    joints: tuple[str, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    nominal: tuple[float, ...]
+    origins: tuple[tuple[float, float], ...]
+    signs: tuple[float, ...]
+    tip: tuple[float, float]
+    radius: float
+    rolling: bool
+
+    @property
+    def dof(self) -> int:
+        return len(self.joints)
+
+    def angles_for(self, u, pitch: float = 0.0, start=None, iterations: int = 50) -> np.ndarray:
+        """Joint angles [rad] within the limits that put the contact point at
+        `u` (contact - hip, world x, z [m]) on a body pitched by `pitch`, or
+        as near it as the leg goes: damped Gauss-Newton with a backtracking
+        line search, from `start` and from the standing angles (which keep the
+        knee bent the standing pose's way); the nearer result wins."""
+        u = np.asarray(u, dtype=float)
+        lo, hi = np.asarray(self.lower), np.asarray(self.upper)
+        starts = [np.asarray(self.nominal, dtype=float)]
+        if start is not None:
+            starts.insert(0, np.asarray(start, dtype=float))
+        best, best_miss = None, np.inf
+        for a in starts:
+            a = np.clip(a, lo, hi)
+            miss = float(np.sum((self.contact(a, pitch) - u) ** 2))
+            for _ in range(iterations):
+                if miss < 1e-24:
+                    break
+                r = self.contact(a, pitch) - u
+                J = self.jacobian(a, pitch)
+                step = np.linalg.solve(J.T @ J + 1e-9 * np.eye(self.dof), -J.T @ r)
+                for _ in range(30):  # halve the step until the miss shrinks
+                    trial = np.clip(a + step, lo, hi)
+                    trial_miss = float(np.sum((self.contact(trial, pitch) - u) ** 2))
+                    if trial_miss < miss:
+                        break
+                    step = 0.5 * step
+                else:
+                    break
+                a, miss = trial, trial_miss
+            if miss < best_miss:
+                best, best_miss = a, miss
+            if best_miss < 1e-20:
+                break
+        return best
+
+    def contact(self, angles, pitch=0.0) -> np.ndarray:
+        """Contact point - hip [..., 2] (x, z) [m] for joint angles [..., dof]
+        [rad], in the world for a body pitched by `pitch` [rad] (nose up
+        positive; 0: the body frame)."""
+        angles = np.atleast_1d(np.asarray(angles, dtype=float))
+        p = np.broadcast_to(np.asarray(self.tip, dtype=float), angles.shape[:-1] + (2,))
+        for k in range(self.dof - 1, -1, -1):  # rotate everything beyond joint k about it
+            o = np.asarray(self.origins[k])
+            p = o + _turn(p - o, self.signs[k] * angles[..., k])
+        p = _turn(p, np.full(p.shape[:-1], -pitch, dtype=float))  # nose up turns about -y
+        if self.rolling:
+            p = p - [0.0, self.radius]  # the contact is below the centre, in the world
+        return p
+
+    def jacobian(self, angles, pitch=0.0, step=1e-7) -> np.ndarray:
+        """d contact / d angles [2, dof] (central differences)."""
+        angles = np.asarray(angles, dtype=float)
+        cols = []
+        for k in range(self.dof):
+            e = np.zeros(self.dof)
+            e[k] = step
+            ahead, behind = self.contact(angles + e, pitch), self.contact(angles - e, pitch)
+            cols.append((ahead - behind) / (2 * step))
+        return np.array(cols).T
+
+    def workspace(self, cell: float = 0.002) -> np.ndarray:
+        """Contact points - hip [K, 2] (body frame) over the joint limits, no
+        two neighbours farther apart than about cell/2 [m]; a joint beyond
+        the hip keeps the side of zero its standing angle is on (the knee
+        bends one way, as when standing)."""
+        reach = float(np.hypot(*self.tip)) + 1e-9
+        axes = []
+        for k, (lo, hi, q0) in enumerate(zip(self.lower, self.upper, self.nominal)):
+            if k > 0 and q0 != 0.0:
+                lo, hi = (max(lo, 0.0), hi) if q0 > 0 else (lo, min(hi, 0.0))
+            count = int(np.ceil((hi - lo) * reach / (0.5 * cell))) + 1
+            axes.append(np.linspace(lo, hi, max(count, 2)))
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dof)
+        return self.contact(grid)
+
+
+@dataclass(frozen=True)
 class CentroidalModel:
     """Mass properties and leg geometry at the standing pose.
 
@@ -28,8 +138,9 @@ class CentroidalModel:
         com_in_body: COM in the body frame (x, z) at the standing pose [m].
         feet: foot names, front first as in the robot.
         hips: hip position (x, z) in the body frame per foot [m].
-        leg_length: hip axis to contact point per foot [m].
-        joint_limits: (lower, upper) hip angle per foot [rad], 0 = leg straight down.
+        legs: each foot's leg.
+        standing_height: COM height above the feet's contact points at the
+            standing pose [m].
         gravity: magnitude g [m/s^2].
     """
 
@@ -39,8 +150,8 @@ class CentroidalModel:
     com_in_body: tuple[float, float]
     feet: tuple[str, ...]
     hips: dict[str, tuple[float, float]]
-    leg_length: dict[str, float]
-    joint_limits: dict[str, tuple[float, float]]
+    legs: dict[str, Leg]
+    standing_height: float
     gravity: float
 
     @property
@@ -52,27 +163,38 @@ class CentroidalModel:
         """Hip relative to the COM in the body frame, d = hip - com [m]."""
         return np.asarray(self.hips[foot]) - np.asarray(self.com_in_body)
 
-    def standing_com_height(self, foot: str | None = None) -> float:
-        """COM height above the ground standing with straight vertical legs [m]."""
-        foot = foot or self.feet[0]
-        return float(self.leg_length[foot] - self.hip_from_com(foot)[1])
-
     @classmethod
     def from_robot(cls, robot: str | Robot = "planar_littledog") -> CentroidalModel:
         """Read the model from the robot's URDF through Drake (cached per robot)."""
         robot = get_robot(robot)
-        if robot.name not in _CACHE:
-            _CACHE[robot.name] = _build(robot)
-        return _CACHE[robot.name]
+        key = (robot.name, str(robot.urdf_path), repr(robot.feet), repr(robot.nominal))
+        if key not in _CACHE:
+            _CACHE[key] = _build(robot)
+        return _CACHE[key]
 
 
-_CACHE: dict[str, CentroidalModel] = {}
+_CACHE: dict[tuple, CentroidalModel] = {}
+
+
+def _turn(p: np.ndarray, theta) -> np.ndarray:
+    """Rotate (x, z) vectors by theta about +y, as Drake does [rad]."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * p[..., 0] + s * p[..., 1], -s * p[..., 0] + c * p[..., 1]], axis=-1)
+
+
+def _axis_sign(joint, context) -> float:
+    """+1 if `joint` turns about the world's +y in `context`, -1 about -y."""
+    R = joint.frame_on_child().CalcPoseInWorld(context).rotation().matrix()
+    return float(np.sign((R @ np.asarray(joint.revolute_axis()))[1]))
 
 
 def _build(robot: Robot) -> CentroidalModel:
+    from pydrake.multibody.tree import RevoluteJoint
+
     plant = robot.make_plant()
     ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, robot.nominal_q())
+    q_home = robot.nominal_q()
+    plant.SetPositions(ctx, q_home)
     instance = robot.model_instance(plant)
     bodies = plant.GetBodyIndices(instance)
     com = plant.CalcCenterOfMassPositionInWorld(ctx)
@@ -81,24 +203,61 @@ def _build(robot: Robot) -> CentroidalModel:
     body = plant.GetBodyByName(robot.body)
     X_WB = plant.EvalBodyPoseInWorld(ctx, body)
     com_b = X_WB.inverse().multiply(com)
-    hips, legs, limits = {}, {}, {}
+    # the legs at all-zero angles, base pose kept: where each joint's axis is
+    q_zero = q_home.copy()
+    hips, legs, heights = {}, {}, []
     for foot in robot.feet:
-        joint = plant.GetJointByName(foot.hip_joint)
-        if joint.child_body().name() != plant.GetFrameByName(foot.frame).body().name():
-            raise ParameterError(
-                f"the mixed-integer planner models straight legs (a foot on the link its hip "
-                f"turns); robot {robot.name!r} has more joints between the {foot.hip_joint} "
-                f"and the {foot.name} foot. Plan it with the NLP (`footfall plan --robot "
-                f"{robot.name}`)"
-            )
-        X_BH = joint.frame_on_parent().CalcPoseInBodyFrame(ctx)
-        p = X_BH.translation()
-        hips[foot.name] = (float(p[0]), float(p[2]))
-        legs[foot.name] = float(np.linalg.norm(foot.point))
-        limits[foot.name] = (
-            float(joint.position_lower_limits()[0]),
-            float(joint.position_upper_limits()[0]),
+        chain = robot.leg_joints(plant, foot)
+        for joint in chain:
+            axis = np.asarray(joint.revolute_axis()) if isinstance(joint, RevoluteJoint) else None
+            if axis is None or abs(abs(axis[1]) - 1.0) > 1e-9:
+                raise ParameterError(
+                    f"robot {robot.name!r}: joint {joint.name()!r} of the {foot.name} leg does "
+                    "not turn about the body's y axis; the mixed-integer planner takes planar "
+                    "legs of revolute joints"
+                )
+            q_zero[joint.position_start()] = 0.0
+        legs[foot.name] = chain
+    plant.SetPositions(ctx, q_zero)
+    X_BW = plant.EvalBodyPoseInWorld(ctx, body).inverse()
+
+    def in_body(frame, point=(0.0, 0.0, 0.0)):
+        p = plant.CalcPointsPositions(
+            ctx, frame, np.reshape(point, (3, 1)), plant.world_frame()
+        ).ravel()
+        b = X_BW.multiply(p)
+        return np.array([b[0], b[2]])
+
+    for foot in robot.feet:
+        chain = legs[foot.name]
+        hip = in_body(chain[0].frame_on_child())
+        hips[foot.name] = (float(hip[0]), float(hip[1]))
+        origins = tuple(tuple(in_body(j.frame_on_child()) - hip) for j in chain)
+        signs = tuple(_axis_sign(j, ctx) for j in chain)
+        tip = in_body(plant.GetFrameByName(foot.frame), foot.point) - hip
+        legs[foot.name] = Leg(
+            joints=tuple(j.name() for j in chain),
+            lower=tuple(float(j.position_lower_limits()[0]) for j in chain),
+            upper=tuple(float(j.position_upper_limits()[0]) for j in chain),
+            nominal=tuple(float(q_home[j.position_start()]) for j in chain),
+            origins=tuple((float(a), float(b)) for a, b in origins),
+            signs=signs,
+            tip=(float(tip[0]), float(tip[1])),
+            radius=float(foot.radius),
+            rolling=bool(foot.rolling),
         )
+    plant.SetPositions(ctx, q_home)
+    for foot in robot.feet:  # the planar chain must be Drake's leg: checked at the standing pose
+        leg = legs[foot.name]
+        drake = in_body(plant.GetFrameByName(foot.frame), foot.point) - hips[foot.name]
+        if leg.rolling:
+            drake = drake - [0.0, leg.radius]
+        if np.linalg.norm(leg.contact(leg.nominal) - drake) > 1e-9:
+            raise ParameterError(
+                f"robot {robot.name!r}: the {foot.name} leg is not a planar chain in the "
+                "body's x-z plane; the mixed-integer planner takes planar legs"
+            )
+        heights.append(float(com_b[2]) - (hips[foot.name][1] + leg.contact(leg.nominal)[1]))
     return CentroidalModel(
         robot=robot.name,
         mass=float(plant.CalcTotalMass(ctx)),
@@ -106,7 +265,7 @@ def _build(robot: Robot) -> CentroidalModel:
         com_in_body=(float(com_b[0]), float(com_b[2])),
         feet=tuple(f.name for f in robot.feet),
         hips=hips,
-        leg_length=legs,
-        joint_limits=limits,
+        legs=legs,
+        standing_height=min(heights),
         gravity=float(-GRAVITY[2]),
     )

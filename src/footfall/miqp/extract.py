@@ -77,6 +77,8 @@ def to_plan(cr: Crossing, x: np.ndarray, report: dict) -> Plan:
                 in_stance=val["in_stance"][i].copy(),
                 position=pos,
                 force=frc,
+                radius=foot.radius,
+                rolling=foot.rolling,
             )
         )
     com = np.column_stack([val["com"][:, 0], zeros, val["com"][:, 1]])

@@ -89,7 +89,7 @@ class Crossing:
         return self.geometry.free
 
     @property
-    def reach(self) -> ReachPolygon:
+    def reach(self) -> dict[str, ReachPolygon]:
         return self.geometry.reach
 
     @property
@@ -378,11 +378,9 @@ def add_angular_dynamics(cr: Crossing) -> None:
 def add_reach(cr: Crossing) -> None:
     """Each foot within its leg's reach (``reach``).
 
-    u_i[n] = r_i - hip_i(c, theta) in the reach polygon A u <= b [m] (the
-    convex hull of the leg's arc of world angles |alpha| <= max_leg_angle,
-    :mod:`footfall.miqp.reach`), with the hip c + R(theta) d_i linearised at
-    theta = 0: u = r - c - d - theta J d. With max_leg_angle + max_pitch <=
-    the joint limit, the hip angle stays within its limit.
+    u_i[n] = r_i - hip_i(c, theta) in the leg's reach polygon A u <= b [m]
+    (:func:`footfall.miqp.geometry.leg_reach`), with the hip c + R(theta) d_i
+    linearised at theta = 0: u = r - c - d - theta J d.
     """
     geo, prog, v = cr.geometry, cr.prog, cr.v
     N, nf = geo.knots, len(geo.feet)
@@ -393,7 +391,7 @@ def add_reach(cr: Crossing) -> None:
             ux = v["rx"][i, n] - v["cx"][n] - d[0] - Jd[0] * v["theta"][n]
             uz = v["rz"][i, n] - v["cz"][n] - d[1] - Jd[1] * v["theta"][n]
             u[i, 0, n], u[i, 1, n] = ux, uz
-            for a, b in zip(geo.reach.A, geo.reach.b):
+            for a, b in zip(geo.reach[f].A, geo.reach[f].b):
                 prog.add(a[0] * ux + a[1] * uz, -np.inf, b, "reach")
     v["u"] = u
 
@@ -634,24 +632,27 @@ def add_smoothness(cr: Crossing) -> None:
 
 
 def add_posture(cr: Crossing) -> None:
-    """Posture [-]: weights.leg sum_in ((u_z + L) / L)^2, the leg's extension,
-    which pulls the feet onto the leg's arc and keeps the reach error small
+    """Posture [-]: weights.leg sum_in ((u_z - u0_z) / L)^2, the leg's
+    extension against its standing one u0 (L: its reach), which pulls a
+    straight leg's foot onto its arc and keeps the reach error small
     (``cost.leg``); weights.pitch sum_n (theta / max_pitch)^2 (``cost.pitch``);
     weights.angular_momentum sum_n (H / (I max_pitch_rate))^2
     (``cost.angular_momentum``)."""
     task, geo, prog, v = cr.task, cr.geometry, cr.prog, cr.v
-    W, L = task.weights, geo.leg
+    W = task.weights
     Hmax = geo.model.inertia * task.max_pitch_rate
-    uz_lo, uz_hi = geo.reach.support((0.0, 1.0))
     for n in range(geo.knots):
         for i, f in enumerate(geo.feet):
+            reach = geo.reach[f]
+            L, u0 = reach.length, reach.nominal[1]
+            uz_lo, uz_hi = reach.support((0.0, 1.0))
             # u_z within the reach polygon, give or take the pitch linearisation
             slack = abs(geo.hips[f][1][1]) * task.max_pitch
             prog.add_square(
-                (v["u"][i, 1, n] + L) / L,
+                (v["u"][i, 1, n] - u0) / L,
                 W.leg,
                 "cost.leg",
-                values=((uz_lo - slack + L) / L, (uz_hi + slack + L) / L),
+                values=((uz_lo - slack - u0) / L, (uz_hi + slack - u0) / L),
             )
         if task.max_pitch > 0:
             prog.add_square(v["theta"][n] / task.max_pitch, W.pitch, "cost.pitch")

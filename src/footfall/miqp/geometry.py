@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from footfall.errors import ParameterError
-from footfall.miqp.centroidal import CentroidalModel
-from footfall.miqp.reach import ReachPolygon, arc_hull
+from footfall.miqp.centroidal import CentroidalModel, Leg
+from footfall.miqp.reach import ReachPolygon, arc_hull, workspace_box
 from footfall.miqp.task import CrossingTask, InfeasibleCrossingError
 from footfall.terrain import FreeRegion, Region, Terrain
 
@@ -35,8 +35,7 @@ class Geometry:
         model: the planar centroidal model.
         knots: N; h: the time step [s].
         feet: foot names, front first.
-        leg: leg length L [m] (the same for every leg).
-        reach: polygon of foot - hip, the hull of the leg's arc.
+        reach: per foot, the polygon of contact point - hip (:func:`leg_reach`).
         hips: per foot, (d, J d): hip - COM ~ d + theta J d for a small
             pitch theta, in the body frame [m].
         span: (x_lo, x_hi), the part of the ground the crossing may use [m].
@@ -55,8 +54,7 @@ class Geometry:
     knots: int
     h: float
     feet: tuple[str, ...]
-    leg: float
-    reach: ReachPolygon
+    reach: dict[str, ReachPolygon]
     hips: dict[str, tuple[np.ndarray, np.ndarray]]
     span: tuple[float, float]
     terrain: Terrain
@@ -71,7 +69,18 @@ class Geometry:
 
     def arm_bounds(self, foot: str, max_pitch: float, direction) -> tuple[float, float]:
         """Bounds of direction . (r - c) for this foot [m]."""
-        return arm_bounds(self.reach, *self.hips[foot], max_pitch, direction)
+        return arm_bounds(self.reach[foot], *self.hips[foot], max_pitch, direction)
+
+
+def leg_reach(leg: Leg, task: CrossingTask) -> ReachPolygon:
+    """Where `leg` puts its contact point about its hip: a straight leg (one
+    joint), the hull of its arc of world angles |alpha| <= max_leg_angle
+    (``tangents`` lines); a leg with a knee, the box inside its workspace at
+    every pitch |theta| <= max_pitch (:mod:`footfall.miqp.reach`)."""
+    nominal = leg.contact(leg.nominal)
+    if leg.dof == 1:
+        return arc_hull(float(np.linalg.norm(nominal)), task.max_leg_angle, task.tangents)
+    return workspace_box(leg.workspace(), nominal, task.max_pitch)
 
 
 def hip_terms(model: CentroidalModel, foot: str) -> tuple[np.ndarray, np.ndarray]:
@@ -94,10 +103,7 @@ def crossing_geometry(task: CrossingTask) -> Geometry:
     the start, the goal or a gap rules every crossing out."""
     model = CentroidalModel.from_robot(task.robot)
     feet = model.feet
-    legs = {f: model.leg_length[f] for f in feet}
-    reach = arc_hull(legs[feet[0]], task.max_leg_angle, task.tangents)
-    if len({round(v, 9) for v in legs.values()}) != 1:
-        raise ParameterError("the crossing planner assumes legs of equal length")
+    reach = {f: leg_reach(model.legs[f], task) for f in feet}
     hips = {f: hip_terms(model, f) for f in feet}
     x0, x1 = task.start, task.goal
     span = (min(x0, x1) - SPAN_MARGIN, max(x0, x1) + SPAN_MARGIN)
@@ -114,12 +120,12 @@ def crossing_geometry(task: CrossingTask) -> Geometry:
             f"terrain {terrain.name!r} has no segment wider than 2 x foot_margin "
             f"({2 * task.foot_margin:.3f} m) between x = {span[0]:.2f} and {span[1]:.2f} m"
         )
-    z_top = max(r.height for r in contact) + 2 * legs[feet[0]]
+    z_top = max(r.height for r in contact) + 2 * max(reach[f].length for f in feet)
     free = terrain.free_regions(task.clearance, z_top)
-    start_feet = _start_pose(task, terrain, contact, hips, feet)
-    z_stand = start_feet[feet[0]][1] + model.standing_com_height(feet[0])
-    s_x = {f: arm_bounds(reach, *hips[f], task.max_pitch, (1, 0)) for f in feet}
-    s_z = {f: arm_bounds(reach, *hips[f], task.max_pitch, (0, 1)) for f in feet}
+    start_feet = _start_pose(task, terrain, contact, hips, reach, feet)
+    z_stand = start_feet[feet[0]][1] + model.standing_height
+    s_x = {f: arm_bounds(reach[f], *hips[f], task.max_pitch, (1, 0)) for f in feet}
+    s_z = {f: arm_bounds(reach[f], *hips[f], task.max_pitch, (0, 1)) for f in feet}
     for f in feet:
         lo, hi = x1 + s_x[f][0], x1 + s_x[f][1]
         if not any(r.x_max >= lo and r.x_min <= hi for r in contact):
@@ -133,7 +139,6 @@ def crossing_geometry(task: CrossingTask) -> Geometry:
         knots=task.knots,
         h=task.time_step,
         feet=feet,
-        leg=legs[feet[0]],
         reach=reach,
         hips=hips,
         span=span,
@@ -170,8 +175,8 @@ def usable_ground(task: CrossingTask, terrain: Terrain) -> tuple[list[Region], l
     return contact, source
 
 
-def _start_pose(task, terrain, contact, hips, feet) -> dict[str, tuple[float, float, int]]:
-    """Each foot under its hip at the start, on level usable ground."""
+def _start_pose(task, terrain, contact, hips, reach, feet) -> dict[str, tuple[float, float, int]]:
+    """Each foot where the standing pose puts it at the start, on level usable ground."""
 
     def stance_region(x: float, what: str) -> int:
         for j, r in enumerate(contact):
@@ -185,7 +190,7 @@ def _start_pose(task, terrain, contact, hips, feet) -> dict[str, tuple[float, fl
 
     start_feet = {}
     for f in feet:
-        fx = task.start + hips[f][0][0]
+        fx = task.start + hips[f][0][0] + reach[f].nominal[0]
         j = stance_region(fx, f"the {f} foot of the start pose")
         start_feet[f] = (fx, contact[j].height, j)
     if task.max_foot_spread is not None:

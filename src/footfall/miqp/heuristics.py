@@ -28,10 +28,10 @@ def greedy_schedule(cr: Crossing, safety: float = 0.005):
     feet = cr.feet
     V = task.swing_speed
     cx = task.start + (task.goal - task.start) * smoothstep(np.linspace(0, 1, N))
-    reach_lo, reach_hi = cr.reach.support((1.0, 0.0))
     d = {f: cr.model.hip_from_com(f) for f in feet}
-    lo = {f: cx + d[f][0] + reach_lo + safety for f in feet}
-    hi = {f: cx + d[f][0] + reach_hi - safety for f in feet}
+    span = {f: cr.reach[f].support((1.0, 0.0)) for f in feet}
+    lo = {f: cx + d[f][0] + span[f][0] + safety for f in feet}
+    hi = {f: cx + d[f][0] + span[f][1] - safety for f in feet}
     region = {f: np.full(N, -1, dtype=int) for f in feet}
     pos = {f: np.zeros(N) for f in feet}
     swing_until = {f: -1 for f in feet}  # last knot of the current swing

@@ -1,16 +1,17 @@
-"""Inverse kinematics of the straight-leg planar robot, from body and feet.
+"""Inverse kinematics of a planar robot, from body and feet.
 
 The mixed-integer planner gives the COM, the pitch and the feet in the world.
-A straight leg has one angle: the foot relative to the hip, u, points at world
-angle ``alpha = atan2(u_x, -u_z)`` (0 = straight down), so the hip angle is
-``alpha - pitch``, clamped to the joint limits. A foot the relaxation put
-inside the leg's reach (a shorter leg) or beyond a limit cannot be matched
+Each leg's joint angles put its contact point there
+(:meth:`footfall.miqp.centroidal.Leg.angles_for`: one angle for a straight
+leg, the hip and the knee for a leg with a knee, within the joint limits). A
+foot the relaxation put where the leg cannot reach (a straight leg's foot
+inside its arc's hull: a shorter leg) or beyond a limit cannot be matched
 exactly; the distance between the planned foot and the foot of the resulting
-pose is the *reach error*.
+pose, by Drake's kinematics, is the *reach error*.
 
 The base is placed so that Drake's COM of the pose equals the planned COM
-(the legs' masses shift the COM with the hip angles; a few fixed-point steps
-settle it to well below a micrometre).
+(the legs' masses shift the COM with the joint angles; a few fixed-point
+steps settle it to well below a micrometre).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from footfall.miqp.centroidal import CentroidalModel
 from footfall.robot import Robot, get_robot
 
 
@@ -26,16 +28,6 @@ def rot(theta: float) -> np.ndarray:
     """Counter-clockwise rotation in the side view (x, z)."""
     c, s = np.cos(theta), np.sin(theta)
     return np.array([[c, -s], [s, c]])
-
-
-def leg_angle(
-    hip: np.ndarray, foot: np.ndarray, pitch: float, limits: tuple[float, float]
-) -> float:
-    """Hip angle [rad] that points a straight leg from `hip` towards `foot`
-    (both world x, z [m]) on a body pitched by `pitch` [rad], within `limits`."""
-    u = np.asarray(foot, dtype=float) - np.asarray(hip, dtype=float)
-    alpha = float(np.arctan2(u[0], -u[1]))
-    return float(np.clip(alpha - pitch, limits[0], limits[1]))
 
 
 @dataclass
@@ -51,38 +43,30 @@ class PoseSolution:
 
 
 class PlanarIK:
-    """IK for a planar robot with a PlanarJoint base and straight legs."""
+    """IK for a planar robot with a PlanarJoint base and planar legs."""
 
     def __init__(self, robot: str | Robot = "planar_littledog"):
         self.robot = get_robot(robot)
+        self.model = CentroidalModel.from_robot(self.robot)
         self.plant = self.robot.make_plant()
         self.context = self.plant.CreateDefaultContext()
         self.names = list(self.plant.GetPositionNames(add_model_instance_prefix=False))
         p = self.plant
-        self.body = p.GetBodyByName(self.robot.body)
-        self.hips = {}
-        self.limits = {}
-        self.frames = {}
-        for foot in self.robot.feet:
-            joint = p.GetJointByName(foot.hip_joint)
-            X = joint.frame_on_parent().CalcPoseInBodyFrame(self.context).translation()
-            self.hips[foot.name] = np.array([X[0], X[2]])
-            self.limits[foot.name] = (
-                float(joint.position_lower_limits()[0]),
-                float(joint.position_upper_limits()[0]),
-            )
-            self.frames[foot.name] = (p.GetFrameByName(foot.frame), np.asarray(foot.point, float))
+        self.legs = self.model.legs
+        self.hips = {f: np.asarray(h) for f, h in self.model.hips.items()}
+        self.frames = {
+            f.name: (p.GetFrameByName(f.frame), np.asarray(f.point, float), f)
+            for f in self.robot.feet
+        }
         base = self.robot.base_joint
         self.i_x = self.names.index(f"{base}_x")
         self.i_z = self.names.index(f"{base}_y")
         self.i_th = self.names.index(f"{base}_qz")
-        self.i_hip = {f.name: self.names.index(f"{f.hip_joint}_q") for f in self.robot.feet}
-        # the COM in the body frame at the standing pose: the first guess
-        p.SetPositions(self.context, self.robot.nominal_q())
-        com = p.CalcCenterOfMassPositionInWorld(self.context)
-        X_WB = p.EvalBodyPoseInWorld(self.context, self.body)
-        c_b = X_WB.inverse().multiply(com)
-        self.com_in_body = np.array([c_b[0], c_b[2]])
+        self.i_joints = {
+            name: [self.names.index(f"{j}_q") for j in leg.joints]
+            for name, leg in self.legs.items()
+        }
+        self.com_in_body = np.asarray(self.model.com_in_body)
 
     def _com(self, q: np.ndarray) -> np.ndarray:
         self.plant.SetPositions(self.context, q)
@@ -90,23 +74,29 @@ class PlanarIK:
         return np.array([c[0], c[2]])
 
     def _foot(self, q: np.ndarray, name: str) -> np.ndarray:
+        """The foot's contact point (x, z) by Drake's kinematics [m]."""
         self.plant.SetPositions(self.context, q)
-        frame, point = self.frames[name]
+        frame, point, foot = self.frames[name]
         p = self.plant.CalcPointsPositions(
             self.context, frame, point.reshape(3, 1), self.plant.world_frame()
         ).ravel()
-        return np.array([p[0], p[2]])
+        down = foot.radius if foot.rolling else 0.0
+        return np.array([p[0], p[2] - down])
 
     def pose(self, com: np.ndarray, pitch: float, feet: dict[str, np.ndarray], iterations: int = 8):
-        """q with COM `com` (x, z) [m], pitch [rad] and legs pointing at `feet`."""
+        """q with COM `com` (x, z) [m], pitch [rad] and legs reaching for `feet`."""
         q = np.zeros(len(self.names))
         q[self.i_th] = pitch
         base = np.asarray(com, float) - rot(pitch) @ self.com_in_body
+        angles = {name: None for name in feet}
         for _ in range(iterations):
             q[self.i_x], q[self.i_z] = base
             for name, target in feet.items():
                 hip = base + rot(pitch) @ self.hips[name]
-                q[self.i_hip[name]] = leg_angle(hip, target, pitch, self.limits[name])
+                angles[name] = self.legs[name].angles_for(
+                    np.asarray(target, float) - hip, pitch, angles[name]
+                )
+                q[self.i_joints[name]] = angles[name]
             err = self._com(q) - np.asarray(com, float)
             base = base - err
             if np.linalg.norm(err) < 1e-10:
@@ -135,10 +125,11 @@ class PlanarIK:
                 fk[n, j] = self._foot(qn, name)
                 err[n, j] = float(np.linalg.norm(fk[n, j] - feet[name][n]))
                 hip = base + rot(qn[self.i_th]) @ self.hips[name]
-                length = float(np.linalg.norm(self._foot(qn, name) - hip))
+                length = float(np.linalg.norm(fk[n, j] - hip))
                 stretch[n, j] = float(np.linalg.norm(feet[name][n] - hip)) - length
-                lo, hi = self.limits[name]
+                leg, a = self.legs[name], qn[self.i_joints[name]]
                 at_limit[n, j] = bool(
-                    qn[self.i_hip[name]] <= lo + 1e-9 or qn[self.i_hip[name]] >= hi - 1e-9
+                    np.any(a <= np.asarray(leg.lower) + 1e-9)
+                    or np.any(a >= np.asarray(leg.upper) - 1e-9)
                 )
         return PoseSolution(q, fk, err, stretch, at_limit, com_err)

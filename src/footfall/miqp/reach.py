@@ -1,15 +1,22 @@
-"""Where a straight leg can put its foot: a convex relaxation of an arc.
+"""Where a leg can put its foot, as a convex polygon about its hip.
 
-A straight leg of length L at world angle alpha (0 = straight down,
-counter-clockwise positive) puts the foot at ``hip + L (sin alpha, -cos alpha)``.
-For |alpha| <= A the foot lies on an arc, which no convex set matches. Its
-convex hull is the circular segment between the arc and its chord
-``z <= -L cos A``; we describe it from outside by the chord plus K tangent
-lines ``(sin b, -cos b) . u <= L`` at angles b evenly spread over [-A, A].
-The polygon is at most ``L (1 / cos(A / (K - 1)) - 1)`` outside the segment.
+The mixed-integer planner needs each foot's reach as linear inequalities
+A u <= b on u = contact point - hip (world x, z) [m]. What a leg can reach
+depends on its joints:
 
-Inside the polygon but off the arc means a shorter leg than the robot has: the
-planner reports that distance as the *reach error* of its solution.
+* A leg with **one** joint (a straight leg of length L) puts the foot on an
+  arc ``hip + L (sin alpha, -cos alpha)``, |alpha| <= A. No convex set
+  matches an arc; :func:`arc_hull` describes its convex hull (the circular
+  segment between the arc and its chord ``z <= -L cos A``) from outside, by
+  the chord and K tangent lines ``(sin b, -cos b) . u <= L`` at angles b
+  evenly spread over [-A, A]. Inside the polygon but off the arc means a
+  shorter leg than the robot has: the planner reports that distance as the
+  *reach error* of its solution.
+* A leg with **two or more** joints (a knee) reaches an area, which is not
+  convex either (an annulus sector, cut by the joint limits).
+  :func:`workspace_box` takes a convex set *inside* it, the largest box
+  around the standing foot that the leg reaches at every body pitch within
+  the task's bound, so any foothold the planner picks has an exact pose.
 """
 
 from __future__ import annotations
@@ -18,16 +25,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
+GRID_CELL = 0.002  # [m] resolution of the workspace raster behind workspace_box
+
 
 @dataclass(frozen=True)
 class ReachPolygon:
-    """A u <= b for u = foot - hip (world x, z) [m]; vertices in order."""
+    """A u <= b for u = contact point - hip (world x, z) [m]; vertices in order.
 
-    A: np.ndarray  # (K+1, 2)
-    b: np.ndarray  # (K+1,)
+    Attributes:
+        nominal: u at the standing pose [m].
+        length: the leg's reach, the unit of its posture cost [m].
+        outer_error: the farthest the polygon lies outside what the leg
+            reaches [m] (0: the polygon is inside the leg's workspace).
+    """
+
+    A: np.ndarray  # (K, 2)
+    b: np.ndarray  # (K,)
     vertices: np.ndarray  # (V, 2)
-    leg_length: float
-    max_angle: float
+    nominal: np.ndarray  # (2,)
+    length: float
+    outer_error: float
 
     def support(self, direction) -> tuple[float, float]:
         """(min, max) of direction . u over the polygon."""
@@ -36,12 +53,6 @@ class ReachPolygon:
 
     def contains(self, u, tol: float = 1e-9) -> bool:
         return bool(np.all(self.A @ np.asarray(u, dtype=float) <= self.b + tol))
-
-    @property
-    def outer_error(self) -> float:
-        """Largest distance from the polygon to the true circular segment [m]."""
-        k = len(self.b) - 1
-        return float(self.leg_length * (1.0 / np.cos(self.max_angle / (k - 1)) - 1.0))
 
 
 def arc_hull(leg_length: float, max_angle: float, tangents: int = 7) -> ReachPolygon:
@@ -62,4 +73,92 @@ def arc_hull(leg_length: float, max_angle: float, tangents: int = 7) -> ReachPol
         r = L / np.cos(0.5 * (b1 - b0))
         verts.append(r * np.array([np.sin(mid), -np.cos(mid)]))
     verts.append(L * np.array([np.sin(betas[-1]), -np.cos(betas[-1])]))
-    return ReachPolygon(A, b, np.array(verts), L, float(max_angle))
+    error = L * (1.0 / np.cos(max_angle / (tangents - 1)) - 1.0)
+    return ReachPolygon(A, b, np.array(verts), np.array([0.0, -L]), L, float(error))
+
+
+def workspace_box(points: np.ndarray, nominal, max_pitch: float) -> ReachPolygon:
+    """The largest axis-aligned box of u that contains `nominal` and that the
+    leg reaches at every body pitch in [-max_pitch, max_pitch] [rad].
+
+    Args:
+        points: [K, 2] contact points - hip in the body frame (x, z) [m],
+            sampled densely over the leg's joint angles.
+        nominal: the standing pose's u [m].
+    """
+    points = np.asarray(points, dtype=float)
+    nominal = np.asarray(nominal, dtype=float)
+    pitches = np.linspace(-max_pitch, max_pitch, 5) if max_pitch > 0 else [0.0]
+    rotated = [points @ _rot(p).T for p in pitches]
+    lo = np.min([r.min(axis=0) for r in rotated], axis=0)
+    hi = np.max([r.max(axis=0) for r in rotated], axis=0)
+    shape = np.ceil((hi - lo) / GRID_CELL).astype(int) + 1
+    reached = np.ones(shape, dtype=bool)  # [x cells, z cells], reached at every pitch
+    for r in rotated:
+        cells = np.zeros(shape, dtype=bool)
+        ix = np.floor((r - lo) / GRID_CELL).astype(int)
+        cells[ix[:, 0], ix[:, 1]] = True
+        reached &= cells
+    # a sampled cell is partly outside where the workspace's edge crosses it:
+    # keep the cells two cells or more inside the sampled ones
+    reached = _eroded(reached, 2)
+    home = np.floor((nominal - lo) / GRID_CELL).astype(int)
+    if not (np.all(home >= 0) and np.all(home < shape) and reached[tuple(home)]):
+        raise ValueError(
+            "the standing foot is not inside the leg's workspace at every pitch within "
+            f"+-{max_pitch} rad; lower the pitch bound"
+        )
+    i0, i1, j0, j1 = _largest_box_around(reached, tuple(home))
+    x_lo, z_lo = lo + GRID_CELL * np.array([i0, j0])
+    x_hi, z_hi = lo + GRID_CELL * np.array([i1 + 1, j1 + 1])
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    b = np.array([x_hi, -x_lo, z_hi, -z_lo])
+    verts = np.array([[x_lo, z_lo], [x_hi, z_lo], [x_hi, z_hi], [x_lo, z_hi]])
+    length = float(np.linalg.norm(points, axis=1).max())
+    return ReachPolygon(A, b, verts, nominal, length, 0.0)
+
+
+def _eroded(mask: np.ndarray, cells: int) -> np.ndarray:
+    """The cells of `mask` whose neighbours within `cells` cells (a square) are all in it."""
+    out = mask.copy()
+    padded = np.pad(mask, cells, constant_values=False)
+    n, m = mask.shape
+    for di in range(-cells, cells + 1):
+        for dj in range(-cells, cells + 1):
+            out &= padded[cells + di : cells + di + n, cells + dj : cells + dj + m]
+    return out
+
+
+def _rot(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def _largest_box_around(ok: np.ndarray, home: tuple[int, int]) -> tuple[int, int, int, int]:
+    """(i0, i1, j0, j1), inclusive cell bounds of the largest-area box of True
+    cells in `ok` that contains the cell `home`."""
+    ni, _ = ok.shape
+    hi, hj = home
+    best, best_area = (hi, hi, hj, hj), 0
+    above = ok[hi].copy()  # True on every row i0..hi
+    for i0 in range(hi, -1, -1):
+        above &= ok[i0]
+        if not above[hj]:
+            break
+        rows = above.copy()  # True on every row i0..i1
+        for i1 in range(hi, ni):
+            rows &= ok[i1]
+            if not rows[hj]:
+                break
+            j0 = hj - _run(rows[hj::-1])
+            j1 = hj + _run(rows[hj:])
+            area = (i1 - i0 + 1) * (j1 - j0 + 1)
+            if area > best_area:
+                best, best_area = (i0, i1, j0, j1), area
+    return best
+
+
+def _run(cells: np.ndarray) -> int:
+    """How many cells after the first are True before the first False."""
+    false = np.flatnonzero(~cells)
+    return int(false[0] - 1) if len(false) else len(cells) - 1

@@ -209,6 +209,7 @@ def validate(task: CrossingTask) -> None:
     """Refuse settings no crossing can mean (ParameterError), and a goal the
     speed limit cannot reach in time (InfeasibleCrossingError)."""
     from footfall.miqp.centroidal import CentroidalModel
+    from footfall.robot import get_robot
 
     if not isinstance(task.terrain, Terrain):
         raise ParameterError(f"terrain must be a Terrain, got {type(task.terrain).__name__}")
@@ -262,10 +263,12 @@ def validate(task: CrossingTask) -> None:
         )
     model = CentroidalModel.from_robot(task.robot)
     if task.min_com_above_feet is not None:
-        leg = min(model.leg_length.values())
+        leg = min(f.leg_length for f in get_robot(task.robot).feet)
         _in_range("min_com_above_feet", task.min_com_above_feet, 0.0, leg, "m or None", True, True)
-    for foot in model.feet:
-        lo, hi = model.joint_limits[foot]
+    for foot, leg in model.legs.items():
+        if leg.dof != 1:  # a jointed leg's reach is cut to its limits already
+            continue
+        lo, hi = leg.lower[0], leg.upper[0]
         if task.max_leg_angle + task.max_pitch > min(-lo, hi) + 1e-9:
             raise ParameterError(
                 f"max_leg_angle ({task.max_leg_angle}) + max_pitch ({task.max_pitch}) exceeds "

@@ -73,8 +73,8 @@ def register(subparsers) -> None:
     p.add_argument(
         "--robot",
         metavar="NAME|FILE",
-        help="robot to plan for (default: planar_littledog; the mixed-integer planner "
-        "models straight legs only, so far)",
+        help="robot to plan for: a name (see `footfall robots`) or a robot file (.json) "
+        "(default: planar_littledog)",
     )
     _miqp_arguments(p.add_argument_group("MIQP: contacts and footholds"))
     _nlp_arguments(p.add_argument_group("NLP refinement and check (with --refine)"))

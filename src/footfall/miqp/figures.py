@@ -3,7 +3,7 @@
 Top: the side view of the terrain (contact segments as solid ground, gaps
 open), the footholds the planner chose (filled markers, one colour per foot,
 numbered in order), the swing paths, the COM path and the hips. Feet the
-straight legs cannot reach exactly are ringed in red. Bottom: the two
+legs cannot reach exactly are ringed in red. Bottom: the two
 relaxation errors per knot, the torque relaxation |tau_relaxed - tau_true|
 [N m] and the reach error [m].
 """

@@ -73,7 +73,8 @@ class CrossingTask:
         max_force: normal force bound per foot, in body weights [mg].
         max_pitch: |pitch| bound [rad].
         max_pitch_rate: |pitch rate| bound, as |H| <= I * rate [rad/s].
-        max_leg_angle: world-frame leg angle bound of the reach relaxation [rad].
+        max_leg_angle: world-frame leg angle bound of a straight leg's reach
+            relaxation [rad] (a leg with a knee has its joint limits).
         swing_speed: foot speed bound V in swing [m/s].
         max_speed: COM speed bound, forward [m/s].
         max_vertical_speed: COM vertical speed bound [m/s].
@@ -91,8 +92,8 @@ class CrossingTask:
         handover_knots: a foot lifts off only after both feet have stood
             together for this many intervals (0 = no constraint); rigid
             contact needs 1 or more, so that a foot unloads before it leaves.
-        tangents: tangent lines of the reach polygon (more: a tighter reach
-            hull, a larger program).
+        tangents: tangent lines of a straight leg's reach polygon (more: a
+            tighter reach hull, a larger program).
         weights: cost weights.
         robot: robot registry name.
     """

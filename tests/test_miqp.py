@@ -867,6 +867,24 @@ def test_a_robot_with_knees_crosses_with_exact_reach():
     assert not stance.all(), "the crossing never lifts a foot"
 
 
+def test_the_greedy_start_crosses_every_terrain_on_the_knee_robot():
+    """SCIP starts from the greedy walk (heuristics.warm_start). On the knee
+    robot it used to get stuck one knot before the goal on stepping_stones
+    and gaps (a back foot 6 mm out of reach, too late to lift); a foot now
+    lifts at the last knot a swing can start from if it cannot stay."""
+    from footfall.miqp.heuristics import greedy_schedule
+    from footfall.terrain import TERRAINS
+
+    for name in TERRAINS:
+        cr = miqp.build_crossing(name, robot="sagittal_littledog")
+        schedule = greedy_schedule(cr)
+        assert schedule is not None, name
+        region, _ = schedule
+        for f in cr.feet:
+            assert region[f][-1] >= 0 and region[f][-2] >= 0, (name, f)
+            assert (region[f] < 0).any(), (name, f)  # it walks
+
+
 def test_a_knee_legs_box_lies_inside_its_workspace_at_every_pitch():
     """workspace_box on a leg of two 0.1 m links, knee bent one way: the box
     holds the standing foot, and every point of it is reached exactly (by the

@@ -67,11 +67,14 @@ def greedy_schedule(cr: Crossing, safety: float = 0.005):
                 continue  # in the air, decided when it lifted off
             p, j = current[f]
             other_busy = any(swing_until[g] >= n for g in feet if g != f)
+            # lift when the foothold is about to leave the leg's reach, or at the
+            # last knot a swing can start from if it leaves it before the end
+            leaves = last_reach(f, p, n - 1)
             lift = (
                 n < N - 2  # the task ends with every foot down on the last two knots
                 and not other_busy
                 and n - landed_at[f] >= min_stance
-                and last_reach(f, p, n - 1) <= n + 1
+                and (leaves <= n + 1 or (leaves < N - 1 and n >= N - 2 - min_swing))
             )
             landed = False
             if lift:

@@ -591,3 +591,25 @@ def test_checker_is_independent_of_the_optimizers():
             imported.add(node.module or "")
     footfall_modules = {m for m in imported if m.startswith("footfall")}
     assert footfall_modules <= {"footfall.errors", "footfall.robot"}, footfall_modules
+
+
+@pytest.fixture(scope="module")
+def knee_walk():
+    return footfall.plan("walk", robot="sagittal_littledog")
+
+
+def test_leg_clearance_finds_a_shank_in_the_ground(knee_walk):
+    """The knee robot's shanks are capsules: on its own flat ground the walk's
+    shanks stay clear at the knots and between them; on ground raised 2 cm
+    (its feet 2 cm deep too) a shank is inside it, and leg_clearance says
+    which, how deep and when. A robot without capsules skips the check."""
+    from footfall.terrain import Region, Terrain
+
+    ok = knee_walk.check()["leg_clearance"]
+    assert ok.ok and not ok.skipped and ok.value == 0.0
+    raised = copy.deepcopy(knee_walk)
+    raised.terrain = Terrain("raised", (Region(-10.0, 10.0, 0.02),))
+    bad = raised.check()["leg_clearance"]
+    assert not bad.ok and 1e-3 < bad.value < 0.02
+    assert "lower_leg" in bad.detail and "inside the ground" in bad.detail
+    assert footfall.plan("pronk").check()["leg_clearance"].skipped

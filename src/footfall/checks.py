@@ -65,9 +65,11 @@ DEFAULT_TOLERANCES: dict[str, float] = {
     "limit_tol": 1e-6,  # [m, rad, m/s, rad/s] joint position / velocity limits
     "torque_tol": 1e-4,  # [N m] joint torques (inverse dynamics) vs the URDF effort limits
     "base_wrench_tol": 0.1,  # [m g] informational: RMS base wrench the knots need from outside
-    "body_clearance_tol": 1e-5,  # [m] body collision box penetration into the terrain
+    "body_clearance_tol": 1e-5,  # [m] body box and leg capsule penetration into the terrain
     "com_velocity_kinematic_tol": 0.15,  # [m/s] informational: O(h) discretisation gap
 }
+#: samples per interval at which leg_clearance looks, the knot included
+LEG_SAMPLES = 5
 
 
 # ============================================================== report types
@@ -235,11 +237,13 @@ class _Model:
     B: np.ndarray  # [nv, nu] actuation matrix
     boxes: list[tuple[Any, np.ndarray]]  # (body, [8, 3] corners in the body frame)
     spheres: dict[str, list[tuple[np.ndarray, float]]]  # body name -> (centre in body, radius)
+    # (body, [K, 3] points of a capsule's side-view outline in the body frame)
+    capsules: list[tuple[Any, np.ndarray]] = field(default_factory=list)
 
 
 @lru_cache(maxsize=4)
 def _load_model(urdf_path: str) -> _Model:
-    from pydrake.geometry import Box, SceneGraph, Sphere
+    from pydrake.geometry import Box, Capsule, SceneGraph, Sphere
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.tree import BodyIndex
@@ -255,6 +259,7 @@ def _load_model(urdf_path: str) -> _Model:
     context = plant.CreateDefaultContext()
     inspector = scene_graph.model_inspector()
     boxes: list[tuple[Any, np.ndarray]] = []
+    capsules: list[tuple[Any, np.ndarray]] = []
     spheres: dict[str, list[tuple[np.ndarray, float]]] = {}
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     for i in range(plant.num_bodies()):
@@ -270,6 +275,8 @@ def _load_model(urdf_path: str) -> _Model:
                 spheres.setdefault(body.name(), []).append(
                     (np.asarray(X_BG.translation()), float(shape.radius()))
                 )
+            elif isinstance(shape, Capsule):
+                capsules.append((body, _capsule_outline(X_BG, shape.radius(), shape.length())))
     return _Model(
         plant=plant,
         scene_graph=scene_graph,
@@ -285,7 +292,17 @@ def _load_model(urdf_path: str) -> _Model:
         B=plant.MakeActuationMatrix(),
         boxes=boxes,
         spheres=spheres,
+        capsules=capsules,
     )
+
+
+def _capsule_outline(X_BG, radius: float, length: float, points: int = 32) -> np.ndarray:
+    """[2 points, 3] points on the side-view (body x-z plane) outline of a
+    capsule: the circles of its two end spheres, in the body frame [m]."""
+    phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
+    ring = radius * np.column_stack([np.cos(phi), np.zeros_like(phi), np.sin(phi)])
+    ends = [X_BG.multiply(np.array([0.0, 0.0, z])) for z in (-0.5 * length, 0.5 * length)]
+    return np.vstack([e + ring for e in ends])
 
 
 def resolve_urdf(plan) -> Path:
@@ -1181,6 +1198,38 @@ def check_body_clearance(d: _Data) -> Check:
     return _make("body_clearance", worst, d.tol["body_clearance_tol"], "m", where, knot)
 
 
+def check_leg_clearance(d: _Data) -> Check:
+    """The legs' collision capsules (from the URDF: shanks) stay out of the
+    terrain along the plan: at the knots and at LEG_SAMPLES points of each
+    interval, where backward Euler moves q linearly [m]."""
+    tol = d.tol["body_clearance_tol"]
+    if not d.model.capsules:
+        return _skip("leg_clearance", "the URDF has no capsule", tol, "m")
+    plant = d.model.plant
+    context = plant.CreateDefaultContext()
+    q = np.asarray(d.plan.q, dtype=float)
+    t = np.asarray(d.plan.t, dtype=float)
+    worst, where, knot = 0.0, "", None
+    for k in range(d.n):
+        for s in np.linspace(0.0, 1.0, LEG_SAMPLES, endpoint=False) if k < d.n - 1 else [0.0]:
+            qs = q[k] if s == 0.0 else (1.0 - s) * q[k] + s * q[k + 1]
+            plant.SetPositions(context, qs)
+            for body, outline in d.model.capsules:
+                X = plant.EvalBodyPoseInWorld(context, body)
+                points = (X.rotation().matrix() @ outline.T).T + X.translation()
+                pen = d.terrain.penetration(points[:, [0, 2]])
+                if pen > worst:
+                    at = (1.0 - s) * t[k] + s * t[k + 1] if s else t[k]
+                    worst, knot = pen, k
+                    where = (
+                        f"{body.name()} {1000 * pen:.3g} mm inside the ground at t = {at:.3f} s "
+                        f"({'knot' if s == 0.0 else 'after knot'} {k})"
+                    )
+    if knot is None:
+        where = f"{len(d.model.capsules)} leg capsule(s) above the ground at every sample"
+    return _make("leg_clearance", worst, tol, "m", where, knot)
+
+
 # name -> (function, tolerance key, unit, needs Drake state)
 _CHECKS: dict[str, tuple[Callable[[_Data], Check], str, str, bool]] = {
     "names": (check_names, "", "names", False),
@@ -1216,6 +1265,7 @@ _CHECKS: dict[str, tuple[Callable[[_Data], Check], str, str, bool]] = {
     "joint_torques": (check_joint_torques, "torque_tol", "N m", True),
     "base_wrench": (check_base_wrench, "base_wrench_tol", "m g", True),
     "body_clearance": (check_body_clearance, "body_clearance_tol", "m", True),
+    "leg_clearance": (check_leg_clearance, "body_clearance_tol", "m", True),
 }
 
 

@@ -55,6 +55,7 @@ ALL_CHECKS = {
     "joint_torques",
     "base_wrench",
     "body_clearance",
+    "leg_clearance",
 }
 
 

@@ -187,33 +187,21 @@ def _sweep_killing_a_worker(out: Path, rows_first: int):
 def test_a_worker_killed_mid_sweep_loses_no_point(tmp_path):
     rows, (pid, rows_then) = _sweep_killing_a_worker(tmp_path, 1)
     assert rows_then < 9  # the kill came in the middle of the sweep
-    assert len(rows) == 9 and rows["error"].isna().all() and rows["converged"].all()
+    assert rows["error"].isna().all(), rows["error"].dropna().tolist()
+    assert len(rows) == 9 and rows["converged"].all()
     assert len(sweeps.read_table(tmp_path)) == 9
 
 
-class _LosesItsResult:
-    """A future whose result is lost with its worker `losses` times (the scheduler
-    recomputes it), or that failed for good (status "error")."""
+def test_only_a_task_that_killed_its_workers_is_not_run_again():
+    """A point whose result was lost with a worker (the client cannot gather
+    it: seen in CI as a RuntimeError from distributed) is submitted again;
+    one that killed the workers it ran on (KilledWorker) is a row with its
+    error, which the next sweep into the folder retries."""
+    from distributed.scheduler import KilledWorker
 
-    def __init__(self, losses: int, status: str = "lost"):
-        self.losses, self.status, self.calls = losses, status, 0
-
-    def result(self):
-        self.calls += 1
-        if self.calls <= self.losses:
-            raise RuntimeError("gather failed: the worker holding it died")
-        return {"ok": True}
-
-
-def test_a_result_lost_with_its_worker_is_waited_for_again():
-    future = _LosesItsResult(losses=1)
-    assert sweeps._gathered(future) == {"ok": True} and future.calls == 2
-    with pytest.raises(RuntimeError):
-        sweeps._gathered(_LosesItsResult(losses=5))  # gives up after its attempts
-    failed = _LosesItsResult(losses=1, status="error")
-    with pytest.raises(RuntimeError):
-        sweeps._gathered(failed)  # a task that failed for good is not waited for
-    assert failed.calls == 1
+    assert sweeps._crashed(KilledWorker("footfall-point-x", "tcp://127.0.0.1:1", 0))
+    assert not sweeps._crashed(RuntimeError("gather failed: the worker holding it died"))
+    assert not sweeps._crashed(OSError("connection reset"))
 
 
 @pytest.mark.slow

@@ -515,17 +515,14 @@ def sweep(
     return to_frame(mine)
 
 
-def _gathered(future, attempts: int = 3):
-    """The future's result. A result lost with its worker before it was gathered
-    is recomputed by the scheduler, so the wait starts again (at most `attempts`
-    times); a task that failed for good (status "error") raises at once."""
-    for attempt in range(attempts):
-        try:
-            return future.result()
-        except Exception:
-            if future.status in ("error", "cancelled") or attempt == attempts - 1:
-                raise
-    raise AssertionError("unreachable")
+#: times a point lost with its worker (not one that killed workers) is submitted again
+RESUBMITS = 2
+
+
+def _crashed(e: BaseException) -> bool:
+    """The task itself killed the workers it ran on (Dask's KilledWorker, after
+    the scheduler's own retries): it is a row with its error, not run again."""
+    return type(e).__name__ == "KilledWorker"
 
 
 def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) -> list[dict]:
@@ -548,8 +545,8 @@ def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) 
                 f"{_cluster_name(scheduler, client)}"
             )
         token = uuid.uuid4().hex[:8]
-        for key in todo:
-            speed, stride = keys[key]
+
+        def submit(speed: float, stride: float, attempt: int = 0):
             future = client.submit(
                 run_point,
                 r,
@@ -557,14 +554,23 @@ def _run(todo, keys, g, r, settings, out, scheduler, workers, say, header: str) 
                 speed,
                 stride,
                 **settings,
-                key=f"footfall-point-{r.name}-{g.name}-{speed:.9g}-{stride:.9g}-{token}",
+                key=f"footfall-point-{r.name}-{g.name}-{speed:.9g}-{stride:.9g}-{token}-{attempt}",
             )
-            futures[future] = (speed, stride)
-        for future in as_completed(futures):
-            speed, stride = futures[future]
+            futures[future] = (speed, stride, attempt)
+            return future
+
+        for key in todo:
+            submit(*keys[key])
+        pending = as_completed(list(futures))
+        for future in pending:
+            speed, stride, attempt = futures[future]
             try:
-                row = _gathered(future)
+                row = future.result()
             except Exception as e:  # noqa: BLE001 - workers died under it (KilledWorker), ...
+                if not _crashed(e) and attempt < RESUBMITS:
+                    # a result lost with its worker before it was gathered: run it again
+                    pending.add(submit(speed, stride, attempt + 1))
+                    continue
                 row = _blank_row(r.name, g.name, speed, stride, **settings)
                 row.update(status="error", error=f"the cluster lost the task: {_message(e)}")
             if out is not None:

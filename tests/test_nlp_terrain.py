@@ -128,3 +128,24 @@ def test_refine_rejects_an_unknown_guess(step_down_plan):
 
     with pytest.raises(ParameterError, match="guess"):
         refine(step_down_plan, guess="miqp")
+
+
+def test_over_rough_terrain_the_shanks_clear_the_ground_between_knots_too():
+    """The knee robot over the step: its shank spheres are bounded above the
+    terrain profile at every knot and half way through every interval (where
+    backward Euler moves q linearly); on flat ground the mid-interval rows do
+    not exist. The solved plan passes leg_clearance, which samples each
+    interval's shank capsules against the terrain's boxes. (Refined from the
+    MIQP's plans, four of six knee crossings cut a terrain edge with a shank
+    between knots before these rows: lab/notebook.md.)"""
+    problem = GaitProblem(crossing(), terrain="step_up", robot="sagittal_littledog")
+    mid = problem._segments["above_ground_mid"]  # [intervals, shank spheres]
+    assert mid.shape[0] == problem.N - 1 and mid.shape[1] > 0
+    assert np.isfinite(problem.lbg[mid]).all()
+    assert "above_ground_mid" not in GaitProblem("walk", robot="sagittal_littledog")._segments
+    result = problem.solve()
+    assert result.success, result.report.status
+    g = np.asarray(problem.structure.g_fun(result.x, problem.p)).ravel()
+    assert (g[mid] >= problem.lbg[mid] - 1e-7).all()
+    report = result.to_plan().check()
+    assert report.ok and report["leg_clearance"].value == 0.0, report.table()

@@ -398,6 +398,8 @@ class GaitProblem:
         self._rows("legs_apart", LEG_GAP, np.inf)
         ground = self.ground if self.flat else 0.0  # the terrain's rows measure from its profile
         self._rows("above_ground", ground + LEG_GAP, np.inf)
+        if not self.flat:
+            self._rows("above_ground_mid", LEG_GAP, np.inf)  # measured from the profile
 
     def _add_contact_forces(self):
         V, loaded = self.vars, self.loaded

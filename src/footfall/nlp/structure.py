@@ -472,6 +472,12 @@ class Structure:
             else:  # a rolling sphere's contact moves by -r d(theta)
                 rows.append(b[0] - a[0] + foot.radius * (self._contact(foot, q1)[1] - angle0))
         cols.add("no_slip", "stance", self.nf)
+        if spec.profile is not None:
+            # over rough terrain the shanks also stay off the ground half way
+            # through each interval, where backward Euler moves q linearly
+            _, shins = self._leg_clearance(0.5 * (q0 + q1))
+            rows += [p[2] - r - _profile(spec.profile, p[0]) for p, r in shins]
+            cols.add("above_ground_mid", "leg_clearance", len(shins))
         if spec.touchdown:
             s = P["touchdown_speed"]
             for a, b in zip(r0, r1):

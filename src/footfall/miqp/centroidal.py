@@ -17,6 +17,8 @@ import numpy as np
 from footfall.errors import ParameterError
 from footfall.robot import GRAVITY, Robot, get_robot
 
+MAX_WORKSPACE_SAMPLES = 2_000_000  # joint configurations Leg.workspace samples at most
+
 
 @dataclass(frozen=True)
 class Leg:
@@ -117,12 +119,13 @@ class Leg:
         the hip keeps the side of zero its standing angle is on (the knee
         bends one way, as when standing)."""
         reach = float(np.hypot(*self.tip)) + 1e-9
+        most = int(MAX_WORKSPACE_SAMPLES ** (1.0 / self.dof))  # per joint: a long leg is coarser
         axes = []
         for k, (lo, hi, q0) in enumerate(zip(self.lower, self.upper, self.nominal)):
             if k > 0 and q0 != 0.0:
                 lo, hi = (max(lo, 0.0), hi) if q0 > 0 else (lo, min(hi, 0.0))
             count = int(np.ceil((hi - lo) * reach / (0.5 * cell))) + 1
-            axes.append(np.linspace(lo, hi, max(count, 2)))
+            axes.append(np.linspace(lo, hi, min(max(count, 2), most)))
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dof)
         return self.contact(grid)
 

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from footfall.cli import main
@@ -185,6 +186,26 @@ def test_truncated_plan_file(tmp_path, capsys, walk_plan):
     path.write_text(text[: len(text) // 2])
     code, _, err = run_cli(capsys, "show", path, "--out", tmp_path / "o")
     assert code == 2 and "not valid JSON" in err
+
+
+def test_plan_compiled_solves_the_same_plan(tmp_path, capsys, monkeypatch):
+    from footfall.nlp import compiled
+
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    monkeypatch.setenv("FOOTFALL_CACHE_DIR", str(tmp_path / "cache"))
+    argv = ["plan", "pronk", "--no-animation", "--no-figures", "--out"]
+    assert run_cli(capsys, *argv, tmp_path / "vm")[0] == 0
+    code, _, err = run_cli(capsys, *argv, tmp_path / "c", "--compiled")
+    assert code == 0, err
+    vm, fast = (Plan.load(tmp_path / name / "plan.json") for name in ("vm", "c"))
+    assert fast.solver["compiled"] and not vm.solver["compiled"]
+    assert fast.solver["iterations"] == vm.solver["iterations"]
+    np.testing.assert_allclose(fast.q, vm.q, atol=1e-6)
+    assert list((tmp_path / "cache").glob("nlp-*.so"))
+    code, _, err = run_cli(capsys, *argv, tmp_path / "s", "--compiled", "--solver", "snopt")
+    assert code == 2 and "IPOPT" in err and "Traceback" not in err
+    assert not (tmp_path / "s").exists()
 
 
 def test_plan_with_wrong_shapes(tmp_path, capsys, walk_plan):

@@ -360,6 +360,7 @@ def test_compiled_derivatives_give_the_same_solve_and_are_built_once(tmp_path, m
     monkeypatch.setenv("FOOTFALL_CACHE_DIR", str(tmp_path))
     if compiled.compiler() is None:
         pytest.skip("no C compiler on this machine")
+    problem._STRUCTURES.clear()  # a structure another test compiled keeps its library
     p = GaitProblem("pronk")
     plain, fast = p.solve(), p.solve(compiled=True)
     assert fast.success and fast.report.compiled and not plain.report.compiled

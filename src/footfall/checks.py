@@ -297,7 +297,7 @@ def _load_model(urdf_path: str) -> _Model:
 
 
 def _capsule_outline(X_BG, radius: float, length: float, points: int = 32) -> np.ndarray:
-    """[2 points, 3] points on the side-view (body x-z plane) outline of a
+    """[2 * points, 3]: points on the side-view (body x-z plane) outline of a
     capsule: the circles of its two end spheres, in the body frame [m]."""
     phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
     ring = radius * np.column_stack([np.cos(phi), np.zeros_like(phi), np.sin(phi)])

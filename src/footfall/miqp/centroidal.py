@@ -179,6 +179,12 @@ class CentroidalModel:
 _CACHE: dict[tuple, CentroidalModel] = {}
 
 
+def rot(theta: float) -> np.ndarray:
+    """Counter-clockwise rotation in the side view (x, z) by theta [rad]."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
 def _turn(p: np.ndarray, theta) -> np.ndarray:
     """Rotate (x, z) vectors by theta about +y, as Drake does [rad]."""
     c, s = np.cos(theta), np.sin(theta)

@@ -20,14 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from footfall.miqp.centroidal import CentroidalModel
+from footfall.miqp.centroidal import CentroidalModel, rot
 from footfall.robot import Robot, get_robot
-
-
-def rot(theta: float) -> np.ndarray:
-    """Counter-clockwise rotation in the side view (x, z)."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 @dataclass

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from footfall.miqp.centroidal import rot
+
 GRID_CELL = 0.002  # [m] resolution of the workspace raster behind workspace_box
 
 
@@ -89,7 +91,7 @@ def workspace_box(points: np.ndarray, nominal, max_pitch: float) -> ReachPolygon
     points = np.asarray(points, dtype=float)
     nominal = np.asarray(nominal, dtype=float)
     pitches = np.linspace(-max_pitch, max_pitch, 5) if max_pitch > 0 else [0.0]
-    rotated = [points @ _rot(p).T for p in pitches]
+    rotated = [points @ rot(p).T for p in pitches]
     lo = np.min([r.min(axis=0) for r in rotated], axis=0)
     hi = np.max([r.max(axis=0) for r in rotated], axis=0)
     shape = np.ceil((hi - lo) / GRID_CELL).astype(int) + 1
@@ -127,11 +129,6 @@ def _eroded(mask: np.ndarray, cells: int) -> np.ndarray:
         for dj in range(-cells, cells + 1):
             out &= padded[cells + di : cells + di + n, cells + dj : cells + dj + m]
     return out
-
-
-def _rot(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 def _largest_box_around(ok: np.ndarray, home: tuple[int, int]) -> tuple[int, int, int, int]:

@@ -159,10 +159,10 @@ def solve(
         raise ParameterError("compiled derivatives are for IPOPT; SNOPT evaluates its own")
     settings = _settings(name, solver_options)
     if name == "ipopt":
-        run = _solve_ipopt(problem, x0, settings, duals, compiled)
+        out = _solve_ipopt(problem, x0, settings, duals, compiled)
     else:
-        run = _solve_snopt(problem, x0, settings)
-    x, status, success, iterations, solve_time, lam_g, lam_x = run
+        out = _solve_snopt(problem, x0, settings)
+    x, status, success, iterations, solve_time, lam_g, lam_x = out
     violations = problem.violations(x)
     report = SolveReport(
         solver=name,

@@ -322,11 +322,7 @@ class Structure:
         apart, shins = self._leg_clearance(q)
         rows += apart
         cols.add("legs_apart", "leg_clearance", len(apart))
-        # the legs' other parts (a shank) above the ground: their lowest points
-        ground = [
-            (lambda x: 0.0) if spec.profile is None else (lambda x: _profile(spec.profile, x))
-        ]
-        rows += [p[2] - r - ground[0](p[0]) for p, r in shins]
+        rows += self._above_ground(shins)
         cols.add("above_ground", "leg_clearance", len(shins))
         if spec.profile is not None:
             rows += [ri[UP] - _profile(spec.profile, ri[0]) for ri in r]
@@ -391,6 +387,13 @@ class Structure:
             for pb, rb in spheres[behind]
         ]
         return apart, shins
+
+    def _above_ground(self, shins) -> list:
+        """Rows: the lowest point of each (centre, radius) sphere of
+        :meth:`_leg_clearance`'s shins over the ground, flat z = 0 or the
+        terrain's profile [m]."""
+        profile = self.spec.profile
+        return [p[2] - r - (0.0 if profile is None else _profile(profile, p[0])) for p, r in shins]
 
     def _contact(self, foot, q):
         """Where `foot` touches the ground, in the plane [m], and for a rolling
@@ -476,7 +479,7 @@ class Structure:
             # over rough terrain the shanks also stay off the ground half way
             # through each interval, where backward Euler moves q linearly
             _, shins = self._leg_clearance(0.5 * (q0 + q1))
-            rows += [p[2] - r - _profile(spec.profile, p[0]) for p, r in shins]
+            rows += self._above_ground(shins)
             cols.add("above_ground_mid", "leg_clearance", len(shins))
         if spec.touchdown:
             s = P["touchdown_speed"]

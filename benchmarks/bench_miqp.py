@@ -11,6 +11,7 @@ error [mm].
     python benchmarks/bench_miqp.py --sweep h --knots 20 --durations 1.2 1.67 2.2
     python benchmarks/bench_miqp.py --sweep terrains --knots 12
     python benchmarks/bench_miqp.py --sweep terrains --knots 20 --node-limit 1
+    python benchmarks/bench_miqp.py --sweep target --time-limit 30 --robot sagittal_littledog
 
 Runs are sequential (the machine is shared); each has its own limit. SCIP is
 deterministic for a given problem, but a time limit is wall-clock: on a loaded
@@ -31,10 +32,11 @@ import numpy as np
 
 from footfall import miqp
 from footfall.errors import FootfallError
+from footfall.miqp.task import DEFAULT_MIN_SWING_KNOTS
 
 HEADER = (
     f"{'terrain':>15} {'N':>3} {'M':>2} {'h s':>5} {'form':>4} {'vars':>5} {'bins':>4} "
-    f"{'rows':>5} {'status':>9} {'gap%':>6} {'time s':>6} {'nodes':>6} {'root%':>6} "
+    f"{'rows':>5} {'status':>9} {'gap%':>6} {'time s':>6} {'1st s':>5} {'nodes':>6} {'root%':>6} "
     f"{'tau max':>7} {'mean':>5} {'reach':>5}  schedule"
 )
 
@@ -51,6 +53,7 @@ def run_one(
     t0 = time.perf_counter()
     gap = limits["gap"]
     cr = miqp.build_crossing(terrain, knots=knots, partitions=partitions, **settings)
+    built = time.perf_counter() - t0
     size = cr.size()
     row = dict(terrain=terrain, N=knots, M=partitions, h=cr.h, gap_limit=gap, **size)
     try:
@@ -60,6 +63,7 @@ def run_one(
             status=type(e).__name__,
             gap=math.nan,
             solve_time=time.perf_counter() - t0,
+            first=math.nan,
             nodes=0,
             root=math.nan,
             tau_max=math.nan,
@@ -76,6 +80,7 @@ def run_one(
         status=s["status"],
         gap=s["gap"],
         solve_time=s["solve_time"],
+        first=built + s.get("first_solution_time", math.nan),
         nodes=s["nodes"],
         root=root,
         tau_max=float(tau.max()),
@@ -91,7 +96,8 @@ def print_row(r: dict) -> None:
     print(
         f"{r['terrain']:>15} {r['N']:>3} {r['M']:>2} {r['h']:>5.3f} "
         f"{r['variables']:>5} {r['unfixed_binaries']:>4} {r['linear_constraints']:>5} "
-        f"{r['status'][:9]:>9} {100 * r['gap']:>6.2f} {r['solve_time']:>6.1f} {r['nodes']:>6} "
+        f"{r['status'][:9]:>9} {100 * r['gap']:>6.2f} {r['solve_time']:>6.1f} {r['first']:>5.1f} "
+        f"{r['nodes']:>6} "
         f"{100 * r['root']:>6.1f} {r['tau_max']:>7.3f} {r['tau_mean']:>5.2f} {r['reach']:>5.1f}  "
         f"{r['note']}",
         flush=True,
@@ -99,10 +105,9 @@ def print_row(r: dict) -> None:
 
 
 def run_case(args, terrain: str, knots: int, partitions: int, **settings) -> None:
+    settings = {"robot": args.robot, "min_swing_knots": args.min_swing, **settings}
     if args.handover:
         settings = {"handover_knots": args.handover, **settings}
-    if args.min_swing is not None:
-        settings = {"min_swing_knots": args.min_swing, **settings}
     limits = {
         "time_limit": args.time_limit,
         "node_limit": args.node_limit,
@@ -116,8 +121,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--sweep", choices=("all", "m", "n", "h", "terrains"), default="all")
+    p.add_argument("--sweep", choices=("all", "m", "n", "h", "terrains", "target"), default="all")
     p.add_argument("--terrain", default="gap")
+    p.add_argument("--robot", default="planar_littledog", help="robot registry name")
     p.add_argument(
         "--knots",
         type=int,
@@ -149,10 +155,10 @@ def main(argv=None) -> int:
     p.add_argument(
         "--min-swing",
         type=int,
-        default=1,
+        default=DEFAULT_MIN_SWING_KNOTS,
         metavar="K",
-        help="CrossingTask.min_swing_knots (default: 1, as the numbers in lab/notebook.md; the "
-        "planner's own default is 2)",
+        help="CrossingTask.min_swing_knots (default: the planner's, %(default)s; the node-limit "
+        "numbers in lab/notebook.md use 1)",
     )
     p.add_argument(
         "--handover",
@@ -178,12 +184,13 @@ def main(argv=None) -> int:
         limit = f"time limit {args.time_limit or miqp.DEFAULT_TIME_LIMIT:.0f} s"
     print(
         f"# footfall MIQP benchmark: SCIP, {limit} ({args.clock} clock) per solve, gap "
-        f"tolerance {100 * args.gap:.1f}%, swings >= {args.min_swing} knots"
+        f"tolerance {100 * args.gap:.1f}%, {args.robot}, swings >= {args.min_swing} knots"
         + (f", hand-overs of {args.handover} interval(s)" if args.handover else "")
     )
     print(
         "# bins = binaries left after the bounds fix unreachable regions; root% = (incumbent "
-        "- root bound) / root bound; tau = |tau_relaxed - tau_true| [N m]; reach [mm]"
+        "- root bound) / root bound; 1st s = build + time to the first plan; tau = |tau_relaxed "
+        "- tau_true| [N m]; reach [mm]"
     )
     print(HEADER)
     if args.sweep in ("all", "n"):
@@ -197,9 +204,10 @@ def main(argv=None) -> int:
         n = (args.knots or [20])[0]
         for d in args.durations:
             run_case(args, args.terrain, n, 1, duration=d)
-    if args.sweep == "terrains":
+    if args.sweep in ("terrains", "target"):
+        # target: issue 21's case, N = 20 on every terrain with the limits given
         for name in ("flat", "gap", "gaps", "stepping_stones", "step_up", "step_down"):
-            for n in args.knots or [12]:
+            for n in args.knots or [12 if args.sweep == "terrains" else 20]:
                 run_case(args, name, n, 1)
     return 0
 

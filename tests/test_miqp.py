@@ -913,3 +913,80 @@ def test_a_knee_legs_box_lies_inside_its_workspace_at_every_pitch():
                 a = leg.angles_for((x, z), pitch)
                 assert np.linalg.norm(leg.contact(a, pitch) - (x, z)) < 1e-9, (x, z, pitch)
                 assert a[1] >= 0  # the knee bent as when standing
+
+
+# ------------------------------------------------------------ warm start
+def _schedule_of(plan: Plan, cr) -> np.ndarray:
+    """A plan's schedule: per foot and knot the contact region under the
+    stance foot, -1 in swing."""
+    rows = []
+    for f in plan.feet:
+        row = []
+        for n in range(plan.knots):
+            x = f.position[n, 0]
+            inside = [j for j, r in enumerate(cr.contact) if r.x_min - 1e-6 <= x <= r.x_max + 1e-6]
+            row.append(inside[0] if f.in_stance[n] else -1)
+        rows.append(row)
+    return np.array(rows)
+
+
+def test_a_schedules_qp_is_the_programs_crossing_with_that_schedule():
+    """ScheduleQP with the schedule of SCIP's plan gives SCIP's cost (the
+    same program, every binary fixed), at a point that breaks no row."""
+    from footfall.miqp.schedule_qp import ScheduleQP
+
+    cr = miqp.build_crossing("gap", knots=8, min_swing_knots=1)
+    plan = miqp.solve_crossing(cr, node_limit=NODES, gap=1e-4)
+    done = ScheduleQP(cr).solve(_schedule_of(plan, cr))
+    assert done is not None and done.exact
+    assert done.cost == pytest.approx(plan.solver["primal_bound"], rel=1e-4)
+    assert max(cr.prog.violations(done.x).values()) <= TOL
+
+
+def test_a_schedule_that_breaks_a_timing_row_is_refused_without_a_solve():
+    from footfall.miqp.schedule_qp import ScheduleQP
+
+    cr = miqp.build_crossing("flat", knots=10, min_swing_knots=2, goal=0.1)
+    qp = ScheduleQP(cr)
+    schedule = np.zeros((2, 10), dtype=int)
+    schedule[0, 4] = -1  # a one-knot swing
+    assert qp.solve(schedule) is None
+    assert qp.evaluations == 0
+    schedule[0, 5] = -1  # two knots: allowed, and the back foot steps too
+    schedule[1, 6:8] = -1
+    assert qp.solve(schedule) is not None and qp.evaluations == 1
+
+
+@pytest.mark.parametrize(
+    "name, settings, bound, best",
+    # SCIP's dual bound and best plan of lab/notebook.md's node-limit table
+    # (gap and gap with the COM bound proven optimal, flat to 0.6%)
+    [
+        ("flat", {}, 2.420554, 2.435108),
+        ("gap", {}, 2.507290, 2.507312),
+        ("gap", {"min_com_above_feet": 0.07}, 2.551778, 2.551798),
+    ],
+)
+def test_the_local_search_lands_near_the_optimum_on_small_crossings(name, settings, bound, best):
+    """At 8 knots the greedy walk costs 18-23% more than SCIP's best plan;
+    the local search brings its schedule within 0.5% of it, at a feasible
+    point that no plan can beat by more than SCIP's gap."""
+    from footfall.miqp.heuristics import warm_start
+
+    cr = miqp.build_crossing(name, knots=8, min_swing_knots=1, **settings)
+    start = warm_start(cr)
+    assert start.exact and start.cost < start.greedy_cost
+    assert bound - 1e-6 <= start.cost <= 1.005 * best
+    assert start.evaluations <= 250
+    schedule = start.schedule
+    assert np.all(schedule[:, -2:] >= 0) and np.all((schedule >= 0).any(axis=0))
+
+
+def test_the_solve_reports_its_warm_start_and_first_plan():
+    plan = miqp.cross("gap", knots=8, **SOLVE)
+    s = plan.solver
+    w = s["warm_start"]
+    assert w["exact"] and w["cost"] <= w["greedy_cost"]
+    assert s["primal_bound"] <= w["cost"] + 1e-6  # the search starts from it
+    assert 0 < s["first_solution_time"] <= w["seconds"]
+    assert s["solve_time"] >= s["search_time"] + w["seconds"] - 1e-9

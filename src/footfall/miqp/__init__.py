@@ -21,6 +21,8 @@ plan on any machine; a time limit [s] gives the best found in that time. See
 
 from __future__ import annotations
 
+import math
+
 from footfall.errors import SolveFailedError
 from footfall.miqp.formulation import FAMILIES, FORMULATION, Crossing, build
 from footfall.miqp.solvers import (
@@ -84,9 +86,12 @@ def solve_crossing(
         params: raw solver parameters (e.g. ``{"timing/clocktype": 1}`` for
             SCIP); the limits have their own arguments.
 
-    The search starts from a greedy walking schedule
-    (:mod:`footfall.miqp.heuristics`). The plan's ``solver`` dict reports
-    status, gap, bounds, solve time, nodes and the problem size. Raises
+    The search starts from a greedy walk improved by local search
+    (:mod:`footfall.miqp.heuristics`), which spends part of the time limit.
+    The plan's ``solver`` dict reports status, gap, bounds, solve time
+    (warm start and tree search; ``search_time`` the search's own), nodes,
+    the problem size, the warm start (its cost, QP solves and seconds) and
+    ``first_solution_time``, the seconds until a first crossing was known. Raises
     InfeasibleCrossingError when the solver proves that no crossing exists,
     SolveFailedError when it found none within its limits.
     """
@@ -96,16 +101,30 @@ def solve_crossing(
 
     time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, params)
     backend = get_solver(solver)
+    start = warm_start(crossing)
+    # the local search spends part of the budget the user gave
+    spent = start.seconds if start is not None else 0.0
     sol = solve(
         crossing.prog,
         solver=backend.name,
-        time_limit=time_limit,
+        time_limit=None if time_limit is None else max(time_limit - spent, 0.1),
         node_limit=node_limit,
         gap=gap,
         verbose=verbose,
-        warm_start=warm_start(crossing),
+        warm_start=None if start is None else start.x,
         params=params,
     )
+    sol.report["warm_start"] = _warm_start_report(start)
+    first = sol.report.get("first_solution_time", math.inf)
+    sol.report["first_solution_time"] = (
+        start.first_seconds
+        if start is not None and start.first_seconds is not None
+        else spent + sol.report.get("translate_time", 0.0) + first
+    )
+    sol.report["search_time"] = sol.report["solve_time"]
+    sol.report["solve_time"] = spent + sol.report["solve_time"]
+    if time_limit is not None:
+        sol.report["time_limit"] = float(time_limit)
     status = sol.report.get("status")
     if sol.x is None:
         task = crossing.task
@@ -166,3 +185,15 @@ def cross(
         verbose=verbose,
         params=params,
     )
+
+
+def _warm_start_report(start) -> dict | None:
+    if start is None:
+        return None
+    return {
+        "cost": float(start.cost),
+        "greedy_cost": float(start.greedy_cost),
+        "exact": bool(start.exact),
+        "evaluations": int(start.evaluations),
+        "seconds": float(start.seconds),
+    }

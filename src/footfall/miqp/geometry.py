@@ -10,6 +10,7 @@ start over a gap, a gap wider than the feet can straddle), with
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -77,10 +78,19 @@ def leg_reach(leg: Leg, task: CrossingTask) -> ReachPolygon:
     joint), the hull of its arc of world angles |alpha| <= max_leg_angle
     (``tangents`` lines); a leg with a knee, the box inside its workspace at
     every pitch |theta| <= max_pitch (:mod:`footfall.miqp.reach`)."""
-    nominal = leg.contact(leg.nominal)
     if leg.dof == 1:
+        nominal = leg.contact(leg.nominal)
         return arc_hull(float(np.linalg.norm(nominal)), task.max_leg_angle, task.tangents)
-    return workspace_box(leg.workspace(), nominal, task.max_pitch)
+    return _workspace_box(leg, float(task.max_pitch))
+
+
+@functools.lru_cache(maxsize=32)
+def _workspace_box(leg: Leg, max_pitch: float) -> ReachPolygon:
+    # a second of rasterising per leg: the same legs are built again for each crossing
+    box = workspace_box(leg.workspace(), leg.contact(leg.nominal), max_pitch)
+    for array in (box.A, box.b, box.vertices, box.nominal):
+        array.setflags(write=False)  # shared by every crossing of this leg
+    return box
 
 
 def hip_terms(model: CentroidalModel, foot: str) -> tuple[np.ndarray, np.ndarray]:

@@ -1,33 +1,49 @@
-"""A warm start for the crossing MIQP: a greedy walking schedule.
+"""A warm start for the crossing MIQP: a greedy walk, improved by local search.
 
-The COM is moved along a smooth-step from start to goal. Each foot keeps its
-foothold for as long as the foothold stays within the leg's reach, then swings
-for as few knots as its speed bound allows to the farthest reachable point on
-a contact segment, never while the other foot swings. The schedule fixes the
-region binaries of a *partial* solution; the solver completes the continuous
-part (SCIP's completesol heuristic) or discards it if it does not fit. A bad
-guess costs little; a good one gives the search an incumbent at once, which
-otherwise can take hundreds of nodes.
+The greedy walk moves the COM from start to goal (along a smooth-step or at
+constant speed). Each foot keeps its foothold for as long as the foothold
+stays within the leg's reach, then swings for as few knots as its speed bound
+allows to the farthest reachable point on a contact segment, never while the
+other foot swings. A local search then moves lift-offs, touchdowns and
+footholds one at a time, and adds or removes steps, keeping a change when the
+schedule's best crossing (:class:`~footfall.miqp.schedule_qp.ScheduleQP`, a
+QP of a few milliseconds) costs less. The best schedule fixes the binaries
+of a *partial* solution; the solver completes the continuous part (SCIP's
+completesol heuristic). At 20 knots the tree search improves little on its
+first incumbent within a minute, so the incumbent's quality is most of the
+gap a user sees.
 """
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import numpy as np
 
 from footfall.miqp.formulation import Crossing
+from footfall.miqp.schedule_qp import Completion, Schedule, ScheduleQP
+
+#: QP solves the local search may spend (about 15 ms each at 20 knots); a
+#: count, not a time, so that a crossing gives the same plan on any machine
+MAX_EVALUATIONS = 250
+
+#: the COM profiles the greedy walk tries, from start to goal over s in [0, 1]
+PROFILES = {
+    "smoothstep": lambda s: 3 * s**2 - 2 * s**3,
+    "linear": lambda s: s,
+}
 
 
-def smoothstep(s: np.ndarray) -> np.ndarray:
-    return 3 * s**2 - 2 * s**3
-
-
-def greedy_schedule(cr: Crossing, safety: float = 0.005):
+def greedy_schedule(cr: Crossing, safety: float = 0.005, profile: str = "smoothstep"):
     """Per foot and knot: the contact-region index, or -1 in swing; and the
-    foot x. None if the greedy walk does not reach the goal."""
+    foot x. None if the greedy walk does not reach the goal. `profile`: a
+    key of :data:`PROFILES`, how the COM moves; `safety` [m]: how far inside
+    the leg's reach each foothold stays."""
     task, N, h = cr.task, cr.task.knots, cr.h
     feet = cr.feet
     V = task.swing_speed
-    cx = task.start + (task.goal - task.start) * smoothstep(np.linspace(0, 1, N))
+    cx = task.start + (task.goal - task.start) * PROFILES[profile](np.linspace(0, 1, N))
     d = {f: cr.model.hip_from_com(f) for f in feet}
     span = {f: cr.reach[f].support((1.0, 0.0)) for f in feet}
     lo = {f: cx + d[f][0] + span[f][0] + safety for f in feet}
@@ -102,30 +118,209 @@ def greedy_schedule(cr: Crossing, safety: float = 0.005):
     return region, pos
 
 
-def warm_start(cr: Crossing) -> np.ndarray | None:
-    """A partial solution (NaN = unknown) fixing the region binaries of the
-    greedy schedule, or None if the greedy walk fails."""
-    sched = greedy_schedule(cr)
-    if sched is None:
+# ------------------------------------------------------------ local search
+def _runs(row: np.ndarray) -> list[tuple[int, int, int]]:
+    """(value, first knot, last knot) of each run of equal values."""
+    edges = np.flatnonzero(np.diff(row)) + 1
+    starts = np.r_[0, edges]
+    ends = np.r_[edges - 1, len(row) - 1]
+    return [(int(row[a]), int(a), int(b)) for a, b in zip(starts, ends)]
+
+
+def neighbours(schedule: Schedule, regions: int, min_swing: int):
+    """Schedules one change away, each as (foot, new row): a swing's ends
+    moved by a knot, a whole swing moved by a knot, a foothold moved to the
+    next segment (with its touchdown a knot earlier, later or the same), a
+    step removed (a stance between two swings becomes swing), a step added
+    (a stance long enough is split by a swing of `min_swing` knots)."""
+    for i, row in enumerate(schedule):
+        runs = _runs(row)
+        for r, (value, a, b) in enumerate(runs):
+            if value >= 0:
+                continue
+            before, after = runs[r - 1] if r else None, runs[r + 1] if r + 1 < len(runs) else None
+            if before is not None:  # the lift-off a knot earlier or later
+                for knot, new in ((a - 1, -1), (a, before[0])):
+                    if 0 < knot:
+                        yield i, _with(row, knot, knot, new)
+            if after is not None:  # the touchdown a knot earlier or later
+                for knot, new in ((b, after[0]), (b + 1, -1)):
+                    if knot < len(row):
+                        yield i, _with(row, knot, knot, new)
+            if before is not None and after is not None:
+                if a - 1 > 0:  # the whole swing a knot earlier
+                    yield i, _with(_with(row, a - 1, a - 1, -1), b, b, after[0])
+                if b + 1 < len(row):  # a knot later
+                    yield i, _with(_with(row, a, a, before[0]), b + 1, b + 1, -1)
+        for r, (value, a, b) in enumerate(runs):
+            if value < 0 or a == 0:
+                continue
+            for j in (value - 1, value + 1):  # another foothold, touchdown moved or not
+                if 0 <= j < regions:
+                    for first in (a - 1, a, a + 1):
+                        if 0 < first <= b:
+                            new = _with(row, first, b, j)
+                            if first > a:
+                                new[a:first] = -1
+                            yield i, new
+            if r + 1 < len(runs) and b + 1 < len(row):  # remove this step
+                yield i, _with(row, a, b, -1)
+        for value, a, b in runs:
+            if value >= 0 and b - a + 1 >= min_swing + 2 and a > 0:  # add a step
+                m = (a + b - min_swing + 1) // 2
+                for j in (value, value + 1):
+                    if j < regions:
+                        new = _with(row, m, m + min_swing - 1, -1)
+                        new[m + min_swing : b + 1] = j
+                        yield i, new
+
+
+def _with(row: np.ndarray, a: int, b: int, value: int) -> np.ndarray:
+    new = row.copy()
+    new[a : b + 1] = value
+    return new
+
+
+def improve(
+    qp: ScheduleQP, schedule: Schedule, best: Completion, max_evaluations: int = MAX_EVALUATIONS
+) -> tuple[Schedule, Completion]:
+    """First-improvement local search from `schedule` (whose crossing is
+    `best`) over :func:`neighbours`, until no neighbour costs less or
+    `max_evaluations` QP solves are spent."""
+    cr = qp.crossing
+    seen = {schedule.tobytes()}
+    start = qp.evaluations
+    improved = True
+    while improved and qp.evaluations - start < max_evaluations:
+        improved = False
+        for i, row in neighbours(schedule, len(cr.contact), cr.task.min_swing_knots):
+            candidate = schedule.copy()
+            candidate[i] = row
+            key = candidate.tobytes()
+            if key in seen:
+                continue
+            seen.add(key)
+            done = qp.solve(candidate)
+            if done is not None and done.cost < best.cost - 1e-9:
+                schedule, best, improved = candidate, done, True
+                break
+            if qp.evaluations - start >= max_evaluations:
+                break
+    return schedule, best
+
+
+def free_boxes(cr: Crossing, schedule: Schedule, x: np.ndarray) -> np.ndarray:
+    """Per foot and knot a free box for the swing foot at x (-1 in stance):
+    the lowest box that holds it, or, if it lies in none (a relaxed point
+    between boxes), the highest box above its x."""
+    rx = cr.prog.get("rx", x)
+    rz = cr.prog.get("rz", x)
+    boxes = np.full(schedule.shape, -1, dtype=int)
+    for i, n in zip(*np.nonzero(schedule < 0)):
+        over = [k for k, q in enumerate(cr.free) if q.x_min - 1e-6 <= rx[i, n] <= q.x_max + 1e-6]
+        holds = [k for k in over if cr.free[k].z_min - 1e-6 <= rz[i, n]]
+        key = lambda k: cr.free[k].z_min  # noqa: E731
+        boxes[i, n] = min(holds, key=key) if holds else max(over, key=key, default=0)
+    return boxes
+
+
+@dataclass
+class WarmStart:
+    """The solver's starting point and how it was found.
+
+    Attributes:
+        x: a partial solution (NaN = unknown): the best schedule's binaries.
+        schedule: that schedule (see :data:`~footfall.miqp.schedule_qp.Schedule`).
+        cost: its crossing's cost [-], exact when `exact`.
+        greedy_cost: the greedy walk's cost before the local search [-].
+        exact: x fixes every binary and `cost` is a feasible crossing's.
+        evaluations: QP solves spent.
+        seconds: time spent [s].
+        first_seconds: when the first feasible crossing was known [s], or
+            None if the warm start found none (only a relaxed one).
+    """
+
+    x: np.ndarray
+    schedule: Schedule
+    cost: float
+    greedy_cost: float
+    exact: bool
+    evaluations: int
+    seconds: float
+    first_seconds: float | None
+
+
+def warm_start(cr: Crossing, max_evaluations: int = MAX_EVALUATIONS) -> WarmStart | None:
+    """The best greedy walk over :data:`PROFILES`, improved by
+    :func:`improve`, as a partial solution; None if no greedy walk has a
+    crossing."""
+    t0 = time.perf_counter()
+    qp = ScheduleQP(cr)
+    start, first = None, None
+    for profile in PROFILES:
+        greedy = greedy_schedule(cr, profile=profile)
+        if greedy is None:
+            continue
+        region, _ = greedy
+        schedule = np.array([region[f] for f in cr.feet], dtype=int)
+        done = qp.solve(schedule)
+        if done is None:
+            continue
+        if start is None or done.cost < start[1].cost:
+            start = (schedule, done)
+        if first is None and _exact(qp, schedule, done)[0].exact:
+            first = time.perf_counter() - t0
+    if start is None:
         return None
-    region, _ = sched
+    schedule, best = improve(qp, *start, max_evaluations=max_evaluations)
+    best, boxes = _exact(qp, schedule, best)
+    if first is None and best.exact:
+        first = time.perf_counter() - t0
+    return WarmStart(
+        x=_partial(cr, schedule, boxes),
+        schedule=schedule,
+        cost=best.cost,
+        greedy_cost=start[1].cost,
+        exact=best.exact,
+        evaluations=qp.evaluations,
+        seconds=time.perf_counter() - t0,
+        first_seconds=first,
+    )
+
+
+def _exact(
+    qp: ScheduleQP, schedule: Schedule, done: Completion
+) -> tuple[Completion, np.ndarray | None]:
+    """`done` with its free boxes fixed (:func:`free_boxes`) and solved again,
+    so that it is a feasible crossing, and those boxes; `done` and None if
+    that fails or nothing was left open."""
+    if done.exact or qp.open_binaries:
+        return done, None
+    boxes = free_boxes(qp.crossing, schedule, done.x)
+    exact = qp.solve(schedule, boxes)
+    return (exact, boxes) if exact is not None else (done, None)
+
+
+def _partial(cr: Crossing, schedule: Schedule, boxes: np.ndarray | None) -> np.ndarray:
+    """The schedule's binaries as a partial solution (NaN = unknown); the
+    free boxes of swing knots are left to the solver unless `boxes` gives
+    them or there is only one."""
     prog = cr.prog
     x = np.full(prog.num_vars, np.nan)
     zc, zf = cr.v["zc"], cr.v["zf"]
-    N = cr.task.knots
-    for i, f in enumerate(cr.feet):
-        for n in range(N):
-            j = region[f][n]
-            for jj in range(len(cr.contact)):
+    nc, nq = len(cr.contact), len(cr.free)
+    for i in range(len(cr.feet)):
+        for n in range(cr.task.knots):
+            j = int(schedule[i, n])
+            for jj in range(nc):
                 (k,) = zc[i, jj, n].terms
                 x[k] = 1.0 if jj == j else 0.0
-            # in swing: the free box that contains the foot; leave it to the
-            # solver when there are several
-            if len(cr.free) == 1:
-                (k,) = zf[i, 0, n].terms
-                x[k] = 1.0 if j < 0 else 0.0
-            elif j >= 0:
-                for kk in range(len(cr.free)):
-                    (k,) = zf[i, kk, n].terms
+            for kk in range(nq):
+                (k,) = zf[i, kk, n].terms
+                if j >= 0:
                     x[k] = 0.0
+                elif nq == 1:
+                    x[k] = 1.0
+                elif boxes is not None:
+                    x[k] = 1.0 if kk == boxes[i, n] else 0.0
     return x

@@ -376,6 +376,8 @@ def _scip_solve(
         best = model.getBestSol()
         x = np.array([model.getSolVal(best, v) for v in xs])
     primal = model.getPrimalbound() if nsols > 0 else math.inf
+    # the time [s] of the earliest stored solution: how long a user waits for any plan
+    first = min((model.getSolTime(sol) for sol in model.getSols()), default=math.inf)
     dual = model.getDualbound()
     report = {
         "solver": "scip",
@@ -391,6 +393,7 @@ def _scip_solve(
         "iterations": int(model.getNLPIterations()),
         "root_dual_bound": float(model.getDualboundRoot()),
         "solutions": int(nsols),
+        "first_solution_time": float(first),
         "time_limit": None if time_limit is None else float(time_limit),
         "node_limit": node_limit,
         "gap_limit": float(gap),

@@ -1,0 +1,232 @@
+"""The crossing program with its contact schedule fixed: a convex QP.
+
+Fixing the region binaries of :mod:`footfall.miqp.formulation` leaves a
+convex quadratic program: the region, McCormick and friction rows become
+linear in the continuous variables, and each effort perspective
+|lambda|^2 / contact is either |lambda|^2 (stance) or lambda = 0 (swing). Its
+optimum is the best crossing with that schedule, so a schedule's cost can be
+measured in milliseconds, which is what the local search of
+:mod:`footfall.miqp.heuristics` needs. Before each solve the fixed variables
+are substituted, rows left with one free variable become its bounds, and rows
+left with none are checked: a schedule that breaks a timing, ordering or
+hand-over row is refused without calling the solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from footfall.miqp.formulation import Crossing
+
+#: A schedule: per foot (rows, in :attr:`Crossing.feet` order) and knot, the
+#: index of the contact region the foot stands on, or -1 in swing.
+Schedule = np.ndarray
+
+_TOL = 1e-9
+
+
+@dataclass
+class Completion:
+    """A schedule's best crossing.
+
+    Attributes:
+        cost: the program's cost at x [-].
+        x: a value of every program variable.
+        exact: every binary is fixed, so x is a feasible point of the MIQP;
+            False when some (free boxes, McCormick pieces) were relaxed and
+            the cost is a lower estimate.
+    """
+
+    cost: float
+    x: np.ndarray
+    exact: bool
+
+
+class ScheduleQP:
+    """The program of a built crossing, ready to be solved for any schedule."""
+
+    def __init__(self, cr: Crossing):
+        prog = cr.prog
+        self.crossing = cr
+        n = prog.num_vars
+        self.lb = np.asarray(prog.lb, dtype=float)
+        self.ub = np.asarray(prog.ub, dtype=float)
+        rows, cols, vals = [], [], []
+        for r, row in enumerate(prog.rows):
+            rows.extend([r] * len(row.idx))
+            cols.extend(row.idx)
+            vals.extend(row.coef)
+        self.A = sp.csr_matrix((vals, (rows, cols)), shape=(len(prog.rows), n))
+        self.lo = np.array([row.lo for row in prog.rows])
+        self.hi = np.array([row.hi for row in prog.rows])
+        # the cost 1/2 x'Qx + q'x + c0, each perspective taken as its stance form
+        exprs = [(e, w) for e, w, _ in prog.squares]
+        exprs += [(e, p.weight) for p in prog.perspectives for e in p.exprs]
+        rows, cols, vals = [], [], []
+        for k, (e, _) in enumerate(exprs):
+            rows.extend([k] * len(e.terms))
+            cols.extend(e.terms)
+            vals.extend(e.terms.values())
+        E = sp.csr_matrix((vals, (rows, cols)), shape=(len(exprs), n))
+        w = np.array([w for _, w in exprs])
+        c = np.array([e.const for e, _ in exprs])
+        self.Q = (2 * E.T @ sp.diags(w) @ E).tocsc()
+        self.q = 2 * E.T @ (w * c)
+        for k, coef in prog.linear_cost.terms.items():
+            self.q[k] += coef
+        self.c0 = float(w @ c**2 + prog.linear_cost.const)
+        self.zc = np.vectorize(_index, otypes=[int])(cr.v["zc"])
+        self.zf = np.vectorize(_index, otypes=[int])(cr.v["zf"])
+        fixed = np.zeros(n, dtype=bool)
+        fixed[self.zc.ravel()] = True
+        fixed[self.zf.ravel()] = True
+        # binaries a schedule leaves open (McCormick pieces)
+        self.open_binaries = bool(np.any(np.asarray(prog.binary) & ~fixed))
+        # a foot in swing carries no force: the perspective's off state
+        self._off = [(p.on, p.exprs) for p in prog.perspectives]
+        self.evaluations = 0
+
+    # ------------------------------------------------------------ bounds
+    def bounds(
+        self, schedule: Schedule, boxes: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, float]]] | None:
+        """Variable bounds with the schedule's binaries fixed, and the rows
+        (coefficients, constant) that must vanish; None if the schedule puts a
+        foot where it cannot be. `boxes`: per foot and knot the free box of a
+        swing foot (-1 in stance); None leaves the choice open when there are
+        several boxes."""
+        nf, nc, N = self.zc.shape
+        nq = self.zf.shape[1]
+        lb, ub = self.lb.copy(), self.ub.copy()
+        for i in range(nf):
+            for n in range(N):
+                j = int(schedule[i, n])
+                zc = np.zeros(nc)
+                if j >= 0:
+                    zc[j] = 1.0
+                zf = np.zeros(nq)
+                if j < 0 and nq == 1:
+                    zf[0] = 1.0
+                elif j < 0 and boxes is not None:
+                    zf[int(boxes[i, n])] = 1.0
+                for idx, values, fix in (
+                    (self.zc[i, :, n], zc, True),
+                    (self.zf[i, :, n], zf, j >= 0 or nq == 1 or boxes is not None),
+                ):
+                    if not fix:
+                        continue
+                    if np.any(values > ub[idx] + _TOL) or np.any(values < lb[idx] - _TOL):
+                        return None
+                    lb[idx] = ub[idx] = values
+        zero = []
+        for on, exprs in self._off:
+            if on.value(lb) > 0.5:
+                continue
+            for e in exprs:
+                if len(e.terms) == 1:
+                    ((k, coef),) = e.terms.items()
+                    value = -e.const / coef
+                    if not lb[k] - _TOL <= value <= ub[k] + _TOL:
+                        return None
+                    lb[k] = ub[k] = value
+                else:
+                    zero.append((e, 0.0))
+        return lb, ub, zero
+
+    # ------------------------------------------------------------- solve
+    def solve(self, schedule: Schedule, boxes: np.ndarray | None = None) -> Completion | None:
+        """The schedule's best crossing, or None if it has none."""
+        fixed = self.bounds(schedule, boxes)
+        if fixed is None:
+            return None
+        lb, ub, zero = fixed
+        A, lo, hi = self.A, self.lo, self.hi
+        if zero:
+            extra = sp.vstack(
+                [sp.csr_matrix(_dense_row(e, A.shape[1])) for e, _ in zero], format="csr"
+            )
+            A = sp.vstack([A, extra], format="csr")
+            consts = np.array([-e.const for e, _ in zero])
+            lo, hi = np.r_[lo, consts], np.r_[hi, consts]
+        reduced = _reduce(A, lo, hi, lb, ub)
+        if reduced is None:
+            return None
+        lb, ub, keep = reduced
+        x = self._qp(A[keep], lo[keep], hi[keep], lb, ub)
+        self.evaluations += 1
+        if x is None:
+            return None
+        exact = not self.open_binaries and (boxes is not None or self.zf.shape[1] == 1)
+        return Completion(self.crossing.prog.cost(x), x, exact)
+
+    def _qp(self, A, lo, hi, lb, ub) -> np.ndarray | None:
+        from pydrake.solvers import ClarabelSolver, MathematicalProgram
+
+        free = ub - lb > _TOL
+        x = np.where(free, 0.0, lb)
+        if not free.any():
+            return x
+        shift = A[:, ~free] @ lb[~free]
+        Af = A[:, free]
+        used = np.diff(Af.indptr) > 0
+        mp = MathematicalProgram()
+        y = mp.NewContinuousVariables(int(free.sum()), "y")
+        mp.AddBoundingBoxConstraint(lb[free], ub[free], y)
+        if used.any():
+            mp.AddLinearConstraint(Af[used], (lo - shift)[used], (hi - shift)[used], y)
+        Qf = self.Q[free][:, free]
+        qf = self.q[free] + self.Q[free][:, ~free] @ lb[~free]
+        mp.AddQuadraticCost(Qf.toarray(), qf, y, is_convex=True)
+        result = ClarabelSolver().Solve(mp)
+        if not result.is_success():
+            return None
+        x[free] = result.GetSolution(y)
+        return np.clip(x, self.lb, self.ub)
+
+
+def _index(v) -> int:
+    (k,) = v.terms
+    return int(k)
+
+
+def _dense_row(e, n: int) -> np.ndarray:
+    row = np.zeros((1, n))
+    for k, coef in e.terms.items():
+        row[0, k] = coef
+    return row
+
+
+def _reduce(A, lo, hi, lb, ub, passes: int = 6):
+    """Bounds implied by the rows that fixed variables leave with one free
+    variable, repeated while they fix more; the rows still to solve (a
+    mask); None if a row with no free variable left is broken."""
+    lb, ub = lb.copy(), ub.copy()
+    keep = np.ones(A.shape[0], dtype=bool)
+    for _ in range(passes):
+        free = ub - lb > _TOL
+        shift = A[:, ~free] @ lb[~free]
+        Af = A[:, free]
+        count = np.diff(Af.indptr)
+        rlo, rhi = lo - shift, hi - shift
+        scale = np.maximum(1.0, np.abs(shift))
+        done = keep & (count == 0)
+        if np.any(done & ((rlo > 1e-7 * scale) | (rhi < -1e-7 * scale))):
+            return None
+        keep &= ~done
+        single = np.flatnonzero(keep & (count == 1))
+        if not single.size:
+            break
+        columns = np.flatnonzero(free)
+        for r in single:
+            k = columns[Af.indices[Af.indptr[r]]]
+            a = Af.data[Af.indptr[r]]
+            low, high = (rlo[r] / a, rhi[r] / a) if a > 0 else (rhi[r] / a, rlo[r] / a)
+            lb[k], ub[k] = max(lb[k], low), min(ub[k], high)
+            if lb[k] > ub[k] + 1e-7 * max(1.0, abs(lb[k])):
+                return None
+            ub[k] = max(ub[k], lb[k])
+        keep[single] = False
+    return lb, ub, keep

@@ -983,7 +983,7 @@ def _figures(make: Callable[[], list[Path]]) -> list[str]:
 
 
 def _plot_crossing(plan: Plan, folder: Path) -> Path:
-    from footfall.miqp.figures import plot_crossing
+    from footfall.viz.crossing import plot_crossing
 
     return plot_crossing(plan, folder / "crossing.png")
 

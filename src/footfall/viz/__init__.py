@@ -4,7 +4,10 @@ animations (Drake Meshcat). All of footfall's plotting lives here.
 The plan figures and the plan animation work from a :class:`footfall.plan.Plan`
 alone, so they draw NLP plans, MIQP plans and simulated trajectories stored as
 plans alike; :func:`plot_tracking` and :func:`save_sim_animation` draw a
-:class:`footfall.sim.SimResult`.
+:class:`footfall.sim.SimResult`. The crossing figure of a MIQP plan
+(:mod:`footfall.viz.crossing`), the comparison report's figure
+(:mod:`footfall.viz.comparison`) and a sweep's atlas (:mod:`footfall.viz.atlas`)
+are imported from their modules.
 
     >>> from footfall import viz
     >>> viz.save_figures(plan, "out/")                  # doctest: +SKIP

@@ -1,4 +1,4 @@
-"""The mixed-integer planner's own figure: terrain, footholds, COM path, errors.
+"""The crossing figure of a MIQP plan: terrain, footholds, COM path, errors.
 
 Top: the side view of the terrain (contact segments as solid ground, gaps
 open), the footholds the planner chose (filled markers, one colour per foot,
@@ -17,10 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from footfall.plan import Plan, write_atomic
+from footfall.viz.figures import FOOT_COLORS, GROUND_COLOR, GROUND_EDGE
 
-FOOT_COLORS = {"front": "#e6731a", "back": "#2673d9"}
-GROUND = "#b9ad9c"
-GROUND_EDGE = "#6b5f50"
 REACH_TOL = 1e-3  # [m] reach error above which a foot is marked out of reach
 
 
@@ -50,7 +48,7 @@ def plot_crossing(plan: Plan, path: str | os.PathLike) -> Path:
                 [a, b],
                 [depth, depth],
                 [r.height, r.height],
-                color=GROUND,
+                color=GROUND_COLOR,
                 edgecolor=GROUND_EDGE,
                 linewidth=0.8,
                 zorder=1,

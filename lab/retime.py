@@ -53,9 +53,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from footfall.errors import ParameterError, ScheduleError
-from footfall.gaits import Gait
+from footfall.gaits import Gait, stance_runs
 from footfall.nlp.options import NlpOptions
-from footfall.nlp.problem import GaitProblem, stance_runs
+from footfall.nlp.problem import GaitProblem
 from footfall.plan import Plan
 from footfall.terrain import Terrain
 

@@ -9,9 +9,8 @@ import pytest
 from retime import RetimeError, retime
 
 from footfall.errors import FootfallError, ParameterError
-from footfall.gaits import parse_schedule
+from footfall.gaits import parse_schedule, stance_runs
 from footfall.nlp import NlpOptions
-from footfall.nlp.problem import stance_runs
 from footfall.plan import FootTrajectory, Plan
 from footfall.robot import get_robot
 from footfall.terrain import get_terrain

@@ -171,6 +171,26 @@ def _col(c) -> str:
     return "".join("#" if x else "." for x in c)
 
 
+def stance_runs(S: np.ndarray) -> list[np.ndarray]:
+    """Knot indices of each stance phase of one schedule row, within 0..N-1.
+
+    A periodic phase that wraps around shows up as two runs, one ending at
+    knot N-1 and one starting at knot 0: its footholds differ by exactly one
+    stride, which is what periodicity of q makes them.
+    """
+    runs, n, N = [], 0, len(S)
+    while n < N:
+        if S[n]:
+            m = n
+            while m < N and S[m]:
+                m += 1
+            runs.append(np.arange(n, m))
+            n = m
+        else:
+            n += 1
+    return runs
+
+
 def resample(schedule: np.ndarray, knots: int) -> np.ndarray:
     """The same schedule on a different number of knots (nearest phase)."""
     if knots < 5:

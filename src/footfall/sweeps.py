@@ -1,7 +1,7 @@
 """Sweeps: one gait planned at every point of a speed x stride grid, on Dask.
 
 grid -> one Dask task per point (plain numbers in, a plain dict out: the
-worker plans with :func:`footfall.plan`, checks the plan, measures its effort
+worker plans with :func:`footfall.nlp.plan_gait`, checks the plan, measures its effort
 and, if asked, simulates it) -> one row per point, written to the Parquet
 table ``DIR/sweep.parquet`` as its task finishes -> a pandas DataFrame, and
 the atlas figure (:func:`footfall.viz.atlas.plot_atlas`).
@@ -39,8 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
+from footfall import __version__
 from footfall.errors import FootfallError, ParameterError, ScheduleError
 from footfall.gaits import Gait, get_gait
+from footfall.nlp import plan_gait
 from footfall.robot import Robot, get_robot
 
 TABLE = "sweep.parquet"  # the table's folder inside DIR
@@ -154,10 +156,9 @@ def run_point(
 
 
 def _measure(row: dict, robot: Robot | str, gait: Gait | str) -> None:
-    import footfall
     from footfall.energy import effort, simulated_effort
 
-    plan = footfall.plan(
+    plan = plan_gait(
         gait,
         robot=robot,
         speed=row["speed"],
@@ -206,10 +207,9 @@ def _has_verdict(row: dict) -> bool:
 
 
 def _worker_ready() -> str:
-    """Run on each worker before a sweep: footfall imports there."""
-    import footfall
-
-    return footfall.__version__
+    """Run on each worker before a sweep: footfall imports there (this module
+    and what it imports load when the worker unpickles this function)."""
+    return __version__
 
 
 # -------------------------------------------------------------------- table

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from footfall.gaits import stance_runs
+
 
 def _runs(S: np.ndarray, periodic: bool = True) -> list[tuple[int, int]]:
     """Stance runs [start, end] (inclusive) over the distinct knots; for a
@@ -272,8 +274,6 @@ def guess_from_plan(problem, plan) -> np.ndarray:
     :func:`initial_guess`. The plan must have the problem's robot and cover
     its duration (times beyond the plan's end hold its last value).
     """
-    from footfall.nlp.problem import stance_runs
-
     N, T, nf = problem.N, problem.T, len(problem.robot.feet)
     span = float(plan.t[-1] - plan.t[0])
     if plan.knots == N:  # the same grid: keep the plan's own time steps, as

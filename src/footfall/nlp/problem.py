@@ -62,8 +62,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from footfall.errors import ParameterError, ScheduleError
-from footfall.gaits import Gait, get_gait
+from footfall.gaits import Gait, get_gait, stance_runs
 from footfall.nlp.costs import WEIGHT_NAMES
+from footfall.nlp.guess import foot_guess, hip_offsets, initial_guess
 from footfall.nlp.model import RobotFunctions, robot_functions
 from footfall.nlp.options import NlpOptions
 from footfall.nlp.solve import DEFAULT_SOLVER
@@ -135,26 +136,6 @@ class Variables:
     Hdot: np.ndarray  # [N-1, 1]
     r: np.ndarray  # [feet, N, 2]
     f: np.ndarray  # [feet, N-1, 2]
-
-
-def stance_runs(S: np.ndarray) -> list[np.ndarray]:
-    """Knot indices of each stance phase of one schedule row, within 0..N-1.
-
-    A periodic phase that wraps around shows up as two runs, one ending at
-    knot N-1 and one starting at knot 0: its footholds differ by exactly one
-    stride, which is what periodicity of q makes them.
-    """
-    runs, n, N = [], 0, len(S)
-    while n < N:
-        if S[n]:
-            m = n
-            while m < N and S[m]:
-                m += 1
-            runs.append(np.arange(n, m))
-            n = m
-        else:
-            n += 1
-    return runs
 
 
 def _col(c) -> str:
@@ -420,8 +401,6 @@ class GaitProblem:
         """Per foot and knot: the stance foothold's x guess, its segment's
         height and x-range (nan in swing). One segment per stance phase: the one
         under the target (or under the hip at mid-stance), clamped inside it."""
-        from footfall.nlp.guess import foot_guess, hip_offsets
-
         S, N, nf = self.stance, self.N, self.nf
         offsets = hip_offsets(self)
         margin = self.robot.foot_radius
@@ -584,8 +563,6 @@ class GaitProblem:
 
     # ---------------------------------------------------------------- solve
     def initial_guess(self) -> np.ndarray:
-        from footfall.nlp.guess import initial_guess
-
         return initial_guess(self)
 
     def solve(

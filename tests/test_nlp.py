@@ -268,6 +268,19 @@ def test_explicit_options_override_the_gait_preset():
     )
 
 
+def test_min_com_height_has_one_valid_range_below_the_legs():
+    """min_com_height is in (0, the robot's longest leg): NlpOptions refuses
+    what no robot can mean, for_gait (the CLI's, plan_gait's and the
+    pipeline's path) what the robot's legs cannot reach."""
+    for bad in (0.0, -0.07, float("nan")):
+        with pytest.raises(ParameterError, match="positive number of metres"):
+            NlpOptions(min_com_height=bad)
+    walk, robot = footfall.get_gait("walk"), footfall.get_robot("planar_littledog")
+    assert NlpOptions.for_gait(walk, robot, min_com_height=0.09).min_com_height == 0.09
+    with pytest.raises(ParameterError, match=r"in \(0, 0.1\) m for 0.1 m legs"):
+        NlpOptions.for_gait(walk, robot, min_com_height=0.15)
+
+
 def test_unknown_force_gating_is_a_clear_error():
     with pytest.raises(ParameterError, match="force_gating"):
         NlpOptions(force_gating="end")

@@ -40,6 +40,7 @@ import numpy as np
 
 from footfall import __version__
 from footfall.errors import FootfallError, ParameterError, SolveFailedError, UnknownNameError
+from footfall.gaits import DEFAULT_CLEARANCE, DEFAULT_FRICTION
 from footfall.miqp.solvers import DEFAULT_GAP, DEFAULT_TIME_LIMIT
 from footfall.miqp.task import DEFAULT_KNOTS, DEFAULT_MIN_SWING_KNOTS
 from footfall.nlp import plan_gait
@@ -302,7 +303,12 @@ class Comparison:
 
 
 # --------------------------------------------------------------- the methods
-def crossing_gait(distance: float, speed: float, friction: float = 1.0, clearance: float = 0.01):
+def crossing_gait(
+    distance: float,
+    speed: float,
+    friction: float = DEFAULT_FRICTION,
+    clearance: float = DEFAULT_CLEARANCE,
+):
     """A non-periodic walking schedule from rest to rest over `distance` [m]
     at mean `speed` [m/s]: as many two-step cycles as keep a cycle within
     :data:`CYCLE_LENGTH`, :data:`CYCLE_KNOTS` knots each (the front foot

@@ -53,6 +53,11 @@ import numpy as np
 
 from footfall.errors import ParameterError, ScheduleError, UnknownNameError
 
+#: Coulomb friction coefficient mu [-] of a gait or a crossing task unless set.
+DEFAULT_FRICTION = 1.0
+#: Swing-foot clearance epsilon above the ground [m] of a gait or a crossing task.
+DEFAULT_CLEARANCE = 0.01
+
 _STANCE = set("#1xX")
 _SWING = set(".0-_")
 
@@ -82,8 +87,8 @@ class Gait:
     feet: tuple[str, ...] = ("front", "back")
     speed: float = 0.4
     stride: float = 0.2
-    friction: float = 1.0
-    clearance: float = 0.01
+    friction: float = DEFAULT_FRICTION
+    clearance: float = DEFAULT_CLEARANCE
     periodic: bool = True
     description: str = ""
     extra: dict = field(default_factory=dict, compare=False)
@@ -302,7 +307,8 @@ RIGID_CONTACT = {"force_gating": "both", "min_com_height": 0.05}
 #: The walks with double support at both hand-overs (amble, shuffle) also keep
 #: the body box 1 cm off the ground (without it their plans graze it).
 RIGID_WALK = {**RIGID_CONTACT, "body_clearance": 0.01}
-#: The shuffle (0.4 m/s, short steps) also keeps its COM at 0.07 m and its
+#: The shuffle (0.4 m/s, short steps) also keeps its COM at 0.07 m (up from
+#: RIGID_CONTACT's 0.05, so the setting is not redundant) and its
 #: motion smooth (10x the accel weight): the simulation then follows it under
 #: pushes, friction and mass errors, where its plan of least cost falls
 #: (lab/notebook.md, 2026-12-20).

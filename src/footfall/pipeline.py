@@ -58,7 +58,8 @@ STAGES = ("miqp", "nlp", "check", "sim")
 #: Both converged on the same plans; "guess" has the bounded time.
 DEFAULT_FOOTHOLD_MODE = "guess"
 #: The NLP's COM height bound when it refines an MIQP plan [m] (the NLP's own
-#: default is 0.07): the MIQP's plans often need the body lower.
+#: default is footfall.nlp.options.DEFAULT_MIN_COM_HEIGHT): the MIQP's plans
+#: often need the body lower.
 REFINE_MIN_COM_HEIGHT = 0.06
 
 # The files each stage writes, relative to OUT (removed at the start of a run
@@ -702,6 +703,7 @@ def _refinement(
     """The NLP stage's settings for `robot` (None: the robot's own NLP
     options, then the pipeline's defaults), validated before anything runs."""
     from footfall.nlp import NlpOptions
+    from footfall.nlp.options import check_min_com_height, longest_leg
 
     own = dict(robot.nlp_options)
 
@@ -712,16 +714,7 @@ def _refinement(
         )
     if min_com_height is None:
         min_com_height = own.get("min_com_height", REFINE_MIN_COM_HEIGHT)
-    leg = max(f.leg_length for f in robot.feet)
-    if not (
-        isinstance(min_com_height, (int, float))
-        and math.isfinite(min_com_height)
-        and 0 < min_com_height < leg
-    ):
-        raise ParameterError(
-            f"the minimum COM height must be in (0, {leg:g}) m for {leg:g} m legs, "
-            f"got {min_com_height}"
-        )
+    check_min_com_height(min_com_height, longest_leg(robot))
     defaults = _refine_defaults()
     guess = defaults["guess"] if nlp_guess is None else nlp_guess
     if guess not in NLP_GUESSES:

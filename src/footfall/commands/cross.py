@@ -198,6 +198,7 @@ def _miqp_arguments(m) -> None:
 
 def _nlp_arguments(g) -> None:
     """The NLP refinement's flags (they need --refine)."""
+    from footfall.nlp.options import DEFAULT_MIN_COM_HEIGHT
     from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
     from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT
 
@@ -220,7 +221,7 @@ def _nlp_arguments(g) -> None:
         metavar="Z",
         help=f"the NLP's lower bound on the COM height above z = 0 [m] (default: "
         f"{REFINE_MIN_COM_HEIGHT}; MIQP plans often need the body lower than the NLP's "
-        "usual 0.07)",
+        f"usual {DEFAULT_MIN_COM_HEIGHT})",
     )
     g.add_argument(
         "--force-gating",

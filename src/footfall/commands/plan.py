@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from footfall.commands import DefaultsHelpFormatter, number_in, writable_folder
+from footfall.commands import DefaultsHelpFormatter, finite_float, number_in, writable_folder
 from footfall.errors import FootfallError, ParameterError
+from footfall.nlp.options import DEFAULT_MIN_COM_HEIGHT
 from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
 
 # Sizes past these cannot be meant (100000 knots ran for minutes at 1.6 GB);
@@ -75,8 +76,9 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--min-com-height",
-        type=number_in(0.0, 0.2, "m", open_lo=True),
-        help="lower bound on COM height [m] (default: 0.07, or the gait's)",
+        type=finite_float,
+        help="lower bound on COM height [m], below the robot's longest leg (default: "
+        f"{DEFAULT_MIN_COM_HEIGHT}, or the robot's or the gait's)",
     )
     p.add_argument(
         "--force-gating",

@@ -13,6 +13,7 @@ from numbers import Integral, Real
 from typing import Any
 
 from footfall.errors import FootfallError, ParameterError
+from footfall.gaits import DEFAULT_CLEARANCE, DEFAULT_FRICTION
 from footfall.terrain import Terrain, get_terrain
 
 #: Knots N of a crossing. At 12-16 knots the MIQP swings a foot for a single
@@ -105,8 +106,8 @@ class CrossingTask:
     duration: float | None = None
     speed: float | None = None
     partitions: int = 1
-    friction: float = 1.0
-    clearance: float = 0.01
+    friction: float = DEFAULT_FRICTION
+    clearance: float = DEFAULT_CLEARANCE
     foot_margin: float = 0.01
     max_force: float = 2.0
     max_pitch: float = 0.3

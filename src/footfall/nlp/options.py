@@ -14,6 +14,33 @@ from footfall.errors import ParameterError
 
 COSTS = ("shaped", "paper")
 FORCE_GATINGS = ("start", "both")
+#: The default lower bound on the COM height above the ground [m].
+DEFAULT_MIN_COM_HEIGHT = 0.07
+
+
+def check_min_com_height(value, leg_length: float = math.inf) -> None:
+    """Refuse a ``min_com_height`` outside its one valid range: above 0 m and
+    below the robot's longest leg (`leg_length` [m]; any length when the robot
+    is not known), where its feet could no longer reach the ground."""
+    if not (
+        isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+        and 0 < value < leg_length
+    ):
+        within = (
+            f"in (0, {leg_length:g}) m for {leg_length:g} m legs"
+            if math.isfinite(leg_length)
+            else "a positive number of metres"
+        )
+        raise ParameterError(
+            f"the minimum COM height (min_com_height) must be {within}, got {value!r}"
+        )
+
+
+def longest_leg(robot) -> float:
+    """The longest leg of `robot` [m]: the bound :func:`check_min_com_height` uses."""
+    return max(f.leg_length for f in robot.feet)
 
 
 @dataclass(frozen=True)
@@ -24,8 +51,9 @@ class NlpOptions:
         cost: "shaped" (the paper's cost plus pitch, pitch-rate and smoothness
             terms, see :mod:`footfall.nlp.costs`) or "paper" (exactly eq. (5)).
         min_com_height: lower bound on the COM's height above the lowest
-            ground nearby [m] (the paper: 0.08, for the hips; on the
-            straight-leg robot the legs put the COM 1.7 cm below them).
+            ground nearby [m], in (0, the robot's longest leg) (the paper:
+            0.08, for the hips; on the straight-leg robot the legs put the
+            COM 1.7 cm below them).
         body_clearance: margin between the body box and the ground [m].
         max_force: normal-force bound per foot, in m g (eq. (8): 4).
         period_slack: the cycle lasts T (1 +- period_slack) [-]; 0 fixes it
@@ -47,7 +75,7 @@ class NlpOptions:
     """
 
     cost: str = "shaped"
-    min_com_height: float = 0.07
+    min_com_height: float = DEFAULT_MIN_COM_HEIGHT
     body_clearance: float = 0.0
     max_force: float = 4.0
     period_slack: float = 0.0
@@ -60,7 +88,7 @@ class NlpOptions:
     def for_gait(cls, gait, robot=None, **overrides) -> NlpOptions:
         """The options for planning `gait` on `robot`: the robot's defaults
         (``Robot.nlp_options``), then the gait's preset (``Gait.nlp_options``),
-        then ``overrides``."""
+        then ``overrides``; ``min_com_height`` is checked against the robot's legs."""
         base = dict(getattr(robot, "nlp_options", {}) or {})
         known = set(cls.__dataclass_fields__)
         merged = {**base, **getattr(gait, "nlp_options", {}), **overrides}
@@ -68,6 +96,10 @@ class NlpOptions:
         if unknown:
             raise ParameterError(
                 f"unknown NLP options {unknown}; known: {', '.join(sorted(known))}"
+            )
+        if robot is not None:
+            check_min_com_height(
+                merged.get("min_com_height", DEFAULT_MIN_COM_HEIGHT), longest_leg(robot)
             )
         return cls(**merged)
 
@@ -79,8 +111,8 @@ class NlpOptions:
                 f"unknown force_gating {self.force_gating!r}; choose one of "
                 f"{', '.join(FORCE_GATINGS)}"
             )
+        check_min_com_height(self.min_com_height)
         for name, low, high in (
-            ("min_com_height", -math.inf, math.inf),
             ("body_clearance", 0.0, math.inf),
             ("period_slack", 0.0, 0.5),
         ):

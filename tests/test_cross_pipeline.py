@@ -216,7 +216,7 @@ def test_bad_nlp_settings_raise_before_anything_is_written(tmp_path):
     ):
         out = tmp_path / words.replace(" ", "_")
         with pytest.raises(ParameterError, match=words):
-            cross_pipeline("gap", out=out, **kwargs)
+            cross_pipeline("gap", refine=True, out=out, **kwargs)
         assert not out.exists()
 
 
@@ -224,6 +224,8 @@ def test_bad_nlp_settings_raise_before_anything_is_written(tmp_path):
 def test_nlp_that_does_not_converge_fails_at_the_nlp_stage(tmp_path):
     result = cross_pipeline(
         "gap",
+        refine=True,
+        simulate=True,
         **ROOT,
         nlp_solver_options={"max_iter": 3},
         out=tmp_path,
@@ -330,7 +332,7 @@ def test_refined_gap_plan_stands_on_the_terrain(gap_run):
 
 @pytest.mark.slow
 def test_stepping_stones_pipeline_gives_a_checked_plan_on_the_stones(tmp_path):
-    result = cross_pipeline("stepping_stones", **ROOT, out=tmp_path)
+    result = cross_pipeline("stepping_stones", refine=True, simulate=True, **ROOT, out=tmp_path)
     assert result.stage("nlp").ok, result.table()
     assert result.stage("check").ok, result.table()
     plan = Plan.load(tmp_path / "nlp" / "plan.json")

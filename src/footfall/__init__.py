@@ -102,8 +102,9 @@ def check(plan, **tolerances):
 
 def cross(terrain="gap", **options):
     """Cross a terrain (a registered name, a terrain file or a :class:`Terrain`):
-    the MIQP chooses contacts and footholds, the NLP makes the motion exact,
-    the plan is checked and simulated (``footfall cross``). `options` are
+    the MIQP chooses contacts and footholds; with ``refine=True`` the NLP makes
+    the motion exact and the plan is checked, with ``simulate=True`` it is
+    simulated (``footfall cross``, with its defaults). `options` are
     those of :func:`footfall.pipeline.cross_pipeline` (refine, simulate,
     miqp_settings, node_limit, time_limit [s], out, ...). Returns a
     :class:`footfall.pipeline.PipelineResult`, one record per stage."""

@@ -25,7 +25,7 @@ a later one fails; nothing is half-written (every file goes through
     OUT/pipeline.json        the stage records and the settings
 
     >>> from footfall.pipeline import cross_pipeline
-    >>> result = cross_pipeline("gap", out="runs/gap")          # doctest: +SKIP
+    >>> result = cross_pipeline("gap", refine=True, simulate=True, out="runs/gap")  # doctest: +SKIP
     >>> print(result.table())                                   # doctest: +SKIP
     >>> result.ok, result.failed_stage                          # doctest: +SKIP
 """
@@ -464,8 +464,8 @@ def sim_stage(
 def cross_pipeline(
     terrain: str | Terrain = "gap",
     *,
-    refine: bool = True,
-    simulate: bool = True,
+    refine: bool = False,
+    simulate: bool = False,
     miqp_settings: dict[str, Any] | None = None,
     miqp_solver: str = "scip",
     time_limit: float | None = None,
@@ -492,8 +492,10 @@ def cross_pipeline(
         terrain: a registered terrain name, a terrain JSON file or a Terrain.
         refine: run the NLP on the MIQP's schedule and footholds, then check
             the refined plan's physics (the check stage is the refined
-            plan's: an MIQP plan is a relaxation).
-        simulate: run the final plan in Drake on the same terrain.
+            plan's: an MIQP plan is a relaxation). Off by default, as
+            ``footfall cross`` without ``--refine``.
+        simulate: run the final plan in Drake on the same terrain (off by
+            default, as ``footfall cross`` without ``--simulate``).
         miqp_settings: :class:`footfall.miqp.CrossingTask` fields (knots,
             start, goal [m], duration [s], min_swing_knots, partitions,
             friction, flight, min_com_above_feet [m], ...); the NLP keeps

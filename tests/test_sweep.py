@@ -303,6 +303,27 @@ def test_grid_axis():
             grid_axis(bad, "--speed", "m/s")
 
 
+def test_a_grid_that_cannot_be_meant_is_refused_up_front(tmp_path, capsys):
+    """At most MAX_AXIS_POINTS per axis and MAX_GRID_POINTS in all: a one-line
+    error before any work (K = 10^8 is not even allocated), nothing written."""
+    assert len(grid_axis(f"0.1:1:{sweeps.MAX_AXIS_POINTS}", "--speed", "m/s")) == 101
+    with pytest.raises(ParameterError, match="at most 101 values per axis, got K = 100000000"):
+        grid_axis("0.1:1:100000000", "--speed", "m/s")
+    for argv, words in (
+        (["--speed", "0.1:1:100000000"], "at most 101 values per axis"),
+        (["--speed", "0.1:1:101", "--stride", "0.1:0.3:101"], "at most 10,000 points"),
+    ):
+        out = tmp_path / "o"
+        code, _, stderr = run_cli(capsys, "sweep", "walk", *argv, "--out", out)
+        assert code == 2 and words in stderr, stderr
+        assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr
+        assert not out.exists()
+    with pytest.raises(ParameterError, match="at most 10,000 points"):
+        footfall.sweep("walk", np.linspace(0.1, 1, 101), np.linspace(0.1, 0.3, 100), progress=False)
+    with pytest.raises(ParameterError, match="at most 101 speeds"):
+        footfall.sweep("walk", np.linspace(0.1, 1, 102), [0.2], progress=False)
+
+
 def test_library_rejects_a_gait_the_robot_cannot_walk():
     gait = footfall.get_gait("walk").with_(feet=("left", "right"))
     with pytest.raises(footfall.FootfallError, match="schedules feet"):

@@ -281,6 +281,27 @@ def read_table(out: str | os.PathLike):
 
 
 # -------------------------------------------------------------------- sweep
+#: The largest grid a sweep takes, per axis and in all: a bigger one cannot be
+#: meant (10,000 walk points are about an hour of solves on 2 workers).
+MAX_AXIS_POINTS = 101
+MAX_GRID_POINTS = 10_000
+
+
+def check_grid_size(speeds: int, strides: int) -> None:
+    """Refuse a grid of `speeds` x `strides` points past :data:`MAX_AXIS_POINTS`
+    per axis or :data:`MAX_GRID_POINTS` in all (ParameterError)."""
+    for name, n in (("speeds", speeds), ("strides", strides)):
+        if n > MAX_AXIS_POINTS:
+            raise ParameterError(
+                f"a sweep takes at most {MAX_AXIS_POINTS} {name}, got {n}; use a coarser grid"
+            )
+    if speeds * strides > MAX_GRID_POINTS:
+        raise ParameterError(
+            f"a sweep takes at most {MAX_GRID_POINTS:,} points, got {speeds} speeds x "
+            f"{strides} strides = {speeds * strides:,}; use a coarser grid"
+        )
+
+
 def _grid_values(values, name: str, unit: str) -> list[float]:
     try:
         arr = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
@@ -443,7 +464,8 @@ def sweep(
         gait: a registered gait name or a Gait (shipped to the workers as
             data); its settings other than speed and stride stay.
         speeds: mean forward speeds [m/s]; strides: travel per cycle [m]
-            (positive; each the grid's axis, duplicates dropped).
+            (positive; each the grid's axis, duplicates dropped; at most
+            :data:`MAX_AXIS_POINTS` each and :data:`MAX_GRID_POINTS` in all).
         robot: a robot, a registered robot name or a robot file (`footfall.robot.load_robot`).
         simulate: also run each converged plan in Drake (5 strides).
         out: the sweep folder: rows go to ``out/sweep.parquet`` as they
@@ -473,11 +495,9 @@ def sweep(
     require_sweep_packages()
     g, r = get_gait(gait), get_robot(robot)
     _check_pair(g, r)
-    grid = [
-        (s, d)
-        for s in _grid_values(speeds, "speed", "m/s")
-        for d in _grid_values(strides, "stride", "m")
-    ]
+    speeds, strides = _grid_values(speeds, "speed", "m/s"), _grid_values(strides, "stride", "m")
+    check_grid_size(len(speeds), len(strides))
+    grid = [(s, d) for s in speeds for d in strides]
     if workers is not None and scheduler is not None:
         raise ParameterError(
             "workers sets the size of the local cluster; a given scheduler has its own workers"

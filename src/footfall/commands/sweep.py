@@ -9,10 +9,12 @@ from footfall.commands import DefaultsHelpFormatter, writable_folder
 from footfall.errors import ParameterError
 from footfall.nlp.solve import IPOPT_DEFAULTS
 from footfall.robot import ROBOTS
+from footfall.sweeps import MAX_AXIS_POINTS, MAX_GRID_POINTS, check_grid_size
 
 
 def grid_axis(text: str, option: str, unit: str) -> list[float]:
-    """``A:B:K`` -> K values from A to B, evenly spaced; a single number -> [A]."""
+    """``A:B:K`` -> K values from A to B, evenly spaced; a single number -> [A].
+    K is at most :data:`footfall.sweeps.MAX_AXIS_POINTS`."""
     import numpy as np
 
     parts = text.split(":")
@@ -21,6 +23,10 @@ def grid_axis(text: str, option: str, unit: str) -> list[float]:
             return [float(parts[0])]
         if len(parts) == 3:
             a, b, k = float(parts[0]), float(parts[1]), int(parts[2])
+            if k > MAX_AXIS_POINTS:
+                raise ParameterError(
+                    f"{option} {text}: at most {MAX_AXIS_POINTS} values per axis, got K = {k}"
+                )
             if k >= 1 and (k > 1 or a == b):
                 return np.linspace(a, b, k).tolist()
     except ValueError:
@@ -48,12 +54,14 @@ def register(sub) -> None:
     p.add_argument(
         "--speed",
         metavar="A:B:K",
-        help="mean forward speeds: K from A to B, or one value [m/s] (default: the gait's)",
+        help="mean forward speeds: K from A to B, or one value [m/s] (default: the gait's); "
+        f"K at most {MAX_AXIS_POINTS}, at most {MAX_GRID_POINTS:,} points in all",
     )
     p.add_argument(
         "--stride",
         metavar="A:B:K",
-        help="forward travel per cycle: K from A to B, or one value [m] (default: the gait's)",
+        help="forward travel per cycle: K from A to B, or one value [m] (default: the gait's); "
+        f"K at most {MAX_AXIS_POINTS}",
     )
     p.add_argument(
         "--robot",
@@ -104,6 +112,7 @@ def run(args) -> int:
     gait = footfall.get_gait(args.gait)
     speeds = grid_axis(args.speed, "--speed", "m/s") if args.speed else [gait.speed]
     strides = grid_axis(args.stride, "--stride", "m") if args.stride else [gait.stride]
+    check_grid_size(len(speeds), len(strides))
     out = writable_folder(args.out)
     rows = footfall.sweep(
         gait,

@@ -1,6 +1,7 @@
 """Bad input everywhere the CLI reads it: plan files (show, simulate),
-terrain files (cross), schedule strings and files (plan --schedule) and
-option values (numbers and names of every command).
+terrain files (cross), robot files (plan, cross, sweep --robot FILE.json),
+schedule strings and files (plan --schedule) and option values (numbers and
+names of every command, the sweep's grids).
 
 Several hundred mutated inputs, seeded and so the same on every run. Each
 must be refused with exactly one line on stderr and exit status 2, no
@@ -21,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+import footfall
 from footfall.cli import main
 
 SEED = 20261220
@@ -206,6 +208,90 @@ def _terrain_mutations(rng: random.Random) -> list[tuple[str, object]]:
     return out
 
 
+def _robot_mutations(good: dict, folder: Path, rng: random.Random) -> list[tuple[str, object]]:
+    """(name, file content) of robot files that must be refused (`good` is a
+    shipped robot's ``footfall robots --json``); writes the bad URDFs they name
+    into `folder`."""
+    (folder / "dir.urdf").mkdir()
+    not_xml = _write(folder, "not_xml.urdf", "this is not a URDF")
+    urdf = (Path(footfall.__file__).parent / good["urdf"]).read_text()
+    cut = _write(folder, "cut.urdf", urdf[: len(urdf) // 3])
+    text = json.dumps(good)
+    out: list[tuple[str, object]] = []
+    for k in sorted(rng.sample(range(1, len(text) - 1), 6)):
+        out.append((f"truncated at {k}", text[:k]))
+    out += [
+        ("empty", ""),
+        ("null", "null"),
+        ("a list", "[]"),
+        ("a number", "3"),
+        ("binary", b"\x80\x81\xff"),
+        ("latin-1", '{"name": "r\xe9"}'.encode("latin-1")),
+    ]
+    for key in ("name", "urdf", "body", "base_joint", "feet", "body_box"):
+        d = copy.deepcopy(good)
+        del d[key]
+        out.append((f"without {key}", d))
+    for key in ("name", "frame", "point", "hip_joint", "leg_length"):
+        d = copy.deepcopy(good)
+        del d["feet"][rng.randrange(2)][key]
+        out.append((f"a foot without {key}", d))
+    foot = {
+        "name": ["", 3, None],
+        "frame": ["no_such_link", "", 7],
+        "hip_joint": ["no_such_joint", []],
+        "point": [[0.0, -0.1], [0.0, 0.0, -0.1, 0.0], "bottom", 0.1, [0.0, 0.0, math.nan],
+                  [math.inf, 0.0, -0.1], [0.0, "a", 0.0]],
+        "leg_length": [0.0, -0.1, math.nan, math.inf, "long", None, True],
+        "radius": [-0.01, math.nan, "small"],
+        "rolling": ["no", 2, None],
+    }  # fmt: skip
+    for key, values in foot.items():
+        for value in values:
+            d = copy.deepcopy(good)
+            d["feet"][rng.randrange(2)][key] = value
+            out.append((f"a foot's {key} = {value!r}", d))
+    fields = {
+        "name": ["", 3, None],
+        "urdf": ["no_such.urdf", "", 3, str(folder / "dir.urdf"), str(not_xml), str(cut)],
+        "body": ["no_such_link", ""],
+        "base_joint": ["no_such_joint", None],
+        "feet": ["front", {"front": 1}, [], ["front"], [3]],
+        "body_box": [[0.1, 0.05], [-0.165, 0.055, 0.025], [0.165, math.nan, 0.025], "box", 0],
+        "nominal": [[0.1], "standing", {"base_y": "high"}, {"base_y": math.nan},
+                    {"no_such_q": 0.1}],
+        "planar": ["yes", 1],
+        "nlp_options": ["fast", [1], {"no_such_option": 1}, {"min_com_height": -1.0},
+                        {"min_com_height": 0.5}, {"effort_fraction": 0.0}],
+        "controller": ["mpc", 3, ""],
+        "description": [{"a": 1}, 3],
+    }  # fmt: skip
+    for key, values in fields.items():
+        for value in values:
+            d = copy.deepcopy(good)
+            d[key] = value
+            out.append((f"{key} = {value!r}", d))
+    for name, mutate in (
+        ("one foot", lambda d: d["feet"].pop()),
+        ("two feet of one name", lambda d: d["feet"][1].__setitem__("name", "front")),
+        ("feet left and right", lambda d: [f.__setitem__("name", n)
+                                           for f, n in zip(d["feet"], ("left", "right"))]),
+        ("a foot on the body", lambda d: d["feet"][0].__setitem__("frame", "body")),
+        ("unicode keys", lambda d: d.__setitem__("fëet", d.pop("feet"))),
+    ):  # fmt: skip
+        d = copy.deepcopy(good)
+        mutate(d)
+        out.append((name, d))
+    return out
+
+
+#: --speed / --stride values of `footfall sweep` that must be refused
+SWEEP_GRIDS = [
+    "", "0.2:0.6", "a:b:c", ":::", "1:2:3:4", "0.2:0.6:0", "0.2:0.6:-3", "0.2:0.6:2.5",
+    "0.2:0.6:1", "0.2:0.6:x", "nan", "inf", "-inf", "1e999", "-0.3", "0", "0:0.5:5",
+    "-0.3:0.3:3", "0.1:nan:3", "0.1:1:102", "0.1:1:100000000", "١٢", "0.2:0.6:١٢", "0.2,0.4",
+]  # fmt: skip
+
 SCHEDULE_STRINGS = [
     "",
     ";;;",
@@ -299,6 +385,12 @@ def _option_cases(plan_file: Path, rng: random.Random) -> list[tuple[str, list[s
             "--node-limit": ["0", "-5"],
             "--knots": ["2", "100000"],
         },
+        ("sweep", "walk"): {
+            "--speed": SWEEP_GRIDS,
+            "--stride": rng.sample(SWEEP_GRIDS, 8),
+            "--max-iter": ["0", "-1", "2.5"],
+            "--workers": ["0", "-2", "1.5", "100000"],
+        },
     }
     cases = []
     for command, options in numbers.items():
@@ -337,6 +429,14 @@ def _option_cases(plan_file: Path, rng: random.Random) -> list[tuple[str, list[s
         ["compare", "--tasks", "lava"],
         ["compare", "--methods", "milp"],
         ["compare", "--quick", "--tasks", "gap"],
+        ["sweep", "hop"],
+        ["sweep", "wälk"],
+        ["sweep", ""],
+        ["sweep", "walk", "--robot", "spot"],
+        ["sweep", "walk", "--robot", "missing.json"],
+        ["sweep", "walk", "--workers", "2", "--scheduler", "tcp://127.0.0.1:9"],
+        ["sweep", "walk", "--speed", "0.1:1:101", "--stride", "0.1:0.3:101"],
+        ["sweep", "walk", "--speed", "0.1:1:100", "--stride", "0.1:0.3:101"],
         ["gaits", "--verbose"],
         ["nosuchcommand"],
         [],
@@ -392,6 +492,38 @@ def test_bad_terrain_files_are_refused(tmp_path, capsys):
     _check_all(capsys, tmp_path, cases, at_least=40)
 
 
+def test_bad_robot_files_are_refused(tmp_path, capsys):
+    """--robot FILE.json of `plan`, and of `cross` and `sweep` for every third:
+    each a one-line error before any solve, nothing written."""
+    from footfall.robot import CONTROLLERS
+    from footfall.sim.run import CONTROLLERS as SIMULATED
+
+    assert set(CONTROLLERS) == set(SIMULATED), "a robot file names the simulation's controllers"
+    rng = random.Random(SEED + 3)
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    good = footfall.get_robot("planar_littledog").to_dict()
+    cases = []
+    for k, (name, content) in enumerate(_robot_mutations(good, inputs, rng)):
+        path = _write(inputs, f"robot{k}.json", content)
+        cases.append((f"plan: robot file {name}", ["plan", "walk", "--robot", path,
+                      "--no-figures", "--no-animation", "--out", tmp_path / f"p{k}"]))  # fmt: skip
+        if k % 3 == 0 and "nlp_options" not in name:  # the sweep's points read those
+            cases.append((f"sweep: robot file {name}", ["sweep", "walk", "--robot", path,
+                          "--out", tmp_path / f"s{k}"]))  # fmt: skip
+        if k % 3 == 1 and "feet left" not in name:  # wrong only for the walk's schedule
+            cases.append((f"cross: robot file {name}", ["cross", "--robot", path,
+                          "--node-limit", "1", "--no-figures", "--no-animation",
+                          "--out", tmp_path / f"c{k}"]))  # fmt: skip
+    (inputs / "dir.json").mkdir()
+    for command in (["plan", "walk"], ["sweep", "walk"], ["cross"]):
+        cases.append((f"{command[0]}: a folder", [*command, "--robot", inputs / "dir.json",
+                      "--out", tmp_path / "x"]))  # fmt: skip
+        cases.append((f"{command[0]}: a missing file", [*command, "--robot", inputs / "no.json",
+                      "--out", tmp_path / "x"]))  # fmt: skip
+    _check_all(capsys, tmp_path, cases, at_least=150)
+
+
 def test_bad_schedules_are_refused(tmp_path, capsys):
     inputs = tmp_path / "in"
     inputs.mkdir()
@@ -414,7 +546,7 @@ def test_bad_option_values_are_refused(tmp_path, capsys, good_plan):
         if argv != ["nosuchcommand"] and argv
     ]
     cases += [("no command", []), ("an unknown command", ["nosuchcommand"])]
-    _check_all(capsys, tmp_path, cases, at_least=150)
+    _check_all(capsys, tmp_path, cases, at_least=260)
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ the URDF through Drake, so the URDF alone defines the robot.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
@@ -17,6 +18,8 @@ import numpy as np
 from footfall.errors import FootfallError, UnknownNameError
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # [m/s^2], world frame
+#: The simulation's tracking controllers a robot may name (footfall.sim.run.CONTROLLERS).
+CONTROLLERS = ("lqr", "qp", "pd")
 
 
 @dataclass(frozen=True)
@@ -119,43 +122,127 @@ class Robot:
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "robot") -> Robot:
-        """The robot :meth:`to_dict` describes; a bad description raises FootfallError."""
-        try:
-            feet = tuple(
-                Foot(
-                    name=str(f["name"]),
-                    frame=str(f["frame"]),
-                    point=tuple(float(c) for c in f["point"]),
-                    hip_joint=str(f["hip_joint"]),
-                    leg_length=float(f["leg_length"]),
-                    radius=float(f.get("radius", 0.0)),
-                    rolling=bool(f.get("rolling", False)),
+        """The robot :meth:`to_dict` describes; a bad description (a missing
+        field, a value of the wrong type or size, a URDF that does not load or
+        lacks a link or joint the description names) raises FootfallError."""
+
+        def bad(what: str, value, want: str) -> FootfallError:
+            return FootfallError(f"{source}: {what} must be {want}, got {value!r}")
+
+        def text(value, what: str, *, empty: bool = False) -> str:
+            if not isinstance(value, str) or not (empty or value):
+                raise bad(what, value, "a string" if empty else "a non-empty string")
+            return value
+
+        def number(value, what: str, low: float = -math.inf, *, open_low: bool = False):
+            if (
+                not isinstance(value, (int, float))
+                or isinstance(value, bool)
+                or not math.isfinite(value)
+                or value < low
+                or (open_low and value == low)
+            ):
+                want = (
+                    "a finite number"
+                    if low == -math.inf
+                    else (f"a finite number {'>' if open_low else '>='} {low:g}")
                 )
-                for f in data["feet"]
-            )
+                raise bad(what, value, want)
+            return float(value)
+
+        def vector(value, what: str, low: float = -math.inf, open_low: bool = False):
+            if not isinstance(value, (list, tuple)) or len(value) != 3:
+                raise bad(what, value, "a list of 3 numbers")
+            return tuple(number(c, what, low, open_low=open_low) for c in value)
+
+        def flag(value, what: str) -> bool:
+            if not isinstance(value, bool):
+                raise bad(what, value, "true or false")
+            return value
+
+        def table(value, what: str) -> dict:
+            if not isinstance(value, dict):
+                raise bad(what, value, "a JSON object")
+            return value
+
+        try:
+            feet_data = data["feet"]
+            if not isinstance(feet_data, (list, tuple)) or not feet_data:
+                raise bad("feet", feet_data, "a non-empty list of feet")
+            feet = []
+            for k, f in enumerate(feet_data):
+                f = table(f, f"feet[{k}]")
+                feet.append(
+                    Foot(
+                        name=text(f["name"], f"feet[{k}].name"),
+                        frame=text(f["frame"], f"feet[{k}].frame"),
+                        point=vector(f["point"], f"feet[{k}].point"),
+                        hip_joint=text(f["hip_joint"], f"feet[{k}].hip_joint"),
+                        leg_length=number(
+                            f["leg_length"], f"feet[{k}].leg_length", 0.0, open_low=True
+                        ),
+                        radius=number(f.get("radius", 0.0), f"feet[{k}].radius", 0.0),
+                        rolling=flag(f.get("rolling", False), f"feet[{k}].rolling"),
+                    )
+                )
+            names = [f.name for f in feet]
+            if len(set(names)) != len(names):
+                raise bad("the feet's names", names, "different from each other")
+            nominal = table(data.get("nominal", {}), "nominal")
+            controller = text(data.get("controller", "lqr"), "controller")
+            if controller not in CONTROLLERS:
+                raise bad("controller", controller, f"one of {', '.join(CONTROLLERS)}")
             robot = cls(
-                name=str(data["name"]),
-                description=str(data.get("description", "")),
-                urdf=str(data["urdf"]),
-                body=str(data["body"]),
-                base_joint=str(data["base_joint"]),
-                feet=feet,
-                body_box=tuple(float(c) for c in data["body_box"]),
-                nominal={str(k): float(v) for k, v in dict(data.get("nominal", {})).items()},
-                planar=bool(data.get("planar", True)),
-                nlp_options=dict(data.get("nlp_options", {})),
-                controller=str(data.get("controller", "lqr")),
+                name=text(data["name"], "name"),
+                description=text(data.get("description", ""), "description", empty=True),
+                urdf=text(data["urdf"], "urdf"),
+                body=text(data["body"], "body"),
+                base_joint=text(data["base_joint"], "base_joint"),
+                feet=tuple(feet),
+                body_box=vector(data["body_box"], "body_box", 0.0, open_low=True),
+                nominal={
+                    text(k, "a nominal position name"): number(v, f"nominal[{k!r}]")
+                    for k, v in nominal.items()
+                },
+                planar=flag(data.get("planar", True), "planar"),
+                nlp_options=dict(table(data.get("nlp_options", {}), "nlp_options")),
+                controller=controller,
             )
         except KeyError as e:
             raise FootfallError(
                 f"{source}: not a robot description: it lacks {e.args[0]!r} "
                 "(see `footfall robots --json NAME` for a complete one)"
             ) from None
-        except (TypeError, ValueError) as e:
-            raise FootfallError(f"{source}: not a robot description ({e})") from None
         if not robot.urdf_path.is_file():
             raise FootfallError(f"{source}: robot {robot.name!r} has no URDF at {robot.urdf_path}")
+        robot._check_urdf(source)
         return robot
+
+    def _check_urdf(self, source: str) -> None:
+        """Refuse a URDF Drake cannot load, or one without the body, base joint,
+        foot frames, hip joints and nominal positions this robot names."""
+        try:
+            plant = self.make_plant()
+        except RuntimeError as e:
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise FootfallError(
+                f"{source}: cannot load the URDF {self.urdf_path}: {first}"
+            ) from None
+        joints = [self.base_joint] + [f.hip_joint for f in self.feet]
+        missing = [f"link {self.body!r}"] if not plant.HasBodyNamed(self.body) else []
+        missing += [f"joint {j!r}" for j in joints if not plant.HasJointNamed(j)]
+        missing += [f"frame {f.frame!r}" for f in self.feet if not plant.HasFrameNamed(f.frame)]
+        if missing:
+            raise FootfallError(
+                f"{source}: the URDF {self.urdf_path.name} has no {', '.join(missing)}"
+            )
+        positions = set(plant.GetPositionNames(add_model_instance_prefix=False))
+        unknown = sorted(set(self.nominal) - positions)
+        if unknown:
+            raise FootfallError(
+                f"{source}: nominal names {unknown}, not positions of the URDF "
+                f"({', '.join(sorted(positions))})"
+            )
 
     @property
     def urdf_path(self) -> Path:

@@ -282,9 +282,11 @@ def read_table(out: str | os.PathLike):
 
 # -------------------------------------------------------------------- sweep
 #: The largest grid a sweep takes, per axis and in all: a bigger one cannot be
-#: meant (10,000 walk points are about an hour of solves on 2 workers).
+#: meant (10,000 walk points are about half an hour of solves on 2 workers).
 MAX_AXIS_POINTS = 101
 MAX_GRID_POINTS = 10_000
+#: The most worker processes a local cluster starts (one per core is the default).
+MAX_LOCAL_WORKERS = 256
 
 
 def check_grid_size(speeds: int, strides: int) -> None:
@@ -473,7 +475,8 @@ def sweep(
             the rows in memory only).
         scheduler: the address of a running Dask scheduler (``tcp://HOST:PORT``),
             whose workers must have footfall installed; None starts a local
-            cluster of ``workers`` processes, one thread each (default: one per core).
+            cluster of ``workers`` processes (at most :data:`MAX_LOCAL_WORKERS`),
+            one thread each (default: one per core).
         max_iter: IPOPT's iteration limit per point (default: footfall's,
             3000): bounds the time spent on points that do not converge.
             Rows made with another limit are run again.
@@ -507,6 +510,11 @@ def sweep(
             isinstance(value, bool) or not isinstance(value, int) or value < 1
         ):
             raise ParameterError(f"{name} must be a whole number >= 1, got {value!r}")
+    if workers is not None and workers > MAX_LOCAL_WORKERS:
+        raise ParameterError(
+            f"a local cluster takes at most {MAX_LOCAL_WORKERS} workers (this machine has "
+            f"{local_workers()} cores), got {workers}"
+        )
     settings = {"simulate": bool(simulate), "max_iter": max_iter, "compiled": bool(compiled)}
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if progress is True else progress
     say = say or None

@@ -5,11 +5,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from footfall.commands import DefaultsHelpFormatter, writable_folder
+from footfall.commands import DefaultsHelpFormatter, integer, writable_folder
 from footfall.errors import ParameterError
 from footfall.nlp.solve import IPOPT_DEFAULTS
 from footfall.robot import ROBOTS
-from footfall.sweeps import MAX_AXIS_POINTS, MAX_GRID_POINTS, check_grid_size
+from footfall.sweeps import (
+    MAX_AXIS_POINTS,
+    MAX_GRID_POINTS,
+    MAX_LOCAL_WORKERS,
+    check_grid_size,
+)
 
 
 def grid_axis(text: str, option: str, unit: str) -> list[float]:
@@ -19,6 +24,8 @@ def grid_axis(text: str, option: str, unit: str) -> list[float]:
 
     parts = text.split(":")
     try:
+        if not text.isascii():  # float() and int() also read other scripts' digits
+            raise ValueError
         if len(parts) == 1:
             return [float(parts[0])]
         if len(parts) == 3:
@@ -85,7 +92,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--max-iter",
-        type=int,
+        type=integer,
         metavar="N",
         help="IPOPT iteration limit per point, to bound the time spent on points that do not "
         f"converge (default: {IPOPT_DEFAULTS['max_iter']})",
@@ -98,9 +105,10 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=integer,
         metavar="N",
-        help="worker processes of the local cluster (default: one per core)",
+        help="worker processes of the local cluster, at most "
+        f"{MAX_LOCAL_WORKERS} (default: one per core)",
     )
     p.set_defaults(func=run)
 
@@ -110,8 +118,9 @@ def run(args) -> int:
     from footfall.viz.atlas import plot_atlas
 
     gait = footfall.get_gait(args.gait)
-    speeds = grid_axis(args.speed, "--speed", "m/s") if args.speed else [gait.speed]
-    strides = grid_axis(args.stride, "--stride", "m") if args.stride else [gait.stride]
+    # an empty value is refused by grid_axis, not taken for the gait's
+    speeds = [gait.speed] if args.speed is None else grid_axis(args.speed, "--speed", "m/s")
+    strides = [gait.stride] if args.stride is None else grid_axis(args.stride, "--stride", "m")
     check_grid_size(len(speeds), len(strides))
     out = writable_folder(args.out)
     rows = footfall.sweep(

@@ -203,3 +203,18 @@ def test_compare_quick_writes_a_report_of_this_run(quick_run):
             worst = max(abs(e["error"]) for e in td["events"] if e["error"] is not None)
             assert cells["landings"].endswith(f"({1000 * worst:.0f})")
         assert sim["plan"]["terrain"] == plan.terrain.to_dict()
+
+
+def test_settings_gap_and_foothold_mode_reach_the_solvers(tmp_path):
+    """Settings.gap stops the MIQP at that relative gap; Settings.foothold_mode
+    is the mode the pipeline's NLP refines in (the default is "guess")."""
+    settings = Settings(
+        knots=6, min_swing_knots=1, node_limit=20, gap=0.5, foothold_mode="target", simulate=False
+    )
+    c = compare(["flat"], methods=["miqp", "miqp+nlp"], settings=settings, out=tmp_path)
+    assert all(r.success for r in c.rows), [r.reason for r in c.rows]
+    miqp_plan = Plan.load(tmp_path / "flat" / "miqp" / "plan.json")
+    assert miqp_plan.solver["gap_limit"] == 0.5 and miqp_plan.solver["status"] == "gaplimit"
+    assert miqp_plan.solver["gap"] <= 0.5
+    refined = Plan.load(tmp_path / "flat" / "miqp+nlp" / "plan.json")
+    assert refined.extra["refined_from"]["foothold_mode"] == "target"

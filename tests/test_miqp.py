@@ -742,6 +742,47 @@ def test_step_costs_are_charged_per_lift_off_and_per_swing_knot():
         miqp.build_crossing("flat", weights={"effrot": 1.0})
 
 
+def test_each_cost_weight_weighs_its_own_term(flat_plan):
+    """CostWeights: the acceleration, swing, pitch and angular-momentum terms
+    are what their comments say, recomputed from the plan alone; each weight
+    (the leg's too) scales only its own family of cost terms, and 0 drops it."""
+    w, plan = miqp.CostWeights(), flat_plan
+    terms, s = plan.solver["cost_terms"], plan.gait["settings"]
+    h, g = plan.duration / (plan.knots - 1), 9.81
+    v = plan.com_velocity[:, [0, 2]]
+    feet = np.array([f.position[:, [0, 2]] for f in plan.feet])
+    inertia = miqp.build_crossing("flat", knots=plan.knots).geometry.model.inertia
+    recomputed = {
+        "acceleration": np.sum((np.diff(v, axis=0) / (g * h)) ** 2),
+        "swing": np.sum((np.diff(feet, axis=1) / (s["swing_speed"] * h)) ** 2),
+        "pitch": np.sum((plan.position("base_qz") / s["max_pitch"]) ** 2),
+        "angular_momentum": np.sum(
+            (plan.angular_momentum[:, 1] / (inertia * s["max_pitch_rate"])) ** 2
+        ),
+    }
+    for name, value in recomputed.items():
+        assert value > 0 and terms[f"cost.{name}"] == pytest.approx(getattr(w, name) * value)
+
+    def weights(cr) -> dict[str, list[float]]:
+        out: dict[str, list[float]] = {}
+        for _, weight, family in cr.prog.squares:
+            out.setdefault(family, []).append(weight)
+        return out
+
+    base = weights(miqp.build_crossing("flat", knots=6))
+    for name in ("acceleration", "swing", "leg", "pitch", "angular_momentum"):
+        family = f"cost.{name}"
+        doubled = weights(
+            miqp.build_crossing("flat", knots=6, weights={name: 2 * getattr(w, name)})
+        )
+        assert doubled[family] == pytest.approx([2 * x for x in base[family]]), name
+        assert {k: v for k, v in doubled.items() if k != family} == {
+            k: v for k, v in base.items() if k != family
+        }, name
+        off = weights(miqp.build_crossing("flat", knots=6, weights={name: 0.0}))
+        assert family not in off and set(off) == set(base) - {family}, name
+
+
 def test_speed_sets_the_duration_and_cannot_contradict_it():
     cr = miqp.build_crossing("flat", start=0.0, goal=0.4, speed=0.4, knots=9)
     assert cr.task.total_time == pytest.approx(1.0) and cr.h == pytest.approx(0.125)

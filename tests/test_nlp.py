@@ -281,6 +281,30 @@ def test_min_com_height_has_one_valid_range_below_the_legs():
         NlpOptions.for_gait(walk, robot, min_com_height=0.15)
 
 
+def test_max_force_bounds_each_foot_normal_force(walk_plan):
+    """NlpOptions.max_force [m g]: the walk pushes up to 2.08 m g with the
+    default 4; at 1.5 no foot pushes harder than 1.5 m g."""
+    mg = walk_plan.mass * 9.81
+    assert max(f.force[:, 2].max() for f in walk_plan.feet) > 2.0 * mg
+    plan = GaitProblem("walk", options=NlpOptions(max_force=1.5)).solve().to_plan()
+    assert plan.succeeded, plan.solver["status"]
+    assert max(f.force[:, 2].max() for f in plan.feet) <= 1.5 * mg * (1 + 1e-6)
+
+
+def test_torque_weight_lowers_the_squared_torques(walk_plan):
+    """The cost weight ``torque`` (0 by default) charges the joint torques as
+    fractions of their 5 N m limits, squared: at 10 their sum drops by 5%."""
+    from footfall.energy import effort
+
+    plan = GaitProblem("walk", options=NlpOptions(weights={"torque": 10.0})).solve().to_plan()
+    assert plan.succeeded, plan.solver["status"]
+
+    def squared(p) -> float:
+        return float(np.sum((effort(p).torque / 5.0) ** 2))
+
+    assert squared(plan) < 0.95 * squared(walk_plan)
+
+
 def test_unknown_force_gating_is_a_clear_error():
     with pytest.raises(ParameterError, match="force_gating"):
         NlpOptions(force_gating="end")

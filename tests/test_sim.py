@@ -245,6 +245,35 @@ def test_push_is_the_stated_impulse(stand):
     assert p_x == pytest.approx(0.3, rel=0.1)  # [N s]
 
 
+def test_push_duration_spreads_the_impulse(stand):
+    """Push.duration: the same 0.3 N s spread over 0.1 s has given half of
+    itself 0.05 s in, all of it once the push is over."""
+    push = fs.Push(0.2, 0.3, duration=0.1)
+    assert push.force == pytest.approx(3.0)  # [N]
+    r = fs.simulate(stand, strides=1, push=push, friction=1e-4, stop_on_fall=False)
+    plant = ROBOT.make_plant()
+    ctx = plant.CreateDefaultContext()
+    momentum = []
+    for t in (0.25, 0.315):
+        k = int(np.searchsorted(r.log.t, t))
+        plant.SetPositions(ctx, r.log.q[k])
+        plant.SetVelocities(ctx, r.log.v[k])
+        momentum.append(ROBOT.mass * plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)[0])
+    assert momentum == pytest.approx([0.15, 0.3], rel=0.1)  # [N s]
+
+
+def test_body_contact_is_a_fall_unless_turned_off(stand):
+    """FallCriteria.body_contact: a hard push puts the body box on the ground,
+    which ends the run; without the criterion the run goes on until the
+    pitch criterion ends it later."""
+    hit = fs.simulate(stand, strides=1, push=(0.3, 8.0))
+    assert hit.fell and "touched the ground" in hit.metrics["fall_reason"]
+    late = fs.simulate(stand, strides=1, push=(0.3, 8.0), fall=fs.FallCriteria(body_contact=False))
+    assert late.fell and "pitch" in late.metrics["fall_reason"]
+    assert late.metrics["fall_time"] > hit.metrics["fall_time"]
+    assert late.metrics["body_contact_steps"] > 0
+
+
 def test_mass_error_changes_the_load(stand):
     r = fs.simulate(stand, strides=1, mass_error=0.1)
     assert not r.fell

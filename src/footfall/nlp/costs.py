@@ -15,7 +15,9 @@ vertical by rocking the body. ``shaped`` adds:
   spreads the load instead of spiking it;
 * the time steps against their nominal T/(N-1), relative (``time_step``);
 * with ``foothold_mode="target"``, the stance feet against the given
-  footholds (``foothold``, per m^2), e.g. the MIQP's.
+  footholds (``foothold``, per m^2), e.g. the MIQP's;
+* the joint torques as fractions of their effort limits (``torque``; 0 by
+  default: it lowers their sum of squares, not their peak).
 
 Every term is a weighted sum of squares; the weights are parameters of the
 problem's structure, so both costs share one. Override them with

@@ -98,3 +98,34 @@ def number_in(lo: float, hi: float, unit: str = "", *, whole: bool = False, open
 
     parse.__name__ = "integer" if whole else "number"  # argparse names the type in errors
     return parse
+
+
+def add_miqp_limits(parser, *, per: str = "", node_default: str = "no limit") -> None:
+    """The MIQP's size and budget flags of `footfall cross` and `footfall
+    compare`: --knots N, --time-limit S and --node-limit K (`per`: what one
+    limit covers, e.g. " per task"; `node_default`: the node limit's default
+    in words)."""
+    from footfall.miqp.solvers import DEFAULT_TIME_LIMIT
+    from footfall.miqp.task import DEFAULT_KNOTS, KNOT_RANGE
+
+    parser.add_argument(
+        "--knots",
+        type=integer,
+        metavar="N",
+        help=f"MIQP knots N, {KNOT_RANGE[0]}-{KNOT_RANGE[1]} (default: {DEFAULT_KNOTS}; the "
+        "solve time grows steeply with N)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=finite_float,
+        metavar="S",
+        help=f"MIQP time limit{per} [s], at most 86400 (default: {DEFAULT_TIME_LIMIT:g}, or "
+        "none with --node-limit)",
+    )
+    parser.add_argument(
+        "--node-limit",
+        type=integer,
+        metavar="K",
+        help=f"stop the MIQP after K branch-and-bound nodes{per} (default: {node_default}); "
+        "unlike a time limit, it gives the same plan on any machine",
+    )

@@ -6,10 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from footfall.commands import finite_float, integer, writable_folder
+from footfall.commands import add_miqp_limits, writable_folder
 from footfall.errors import ParameterError
-from footfall.miqp.solvers import DEFAULT_TIME_LIMIT
-from footfall.miqp.task import DEFAULT_KNOTS, KNOT_RANGE
 
 DESCRIPTION = """\
 Solve each task with three methods and compare them with numbers measured in
@@ -60,29 +58,7 @@ def register(sub) -> None:
         default=None,
         help="methods to run (default: all three)",
     )
-    p.add_argument(
-        "--time-limit",
-        type=finite_float,
-        default=None,
-        metavar="S",
-        help="MIQP time limit per task [s], at most 86400 (default: "
-        f"{DEFAULT_TIME_LIMIT:g}, or none with a node limit)",
-    )
-    p.add_argument(
-        "--node-limit",
-        type=integer,
-        default=None,
-        metavar="K",
-        help="stop each MIQP after K branch-and-bound nodes (default: none; 1 with --quick); "
-        "unlike a time limit it gives the same plans on any machine",
-    )
-    p.add_argument(
-        "--knots",
-        type=integer,
-        default=None,
-        metavar="N",
-        help=f"MIQP knots N, {KNOT_RANGE[0]}-{KNOT_RANGE[1]} (default: {DEFAULT_KNOTS})",
-    )
+    add_miqp_limits(p, per=" per task", node_default="no limit; 1 with --quick")
     p.add_argument(
         "--no-simulation", action="store_true", help="skip the Drake simulation of each plan"
     )

@@ -7,14 +7,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from footfall.commands import finite_float, integer, writable_folder
+from footfall.commands import add_miqp_limits, finite_float, integer, writable_folder
 from footfall.errors import ParameterError
 from footfall.miqp.solvers import DEFAULT_GAP, DEFAULT_TIME_LIMIT
 from footfall.miqp.task import (
     DEFAULT_KNOTS,
     DEFAULT_MIN_SWING_KNOTS,
     DEFAULT_SPEED,
-    KNOT_RANGE,
     MAX_DURATION,
     MAX_PARTITIONS,
     CrossingTask,
@@ -106,13 +105,6 @@ def _miqp_arguments(m) -> None:
         help="COM x at the end [m] (default: the terrain's suggestion)",
     )
     m.add_argument(
-        "--knots",
-        type=integer,
-        metavar="N",
-        help=f"knots N, {KNOT_RANGE[0]}-{KNOT_RANGE[1]} (default: {DEFAULT_KNOTS}; the solve "
-        "time grows steeply with N)",
-    )
-    m.add_argument(
         "--duration",
         type=finite_float,
         metavar="T",
@@ -172,20 +164,7 @@ def _miqp_arguments(m) -> None:
     m.add_argument(
         "--solver", default="scip", choices=("scip", "gurobi"), help="MIQP solver (default: scip)"
     )
-    m.add_argument(
-        "--time-limit",
-        type=finite_float,
-        metavar="S",
-        help=f"MIQP solver time limit [s], at most 86400 (default: {DEFAULT_TIME_LIMIT:g}, or "
-        "none with --node-limit)",
-    )
-    m.add_argument(
-        "--node-limit",
-        type=integer,
-        metavar="K",
-        help="stop the MIQP after K branch-and-bound nodes (default: no limit); unlike a "
-        "time limit, it gives the same plan on any machine",
-    )
+    add_miqp_limits(m)
     m.add_argument(
         "--gap",
         type=finite_float,

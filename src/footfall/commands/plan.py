@@ -219,7 +219,9 @@ def run(args) -> int:
         strides=args.strides,
     )
     if args.simulate:
-        result = simulate_and_report(plan, out)
+        from footfall.commands.simulate import simulate_and_report
+
+        result = simulate_and_report(plan, out / "sim")
         if result.fell and any(c.name == "liftoff_impulse" for c in report.warnings()):
             print(
                 "hint: this plan lets a foot push while it lifts off (the liftoff_impulse note "
@@ -243,13 +245,3 @@ def write_outputs(plan, out: Path, figures: bool = True, animation: bool = True,
         from footfall.viz import save_animation
 
         print(f"wrote {save_animation(plan, out / 'animation.html', strides=strides)}")
-
-
-def simulate_and_report(plan, out: Path):
-    from footfall.sim import run_and_save
-
-    result = run_and_save(plan, out / "sim")
-    print(result.summary())
-    for f in result.files:
-        print(f"wrote {f}")
-    return result

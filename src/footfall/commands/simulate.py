@@ -118,9 +118,20 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def simulate_and_report(plan, out: Path, **options):
+    """Run `plan` in Drake into the folder `out` (:func:`footfall.sim.run_and_save`
+    with `options`), print its summary and the files written; the SimResult."""
+    from footfall.sim import run_and_save
+
+    result = run_and_save(plan, out, **options)
+    print(result.summary())
+    for path in result.files:
+        print(f"wrote {path}")
+    return result
+
+
 def run(args) -> int:
     from footfall.plan import Plan
-    from footfall.sim import run_and_save
 
     if args.friction is not None and args.friction_scale is not None:
         raise ParameterError(
@@ -131,7 +142,7 @@ def run(args) -> int:
     controller = args.controller or plan.robot_model().controller
     gains = CONTROLLERS[controller].from_text(args.gain) if args.gain else None
     out = writable_folder(args.out or args.plan.parent / "sim")
-    result = run_and_save(
+    result = simulate_and_report(
         plan,
         out,
         html=not args.no_animation,
@@ -146,7 +157,4 @@ def run(args) -> int:
         gains=gains,
         settle=args.settle,
     )
-    print(result.summary())
-    for path in result.files:
-        print(f"wrote {path}")
     return 1 if (args.strict and result.fell) else 0

@@ -540,6 +540,10 @@ def cross_pipeline(
     (``result.failed_stage``), it is not raised. Bad input (an unknown terrain,
     a negative knot count, an unknown foothold mode) raises a FootfallError
     before anything is written.
+
+    The function is long for its signature and this documentation, one
+    keyword per stage setting; its body only validates them, records them and
+    calls the four stage functions in order.
     """
     from footfall.miqp.solvers import resolve_limits
 

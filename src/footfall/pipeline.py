@@ -25,7 +25,7 @@ a later one fails; nothing is half-written (every file goes through
     OUT/pipeline.json        the stage records and the settings
 
     >>> from footfall.pipeline import cross_pipeline
-    >>> result = cross_pipeline("gap", out="runs/gap")          # doctest: +SKIP
+    >>> result = cross_pipeline("gap", refine=True, simulate=True, out="runs/gap")  # doctest: +SKIP
     >>> print(result.table())                                   # doctest: +SKIP
     >>> result.ok, result.failed_stage                          # doctest: +SKIP
 """
@@ -58,7 +58,8 @@ STAGES = ("miqp", "nlp", "check", "sim")
 #: Both converged on the same plans; "guess" has the bounded time.
 DEFAULT_FOOTHOLD_MODE = "guess"
 #: The NLP's COM height bound when it refines an MIQP plan [m] (the NLP's own
-#: default is 0.07): the MIQP's plans often need the body lower.
+#: default is footfall.nlp.options.DEFAULT_MIN_COM_HEIGHT): the MIQP's plans
+#: often need the body lower.
 REFINE_MIN_COM_HEIGHT = 0.06
 
 # The files each stage writes, relative to OUT (removed at the start of a run
@@ -463,8 +464,8 @@ def sim_stage(
 def cross_pipeline(
     terrain: str | Terrain = "gap",
     *,
-    refine: bool = True,
-    simulate: bool = True,
+    refine: bool = False,
+    simulate: bool = False,
     miqp_settings: dict[str, Any] | None = None,
     miqp_solver: str = "scip",
     time_limit: float | None = None,
@@ -491,8 +492,10 @@ def cross_pipeline(
         terrain: a registered terrain name, a terrain JSON file or a Terrain.
         refine: run the NLP on the MIQP's schedule and footholds, then check
             the refined plan's physics (the check stage is the refined
-            plan's: an MIQP plan is a relaxation).
-        simulate: run the final plan in Drake on the same terrain.
+            plan's: an MIQP plan is a relaxation). Off by default, as
+            ``footfall cross`` without ``--refine``.
+        simulate: run the final plan in Drake on the same terrain (off by
+            default, as ``footfall cross`` without ``--simulate``).
         miqp_settings: :class:`footfall.miqp.CrossingTask` fields (knots,
             start, goal [m], duration [s], min_swing_knots, partitions,
             friction, flight, min_com_above_feet [m], ...); the NLP keeps
@@ -537,6 +540,10 @@ def cross_pipeline(
     (``result.failed_stage``), it is not raised. Bad input (an unknown terrain,
     a negative knot count, an unknown foothold mode) raises a FootfallError
     before anything is written.
+
+    The function is long for its signature and this documentation, one
+    keyword per stage setting; its body only validates them, records them and
+    calls the four stage functions in order.
     """
     from footfall.miqp.solvers import resolve_limits
 
@@ -702,6 +709,7 @@ def _refinement(
     """The NLP stage's settings for `robot` (None: the robot's own NLP
     options, then the pipeline's defaults), validated before anything runs."""
     from footfall.nlp import NlpOptions
+    from footfall.nlp.options import check_min_com_height, longest_leg
 
     own = dict(robot.nlp_options)
 
@@ -712,16 +720,7 @@ def _refinement(
         )
     if min_com_height is None:
         min_com_height = own.get("min_com_height", REFINE_MIN_COM_HEIGHT)
-    leg = max(f.leg_length for f in robot.feet)
-    if not (
-        isinstance(min_com_height, (int, float))
-        and math.isfinite(min_com_height)
-        and 0 < min_com_height < leg
-    ):
-        raise ParameterError(
-            f"the minimum COM height must be in (0, {leg:g}) m for {leg:g} m legs, "
-            f"got {min_com_height}"
-        )
+    check_min_com_height(min_com_height, longest_leg(robot))
     defaults = _refine_defaults()
     guess = defaults["guess"] if nlp_guess is None else nlp_guess
     if guess not in NLP_GUESSES:
@@ -983,7 +982,7 @@ def _figures(make: Callable[[], list[Path]]) -> list[str]:
 
 
 def _plot_crossing(plan: Plan, folder: Path) -> Path:
-    from footfall.miqp.figures import plot_crossing
+    from footfall.viz.crossing import plot_crossing
 
     return plot_crossing(plan, folder / "crossing.png")
 

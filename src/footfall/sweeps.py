@@ -1,7 +1,7 @@
 """Sweeps: one gait planned at every point of a speed x stride grid, on Dask.
 
 grid -> one Dask task per point (plain numbers in, a plain dict out: the
-worker plans with :func:`footfall.plan`, checks the plan, measures its effort
+worker plans with :func:`footfall.nlp.plan_gait`, checks the plan, measures its effort
 and, if asked, simulates it) -> one row per point, written to the Parquet
 table ``DIR/sweep.parquet`` as its task finishes -> a pandas DataFrame, and
 the atlas figure (:func:`footfall.viz.atlas.plot_atlas`).
@@ -39,8 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
+from footfall import __version__
 from footfall.errors import FootfallError, ParameterError, ScheduleError
 from footfall.gaits import Gait, get_gait
+from footfall.nlp import plan_gait
 from footfall.robot import Robot, get_robot
 
 TABLE = "sweep.parquet"  # the table's folder inside DIR
@@ -154,10 +156,9 @@ def run_point(
 
 
 def _measure(row: dict, robot: Robot | str, gait: Gait | str) -> None:
-    import footfall
     from footfall.energy import effort, simulated_effort
 
-    plan = footfall.plan(
+    plan = plan_gait(
         gait,
         robot=robot,
         speed=row["speed"],
@@ -206,10 +207,9 @@ def _has_verdict(row: dict) -> bool:
 
 
 def _worker_ready() -> str:
-    """Run on each worker before a sweep: footfall imports there."""
-    import footfall
-
-    return footfall.__version__
+    """Run on each worker before a sweep: footfall imports there (this module
+    and what it imports load when the worker unpickles this function)."""
+    return __version__
 
 
 # -------------------------------------------------------------------- table
@@ -281,6 +281,29 @@ def read_table(out: str | os.PathLike):
 
 
 # -------------------------------------------------------------------- sweep
+#: The largest grid a sweep takes, per axis and in all: a bigger one cannot be
+#: meant (10,000 walk points are about half an hour of solves on 2 workers).
+MAX_AXIS_POINTS = 101
+MAX_GRID_POINTS = 10_000
+#: The most worker processes a local cluster starts (one per core is the default).
+MAX_LOCAL_WORKERS = 256
+
+
+def check_grid_size(speeds: int, strides: int) -> None:
+    """Refuse a grid of `speeds` x `strides` points past :data:`MAX_AXIS_POINTS`
+    per axis or :data:`MAX_GRID_POINTS` in all (ParameterError)."""
+    for name, n in (("speeds", speeds), ("strides", strides)):
+        if n > MAX_AXIS_POINTS:
+            raise ParameterError(
+                f"a sweep takes at most {MAX_AXIS_POINTS} {name}, got {n}; use a coarser grid"
+            )
+    if speeds * strides > MAX_GRID_POINTS:
+        raise ParameterError(
+            f"a sweep takes at most {MAX_GRID_POINTS:,} points, got {speeds} speeds x "
+            f"{strides} strides = {speeds * strides:,}; use a coarser grid"
+        )
+
+
 def _grid_values(values, name: str, unit: str) -> list[float]:
     try:
         arr = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
@@ -443,7 +466,8 @@ def sweep(
         gait: a registered gait name or a Gait (shipped to the workers as
             data); its settings other than speed and stride stay.
         speeds: mean forward speeds [m/s]; strides: travel per cycle [m]
-            (positive; each the grid's axis, duplicates dropped).
+            (positive; each the grid's axis, duplicates dropped; at most
+            :data:`MAX_AXIS_POINTS` each and :data:`MAX_GRID_POINTS` in all).
         robot: a robot, a registered robot name or a robot file (`footfall.robot.load_robot`).
         simulate: also run each converged plan in Drake (5 strides).
         out: the sweep folder: rows go to ``out/sweep.parquet`` as they
@@ -451,7 +475,8 @@ def sweep(
             the rows in memory only).
         scheduler: the address of a running Dask scheduler (``tcp://HOST:PORT``),
             whose workers must have footfall installed; None starts a local
-            cluster of ``workers`` processes, one thread each (default: one per core).
+            cluster of ``workers`` processes (at most :data:`MAX_LOCAL_WORKERS`),
+            one thread each (default: one per core).
         max_iter: IPOPT's iteration limit per point (default: footfall's,
             3000): bounds the time spent on points that do not converge.
             Rows made with another limit are run again.
@@ -473,11 +498,9 @@ def sweep(
     require_sweep_packages()
     g, r = get_gait(gait), get_robot(robot)
     _check_pair(g, r)
-    grid = [
-        (s, d)
-        for s in _grid_values(speeds, "speed", "m/s")
-        for d in _grid_values(strides, "stride", "m")
-    ]
+    speeds, strides = _grid_values(speeds, "speed", "m/s"), _grid_values(strides, "stride", "m")
+    check_grid_size(len(speeds), len(strides))
+    grid = [(s, d) for s in speeds for d in strides]
     if workers is not None and scheduler is not None:
         raise ParameterError(
             "workers sets the size of the local cluster; a given scheduler has its own workers"
@@ -487,6 +510,11 @@ def sweep(
             isinstance(value, bool) or not isinstance(value, int) or value < 1
         ):
             raise ParameterError(f"{name} must be a whole number >= 1, got {value!r}")
+    if workers is not None and workers > MAX_LOCAL_WORKERS:
+        raise ParameterError(
+            f"a local cluster takes at most {MAX_LOCAL_WORKERS} workers (this machine has "
+            f"{local_workers()} cores), got {workers}"
+        )
     settings = {"simulate": bool(simulate), "max_iter": max_iter, "compiled": bool(compiled)}
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if progress is True else progress
     say = say or None

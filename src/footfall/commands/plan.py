@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from footfall.commands import DefaultsHelpFormatter, number_in, writable_folder
+from footfall.commands import DefaultsHelpFormatter, finite_float, number_in, writable_folder
 from footfall.errors import FootfallError, ParameterError
+from footfall.nlp.options import DEFAULT_MIN_COM_HEIGHT
 from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
 
 # Sizes past these cannot be meant (100000 knots ran for minutes at 1.6 GB);
@@ -75,8 +76,9 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--min-com-height",
-        type=number_in(0.0, 0.2, "m", open_lo=True),
-        help="lower bound on COM height [m] (default: 0.07, or the gait's)",
+        type=finite_float,
+        help="lower bound on COM height [m], below the robot's longest leg (default: "
+        f"{DEFAULT_MIN_COM_HEIGHT}, or the robot's or the gait's)",
     )
     p.add_argument(
         "--force-gating",
@@ -217,7 +219,9 @@ def run(args) -> int:
         strides=args.strides,
     )
     if args.simulate:
-        result = simulate_and_report(plan, out)
+        from footfall.commands.simulate import simulate_and_report
+
+        result = simulate_and_report(plan, out / "sim")
         if result.fell and any(c.name == "liftoff_impulse" for c in report.warnings()):
             print(
                 "hint: this plan lets a foot push while it lifts off (the liftoff_impulse note "
@@ -241,13 +245,3 @@ def write_outputs(plan, out: Path, figures: bool = True, animation: bool = True,
         from footfall.viz import save_animation
 
         print(f"wrote {save_animation(plan, out / 'animation.html', strides=strides)}")
-
-
-def simulate_and_report(plan, out: Path):
-    from footfall.sim import run_and_save
-
-    result = run_and_save(plan, out / "sim")
-    print(result.summary())
-    for f in result.files:
-        print(f"wrote {f}")
-    return result

@@ -5,22 +5,35 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from footfall.commands import DefaultsHelpFormatter, writable_folder
+from footfall.commands import DefaultsHelpFormatter, integer, writable_folder
 from footfall.errors import ParameterError
 from footfall.nlp.solve import IPOPT_DEFAULTS
 from footfall.robot import ROBOTS
+from footfall.sweeps import (
+    MAX_AXIS_POINTS,
+    MAX_GRID_POINTS,
+    MAX_LOCAL_WORKERS,
+    check_grid_size,
+)
 
 
 def grid_axis(text: str, option: str, unit: str) -> list[float]:
-    """``A:B:K`` -> K values from A to B, evenly spaced; a single number -> [A]."""
+    """``A:B:K`` -> K values from A to B, evenly spaced; a single number -> [A].
+    K is at most :data:`footfall.sweeps.MAX_AXIS_POINTS`."""
     import numpy as np
 
     parts = text.split(":")
     try:
+        if not text.isascii():  # float() and int() also read other scripts' digits
+            raise ValueError
         if len(parts) == 1:
             return [float(parts[0])]
         if len(parts) == 3:
             a, b, k = float(parts[0]), float(parts[1]), int(parts[2])
+            if k > MAX_AXIS_POINTS:
+                raise ParameterError(
+                    f"{option} {text}: at most {MAX_AXIS_POINTS} values per axis, got K = {k}"
+                )
             if k >= 1 and (k > 1 or a == b):
                 return np.linspace(a, b, k).tolist()
     except ValueError:
@@ -48,12 +61,14 @@ def register(sub) -> None:
     p.add_argument(
         "--speed",
         metavar="A:B:K",
-        help="mean forward speeds: K from A to B, or one value [m/s] (default: the gait's)",
+        help="mean forward speeds: K from A to B, or one value [m/s] (default: the gait's); "
+        f"K at most {MAX_AXIS_POINTS}, at most {MAX_GRID_POINTS:,} points in all",
     )
     p.add_argument(
         "--stride",
         metavar="A:B:K",
-        help="forward travel per cycle: K from A to B, or one value [m] (default: the gait's)",
+        help="forward travel per cycle: K from A to B, or one value [m] (default: the gait's); "
+        f"K at most {MAX_AXIS_POINTS}",
     )
     p.add_argument(
         "--robot",
@@ -77,7 +92,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--max-iter",
-        type=int,
+        type=integer,
         metavar="N",
         help="IPOPT iteration limit per point, to bound the time spent on points that do not "
         f"converge (default: {IPOPT_DEFAULTS['max_iter']})",
@@ -90,9 +105,10 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=integer,
         metavar="N",
-        help="worker processes of the local cluster (default: one per core)",
+        help="worker processes of the local cluster, at most "
+        f"{MAX_LOCAL_WORKERS} (default: one per core)",
     )
     p.set_defaults(func=run)
 
@@ -102,8 +118,10 @@ def run(args) -> int:
     from footfall.viz.atlas import plot_atlas
 
     gait = footfall.get_gait(args.gait)
-    speeds = grid_axis(args.speed, "--speed", "m/s") if args.speed else [gait.speed]
-    strides = grid_axis(args.stride, "--stride", "m") if args.stride else [gait.stride]
+    # an empty value is refused by grid_axis, not taken for the gait's
+    speeds = [gait.speed] if args.speed is None else grid_axis(args.speed, "--speed", "m/s")
+    strides = [gait.stride] if args.stride is None else grid_axis(args.stride, "--stride", "m")
+    check_grid_size(len(speeds), len(strides))
     out = writable_folder(args.out)
     rows = footfall.sweep(
         gait,

@@ -36,7 +36,8 @@ from footfall.miqp.task import DEFAULT_MIN_SWING_KNOTS
 
 HEADER = (
     f"{'terrain':>15} {'N':>3} {'M':>2} {'h s':>5} {'form':>4} {'vars':>5} {'bins':>4} "
-    f"{'rows':>5} {'status':>9} {'gap%':>6} {'time s':>6} {'1st s':>5} {'nodes':>6} {'root%':>6} "
+    f"{'rows':>5} {'status':>9} {'gap%':>6} {'time s':>6} {'1st s':>5} {'nodes':>6} "
+    f"{'root%':>6} {'ws%':>5} "
     f"{'tau max':>7} {'mean':>5} {'reach':>5}  schedule"
 )
 
@@ -66,6 +67,7 @@ def run_one(
             first=math.nan,
             nodes=0,
             root=math.nan,
+            search=math.nan,
             tau_max=math.nan,
             tau_mean=math.nan,
             reach=math.nan,
@@ -74,6 +76,7 @@ def run_one(
         )
         return row
     s, e = plan.solver, plan.extra
+    ws = s.get("warm_start")
     tau = np.asarray(e["torque_relaxation_error"])
     root = (s["primal_bound"] - s["root_dual_bound"]) / max(abs(s["root_dual_bound"]), 1e-12)
     row.update(
@@ -83,6 +86,8 @@ def run_one(
         first=built + s.get("first_solution_time", math.nan),
         nodes=s["nodes"],
         root=root,
+        # what the tree search took off the warm start's cost
+        search=(ws["cost"] / s["primal_bound"] - 1.0) if ws else math.nan,
         tau_max=float(tau.max()),
         tau_mean=float(tau.mean()),
         reach=1000 * e["reach_error_max"],
@@ -97,8 +102,8 @@ def print_row(r: dict) -> None:
         f"{r['terrain']:>15} {r['N']:>3} {r['M']:>2} {r['h']:>5.3f} "
         f"{r['variables']:>5} {r['unfixed_binaries']:>4} {r['linear_constraints']:>5} "
         f"{r['status'][:9]:>9} {100 * r['gap']:>6.2f} {r['solve_time']:>6.1f} {r['first']:>5.1f} "
-        f"{r['nodes']:>6} "
-        f"{100 * r['root']:>6.1f} {r['tau_max']:>7.3f} {r['tau_mean']:>5.2f} {r['reach']:>5.1f}  "
+        f"{r['nodes']:>6} {100 * r['root']:>6.1f} {100 * r['search']:>5.1f} "
+        f"{r['tau_max']:>7.3f} {r['tau_mean']:>5.2f} {r['reach']:>5.1f}  "
         f"{r['note']}",
         flush=True,
     )
@@ -189,7 +194,8 @@ def main(argv=None) -> int:
     )
     print(
         "# bins = binaries left after the bounds fix unreachable regions; root% = (incumbent "
-        "- root bound) / root bound; 1st s = build + time to the first plan; tau = |tau_relaxed "
+        "- root bound) / root bound; 1st s = build + time to the first plan; ws% = warm start's "
+        "cost / final cost - 1 (what the tree search gained); tau = |tau_relaxed "
         "- tau_true| [N m]; reach [mm]"
     )
     print(HEADER)

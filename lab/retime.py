@@ -227,7 +227,7 @@ def retime(
                 "needs every foot down at the start and the end (the task starts and ends at "
                 "rest); for an MIQP plan use footfall.pipeline.nlp_ready first"
             )
-        runs = stance_runs(S, periodic=False)
+        runs = stance_runs(S)
         holds.append([float(np.mean(foot.position[run, 0])) for run in runs])
         for k in range(len(runs) - 1):
             swings.append((int(runs[k][-1]) + 1, int(runs[k + 1][0]), i, k))
@@ -268,7 +268,7 @@ def retime(
 
     footholds = np.full((nf, N), np.nan)
     for i in range(nf):
-        runs = stance_runs(schedule[i], periodic=False)
+        runs = stance_runs(schedule[i])
         if len(runs) != len(holds[i]):  # cannot happen: each swing splits one phase
             raise RetimeError(
                 f"internal: {feet[i].name} has {len(runs)} stance phases on the new grid "

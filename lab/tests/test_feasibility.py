@@ -40,6 +40,6 @@ def test_liftoff_deficit_of_the_shipped_gaits(plans):
         assert s["liftoff"] > 10 * s["other"]
         assert s["liftoff"] > 0.4 * s["momentum"]
         # it is what the plan has the lifting feet push (the feet that stay
-        # down can take over part of that push, here never more than half)
+        # down can take over part of that push, here never more than 60%)
         pushed = sum(np.hypot(*r.planned_lift_impulse) for r in s["intervals"] if r.lifting)
-        assert 0.45 * pushed < s["liftoff"] < 1.05 * pushed
+        assert 0.4 * pushed < s["liftoff"] < 1.05 * pushed

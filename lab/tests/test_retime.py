@@ -27,7 +27,7 @@ def reference_plan(rows: str, holds: dict[str, list[float]], *, terrain="flat", 
     feet = []
     for i, f in enumerate(ROBOT.feet):
         x = np.full(N, np.nan)
-        runs = stance_runs(S[i], periodic=False)
+        runs = stance_runs(S[i])
         assert len(runs) == len(holds[f.name])
         for run, hx in zip(runs, holds[f.name]):
             x[run] = hx
@@ -99,7 +99,7 @@ def test_steps_follow_the_reference_lift_off_order(miqp_like):
 def test_footholds_of_each_stance_phase_are_the_reference_ones(miqp_like):
     r = retime(miqp_like)
     for i, name in enumerate(ROBOT.foot_names):
-        runs = stance_runs(r.gait.schedule[i], periodic=False)
+        runs = stance_runs(r.gait.schedule[i])
         got = [float(np.unique(r.footholds[i, run])[0]) for run in runs]
         assert got == pytest.approx(MIQP_HOLDS[name])
         assert np.isnan(r.footholds[i, ~r.gait.schedule[i]]).all()
@@ -281,7 +281,7 @@ def test_retimed_stepping_stones_crossing_passes_the_physics_checks(amble_cycle)
     terrain = get_terrain("stepping_stones")
     assert plan.stride == pytest.approx(0.75, abs=1e-6)
     for f in plan.feet:
-        runs = stance_runs(f.in_stance, periodic=False)
+        runs = stance_runs(f.in_stance)
         # start ground, the three stones in turn, then the far ground twice
         segments = [terrain.region_index(float(f.position[run, 0].mean())) for run in runs]
         assert segments == [0, 1, 2, 3, 4, 4]

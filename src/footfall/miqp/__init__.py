@@ -21,7 +21,7 @@ plan on any machine; a time limit [s] gives the best found in that time. See
 
 from __future__ import annotations
 
-import math
+import dataclasses
 
 from footfall.errors import SolveFailedError
 from footfall.miqp.formulation import FAMILIES, FORMULATION, Crossing, build
@@ -114,18 +114,21 @@ def solve_crossing(
         warm_start=None if start is None else start.x,
         params=params,
     )
-    sol.report["warm_start"] = _warm_start_report(start)
-    first = sol.report.get("first_solution_time", math.inf)
-    sol.report["first_solution_time"] = (
+    search = sol.report
+    first = (
         start.first_seconds
         if start is not None and start.first_seconds is not None
-        else spent + sol.report.get("translate_time", 0.0) + first
+        else spent + search.translate_time + search.first_solution_time
     )
-    sol.report["search_time"] = sol.report["solve_time"]
-    sol.report["solve_time"] = spent + sol.report["solve_time"]
-    if time_limit is not None:
-        sol.report["time_limit"] = float(time_limit)
-    status = sol.report.get("status")
+    report = dataclasses.replace(
+        search,
+        solve_time=spent + search.solve_time,
+        search_time=search.solve_time,
+        first_solution_time=first,
+        time_limit=search.time_limit if time_limit is None else float(time_limit),
+        warm_start=_warm_start_report(start),
+    )
+    status = report.status
     if sol.x is None:
         task = crossing.task
         if status == "infeasible":
@@ -155,7 +158,7 @@ def solve_crossing(
             f"{status}); give a longer time or node limit, fewer knots, or a longer duration",
             result=sol,
         )
-    return to_plan(crossing, sol.x, sol.report)
+    return to_plan(crossing, sol.x, report)
 
 
 def cross(

@@ -6,6 +6,7 @@ import numpy as np
 
 from footfall.miqp.formulation import Crossing
 from footfall.miqp.ik import PlanarIK
+from footfall.miqp.solvers import SearchReport
 from footfall.plan import FootTrajectory, Plan
 from footfall.robot import get_robot
 
@@ -50,7 +51,7 @@ def values(cr: Crossing, x: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def to_plan(cr: Crossing, x: np.ndarray, report: dict) -> Plan:
+def to_plan(cr: Crossing, x: np.ndarray, report: SearchReport) -> Plan:
     """Build the plan: base pose and hip angles by IK, forces, schedule,
     the relaxation error per interval and the reach error per knot."""
     task, model = cr.task, cr.model
@@ -119,7 +120,7 @@ def to_plan(cr: Crossing, x: np.ndarray, report: dict) -> Plan:
         "schedule": schedule,
         "settings": task.to_dict(),
     }
-    solver = dict(report)
+    solver = report.to_dict()
     solver.update(
         {
             "build_time": cr.build_time,

@@ -21,10 +21,11 @@ and the problem size.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -102,11 +103,63 @@ def resolve_limits(
 
 
 @dataclass
+class SearchReport:
+    """What a crossing's solve reported.
+
+    Attributes:
+        solver: the backend's name ("scip", "gurobi").
+        status: the solver's status word ("optimal", "gaplimit", "timelimit",
+            "nodelimit", "infeasible", ...).
+        success: a plan was found; optimal: proven within the gap limit.
+        gap: relative gap between the best plan and the bound (inf: no plan).
+        primal_bound: the best plan's cost; dual_bound: the proven lower
+            bound; root_dual_bound: the bound after the root node (nan where
+            the backend does not say) [-].
+        solve_time: the whole solve, warm start and tree search [s];
+            search_time: the tree search alone [s]; translate_time: building
+            the solver's model [s].
+        first_solution_time: seconds until a first plan was known (inf: none).
+        nodes, iterations, solutions: branch-and-bound nodes, LP iterations,
+            plans found.
+        time_limit [s], node_limit, gap_limit: the limits asked for.
+        variables, constraints: the solver's own model size (0 where unknown).
+        warm_start: the warm start's cost, greedy cost, exactness, QP solves
+            and seconds (:class:`footfall.miqp.heuristics.WarmStart`), or None.
+    """
+
+    solver: str
+    status: str
+    success: bool
+    optimal: bool
+    gap: float
+    primal_bound: float
+    dual_bound: float
+    solve_time: float
+    translate_time: float
+    nodes: int
+    iterations: int
+    solutions: int
+    time_limit: float | None
+    node_limit: int | None
+    gap_limit: float
+    root_dual_bound: float = math.nan
+    first_solution_time: float = math.inf
+    search_time: float = math.nan
+    variables: int = 0
+    constraints: int = 0
+    warm_start: dict[str, Any] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan file's ``solver`` entries."""
+        return dataclasses.asdict(self)
+
+
+@dataclass
 class Solution:
-    """What a backend returns: the best point found (None if none) and a report."""
+    """What a backend returns: the best point found (None if none) and its report."""
 
     x: np.ndarray | None
-    report: dict[str, Any] = field(default_factory=dict)
+    report: SearchReport
 
     @property
     def feasible(self) -> bool:
@@ -379,27 +432,27 @@ def _scip_solve(
     # the time [s] of the earliest stored solution: how long a user waits for any plan
     first = min((model.getSolTime(sol) for sol in model.getSols()), default=math.inf)
     dual = model.getDualbound()
-    report = {
-        "solver": "scip",
-        "status": status,
-        "success": x is not None,
-        "optimal": status in ("optimal", "gaplimit"),
-        "gap": float(model.getGap()) if nsols > 0 else math.inf,
-        "primal_bound": float(primal),
-        "dual_bound": float(dual),
-        "solve_time": float(model.getSolvingTime()),
-        "translate_time": translate_time,
-        "nodes": int(model.getNTotalNodes()),
-        "iterations": int(model.getNLPIterations()),
-        "root_dual_bound": float(model.getDualboundRoot()),
-        "solutions": int(nsols),
-        "first_solution_time": float(first),
-        "time_limit": None if time_limit is None else float(time_limit),
-        "node_limit": node_limit,
-        "gap_limit": float(gap),
-        "scip_variables": int(model.getNVars()),
-        "scip_constraints": int(model.getNConss()),
-    }
+    report = SearchReport(
+        solver="scip",
+        status=status,
+        success=x is not None,
+        optimal=status in ("optimal", "gaplimit"),
+        gap=float(model.getGap()) if nsols > 0 else math.inf,
+        primal_bound=float(primal),
+        dual_bound=float(dual),
+        solve_time=float(model.getSolvingTime()),
+        translate_time=translate_time,
+        nodes=int(model.getNTotalNodes()),
+        iterations=int(model.getNLPIterations()),
+        solutions=int(nsols),
+        time_limit=None if time_limit is None else float(time_limit),
+        node_limit=node_limit,
+        gap_limit=float(gap),
+        root_dual_bound=float(model.getDualboundRoot()),
+        first_solution_time=float(first),
+        variables=int(model.getNVars()),
+        constraints=int(model.getNConss()),
+    )
     return Solution(x, report)
 
 
@@ -499,23 +552,25 @@ class GurobiBackend(Backend):
         }
         status = codes.get(model.Status, f"gurobi status {model.Status}")
         x = np.array([xs[k].X for k in range(prog.num_vars)]) if model.SolCount > 0 else None
-        report = {
-            "solver": "gurobi",
-            "status": status,
-            "success": x is not None,
-            "optimal": model.Status == gp.GRB.OPTIMAL,
-            "gap": float(model.MIPGap) if x is not None else math.inf,
-            "primal_bound": float(model.ObjVal) if x is not None else math.inf,
-            "dual_bound": float(model.ObjBound),
-            "solve_time": float(model.Runtime),
-            "translate_time": translate_time,
-            "nodes": int(model.NodeCount),
-            "iterations": int(model.IterCount),
-            "solutions": int(model.SolCount),
-            "time_limit": None if time_limit is None else float(time_limit),
-            "node_limit": node_limit,
-            "gap_limit": float(gap),
-        }
+        report = SearchReport(
+            solver="gurobi",
+            status=status,
+            success=x is not None,
+            optimal=model.Status == gp.GRB.OPTIMAL,
+            gap=float(model.MIPGap) if x is not None else math.inf,
+            primal_bound=float(model.ObjVal) if x is not None else math.inf,
+            dual_bound=float(model.ObjBound),
+            solve_time=float(model.Runtime),
+            translate_time=translate_time,
+            nodes=int(model.NodeCount),
+            iterations=int(model.IterCount),
+            solutions=int(model.SolCount),
+            time_limit=None if time_limit is None else float(time_limit),
+            node_limit=node_limit,
+            gap_limit=float(gap),
+            variables=int(model.NumVars),
+            constraints=int(model.NumConstrs),
+        )
         return Solution(x, report)
 
 

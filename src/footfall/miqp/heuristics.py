@@ -129,10 +129,12 @@ def _runs(row: np.ndarray) -> list[tuple[int, int, int]]:
 
 def neighbours(schedule: Schedule, regions: int, min_swing: int):
     """Schedules one change away, each as (foot, new row): a swing's ends
-    moved by a knot, a whole swing moved by a knot, a foothold moved to the
-    next segment (with its touchdown a knot earlier, later or the same), a
-    step removed (a stance between two swings becomes swing), a step added
-    (a stance long enough is split by a swing of `min_swing` knots)."""
+    moved by a knot, a whole swing moved by a knot, a swing dropped (the
+    stances on either side merged on one of their footholds), a foothold
+    moved to the next segment (with its touchdown a knot earlier, later or
+    the same), a foothold dropped (a stance between two swings becomes
+    swing), a step added (a stance long enough is split by a swing of
+    `min_swing` knots)."""
     for i, row in enumerate(schedule):
         runs = _runs(row)
         for r, (value, a, b) in enumerate(runs):
@@ -148,6 +150,10 @@ def neighbours(schedule: Schedule, regions: int, min_swing: int):
                     if knot < len(row):
                         yield i, _with(row, knot, knot, new)
             if before is not None and after is not None:
+                # no swing: the foot stays on the foothold before, or already
+                # stands on the one after
+                yield i, _with(row, a, after[2], before[0])
+                yield i, _with(row, before[1], b, after[0])
                 if a - 1 > 0:  # the whole swing a knot earlier
                     yield i, _with(_with(row, a - 1, a - 1, -1), b, b, after[0])
                 if b + 1 < len(row):  # a knot later

@@ -204,29 +204,31 @@ def _reduce(A, lo, hi, lb, ub, passes: int = 6):
     variable, repeated while they fix more; the rows still to solve (a
     mask); None if a row with no free variable left is broken."""
     lb, ub = lb.copy(), ub.copy()
+    coo = A.tocoo()
+    rows, cols, vals = coo.row, coo.col, coo.data
     keep = np.ones(A.shape[0], dtype=bool)
     for _ in range(passes):
         free = ub - lb > _TOL
-        shift = A[:, ~free] @ lb[~free]
-        Af = A[:, free]
-        count = np.diff(Af.indptr)
+        shift = A @ np.where(free, 0.0, lb)
         rlo, rhi = lo - shift, hi - shift
+        count = np.bincount(rows, weights=free[cols], minlength=A.shape[0])
         scale = np.maximum(1.0, np.abs(shift))
         done = keep & (count == 0)
         if np.any(done & ((rlo > 1e-7 * scale) | (rhi < -1e-7 * scale))):
             return None
         keep &= ~done
-        single = np.flatnonzero(keep & (count == 1))
-        if not single.size:
+        single = keep & (count == 1)
+        if not single.any():
             break
-        columns = np.flatnonzero(free)
-        for r in single:
-            k = columns[Af.indices[Af.indptr[r]]]
-            a = Af.data[Af.indptr[r]]
-            low, high = (rlo[r] / a, rhi[r] / a) if a > 0 else (rhi[r] / a, rlo[r] / a)
-            lb[k], ub[k] = max(lb[k], low), min(ub[k], high)
-            if lb[k] > ub[k] + 1e-7 * max(1.0, abs(lb[k])):
-                return None
-            ub[k] = max(ub[k], lb[k])
-        keep[single] = False
+        # the one free entry of each such row: its bounds become the variable's
+        e = single[rows] & free[cols]
+        r, k, a = rows[e], cols[e], vals[e]
+        low = np.where(a > 0, rlo[r], rhi[r]) / a
+        high = np.where(a > 0, rhi[r], rlo[r]) / a
+        np.maximum.at(lb, k, low)
+        np.minimum.at(ub, k, high)
+        if np.any(lb > ub + 1e-7 * np.maximum(1.0, np.abs(lb))):
+            return None
+        ub = np.maximum(ub, lb)
+        keep &= ~single
     return lb, ub, keep

@@ -37,21 +37,21 @@ def measure(plan, runs: int, **options) -> dict:
     if options.get("controller") == "lqr":  # build (and cache) the gain tables first
         t0 = time.perf_counter()
         r = fs.simulate(plan, **dict(options, strides=1))
-        build = r.metrics["qp"].get("table_build_time", float("nan"))
+        build = r.metrics.qp.get("table_build_time", float("nan"))
         print(f"  (LQR tables: {build:.2f} s to build, {time.perf_counter() - t0:.2f} s incl. run)")
     best = None
     for _ in range(runs):
         r = fs.simulate(plan, **options)
-        if best is None or r.metrics["real_time_factor"] > best.metrics["real_time_factor"]:
+        if best is None or r.metrics.real_time_factor > best.metrics.real_time_factor:
             best = r
     m = best.metrics
     return {
-        "rtf": m["real_time_factor"],
-        "sim": m["sim_time"],
-        "wall_per_s": m["wall_time"] / max(m["sim_time"], 1e-9),
-        "outcome": "fell" if m["fell"] else "up",
-        "ran": m["contact_model_ran"],
-        "qp_ms": 1000 * m["qp"].get("mean_solve_time", float("nan")) if m["qp"] else float("nan"),
+        "rtf": m.real_time_factor,
+        "sim": m.sim_time,
+        "wall_per_s": m.wall_time / max(m.sim_time, 1e-9),
+        "outcome": "fell" if m.fell else "up",
+        "ran": m.contact_model_ran,
+        "qp_ms": 1000 * m.qp.get("mean_solve_time", float("nan")) if m.qp else float("nan"),
     }
 
 
@@ -110,7 +110,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         save_sim_animation(r, Path(tmp) / "sim.html")
     print(
-        f"animation of {r.metrics['sim_time']:.1f} s: {time.perf_counter() - t1:.2f} s to write "
+        f"animation of {r.metrics.sim_time:.1f} s: {time.perf_counter() - t1:.2f} s to write "
         f"(simulation {t1 - t0:.2f} s)"
     )
 

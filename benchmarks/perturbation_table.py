@@ -36,7 +36,6 @@ import numpy as np
 
 import footfall
 import footfall.sim as fs
-from footfall.sim.metrics import followed
 
 PUSHES = (0.25, 0.5, 1.0, -0.25, -0.5, -1.0)  # [N s]
 FRICTIONS = (0.5, 0.75, 1.25, 1.5)  # x the plan's mu
@@ -105,28 +104,28 @@ def main() -> None:
                 **opts,
             )
             m = r.metrics
-            if m["fell"]:
-                result = f"FELL at {m['fall_time']:.2f} s ({m['fall_reason'][:26]})"
-            elif not m["finished"]:
-                result = f"up, but {m['phase_lag']:.2f} s behind the plan"
-            elif m["planned_distance"] > 0.01 and not followed(m):  # the sway goes nowhere
-                result = f"up, but only {m['distance'] / m['planned_distance']:.0%} of the distance"
+            if m.fell:
+                result = f"FELL at {m.fall_time:.2f} s ({m.fall_reason[:26]})"
+            elif not m.finished:
+                result = f"up, but {m.phase_lag:.2f} s behind the plan"
+            elif m.planned_distance > 0.01 and not m.followed:  # the sway goes nowhere
+                result = f"up, but only {m.distance / m.planned_distance:.0%} of the distance"
             else:
                 result = "survived"
             if label == "none":
-                base_fell = m["fell"]
+                base_fell = m.fell
             elif (
                 base_fell
                 and "push" in label
-                and m["fall_time"] is not None
-                and m["fall_time"] < opts["push"][0]
+                and m.fall_time is not None
+                and m.fall_time < opts["push"][0]
             ):
                 result = "fell before the push"
             summary.setdefault(name, []).append((label, result == "survived"))
             print(
                 f"{name:<11} {label:<28} {result:<44} "
-                f"{m['distance']:>6.3f}/{m['planned_distance']:<6.3f} "
-                f"{m['mean_speed']:>5.2f}/{m['planned_speed']:<5.2f}  "
+                f"{m.distance:>6.3f}/{m.planned_distance:<6.3f} "
+                f"{m.mean_speed:>5.2f}/{m.planned_speed:<5.2f}  "
                 f"({time.perf_counter() - t0:.1f} s)",
                 flush=True,
             )

@@ -113,10 +113,10 @@ def main() -> None:
             for contact in args.contacts:
                 m = fs.simulate(plan, strides=args.strides, contact=contact).metrics
                 print(
-                    f"{gait:5s} {label:8s} {contact:12s} fell {m['fell']!s:5s} "
-                    f"t {m.get('fall_time')} {m.get('fall_reason') or ''} | speed ratio "
-                    f"{m['speed_ratio']:.3f}, landed {m['touchdowns']['landed']}/"
-                    f"{m['touchdowns']['planned']}",
+                    f"{gait:5s} {label:8s} {contact:12s} fell {m.fell!s:5s} "
+                    f"t {m.fall_time} {m.fall_reason or ''} | speed ratio "
+                    f"{m.speed_ratio:.3f}, landed {m.touchdowns['landed']}/"
+                    f"{m.touchdowns['planned']}",
                     flush=True,
                 )
     sim_run.add_pd_controller = original

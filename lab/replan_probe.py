@@ -259,7 +259,7 @@ def main() -> None:
     for tau, knot, status, wall in cores[0].events:
         print(f"t = {tau:.3f} s, knot {knot:2d}: {status} ({wall:.2f} s)")
     print(result.summary())
-    for e in result.metrics["touchdowns"]["events"]:
+    for e in result.metrics.touchdowns["events"]:
         landed = "not landed" if e["time"] is None else f"{e['time']:.3f} s at {e['x']:.4f} m"
         planned = f"{e['planned_time']:.3f} s at {e['planned_x']:.4f} m"
         print(f"  {e['foot']:5s} planned {planned}; {landed}")

@@ -70,7 +70,7 @@ def line(result) -> str:
     fell = "up" if not result.info.fell else f"fell {result.info.fall_time:.2f} s"
     errors = [
         "-" if e["error"] is None else f"{1000 * e['error']:+.0f}"
-        for e in result.metrics["touchdowns"]["events"]
+        for e in result.metrics.touchdowns["events"]
     ]
     return f"{fell:12s} [{' '.join(errors)}]"
 

@@ -76,8 +76,8 @@ def test_simulate_a_plan_file(walk_plan, tmp_path):
     path = walk_plan.save(tmp_path / "walk.json")
     sim = footfall.simulate(path, strides=1)
     m = sim.metrics
-    assert m["planned_distance"] == pytest.approx(walk_plan.stride, rel=1e-6)
-    assert m["sim_time"] > 0 and np.isfinite(m["distance"])
+    assert m.planned_distance == pytest.approx(walk_plan.stride, rel=1e-6)
+    assert m.sim_time > 0 and np.isfinite(m.distance)
 
 
 def test_compare_a_task_with_one_method():

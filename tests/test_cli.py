@@ -8,6 +8,7 @@ import pytest
 from footfall.cli import main
 from footfall.gaits import GAITS
 from footfall.plan import Plan
+from footfall.sim.metrics import SimMetrics
 
 
 def run_cli(capsys, *argv):
@@ -227,7 +228,8 @@ def test_plan_simulate_explains_a_fall_from_a_push_on_a_lifting_foot(tmp_path, c
     assert code == 0  # a fall is a result, not an error
     assert "note, liftoff_impulse" in stdout and "FELL at" in stdout
     assert "hint:" in stdout and "shuffle" in stdout
-    assert json.loads((out / "sim" / "sim.json").read_text())["metrics"]["fell"] is True
+    metrics = json.loads((out / "sim" / "sim.json").read_text())["metrics"]
+    assert SimMetrics.from_dict(metrics).fell is True
 
 
 def test_a_robot_file_plans_checks_and_simulates(tmp_path, capsys):

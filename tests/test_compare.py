@@ -25,6 +25,7 @@ from footfall.comparison import (
 from footfall.errors import SolveFailedError, UnknownNameError
 from footfall.pipeline import nlp_ready
 from footfall.plan import Plan
+from footfall.sim.metrics import SimMetrics
 
 pytest.importorskip("pyscipopt")
 
@@ -194,10 +195,10 @@ def test_compare_quick_writes_a_report_of_this_run(quick_run):
             for a, b in zip(plan.feet, ready.feet):
                 assert np.array_equal(a.in_stance, b.in_stance)
         sim = json.loads((out / row["task"] / row["method"] / "sim.json").read_text())
-        m = sim["metrics"]
-        assert cells["survived"] == ("yes" if not m["fell"] else "**no**")
-        assert cells["distance"].startswith(f"{m['distance']:.3f} (")
-        td = m["touchdowns"]
+        m = SimMetrics.from_dict(sim["metrics"])
+        assert cells["survived"] == ("yes" if not m.fell else "**no**")
+        assert cells["distance"].startswith(f"{m.distance:.3f} (")
+        td = m.touchdowns
         assert cells["landings"].startswith(f"{td['landed']}/{td['planned']} (")
         if td["worst_error"] is not None:
             worst = max(abs(e["error"]) for e in td["events"] if e["error"] is not None)

@@ -24,6 +24,7 @@ from footfall.pipeline import (
     verify_ground,
 )
 from footfall.plan import Plan
+from footfall.sim.metrics import SimMetrics
 from footfall.terrain import TERRAINS, Terrain, get_terrain
 
 pytest.importorskip("pyscipopt")
@@ -88,46 +89,32 @@ def test_verify_ground_notices_a_mismatch(monkeypatch):
 
 
 # ------------------------------------------------------ the judgement
-def _metrics(**kw):
-    m = {
-        "fell": False,
-        "fall_time": None,
-        "fall_reason": "",
-        "finished": True,
-        "phase_lag": 0.0,
-        "distance": 0.5,
-        "planned_distance": 0.5,
-        "planned_time": 1.7,
-        "sim_time": 1.7,
-        "tracking": {"base_position_rms": 0.004},
-    }
-    m.update(kw)
-    return m
-
-
-def test_judge_simulation_names_the_fall_and_its_time():
+def test_judge_simulation_names_the_fall_and_its_time(make_metrics):
     ok, why = judge_simulation(
-        _metrics(fell=True, fall_time=0.394, fall_reason="body height 0.049 m", distance=0.1)
+        make_metrics(fell=True, fall_time=0.394, fall_reason="body height 0.049 m", distance=0.1)
     )
     assert not ok and "fell at t = 0.394 s" in why and "body height" in why
-    ok, why = judge_simulation(_metrics(distance=-0.03))
+    ok, why = judge_simulation(make_metrics(distance=-0.03))
     assert not ok and "did not follow the plan" in why and "-0.030 of 0.500 m" in why
-    ok, why = judge_simulation(_metrics(finished=False, phase_lag=0.4))
+    ok, why = judge_simulation(make_metrics(finished=False, phase_lag=0.4))
     assert not ok and "did not finish" in why
-    ok, why = judge_simulation(_metrics(distance=0.45))
+    ok, why = judge_simulation(make_metrics(distance=0.45))
     assert ok and "0.450 of 0.500 m" in why
 
 
-def test_a_fall_says_how_far_off_the_worst_landing_was():
+def test_a_fall_says_how_far_off_the_worst_landing_was(make_metrics):
     worst = {"foot": "front", "error": 0.022, "delay": 0.029}
     td = {"planned": 8, "landed": 2, "worst_error": worst, "worst_delay": worst}
-    ok, why = judge_simulation(_metrics(fell=True, fall_time=0.3, fall_reason="x", touchdowns=td))
+    fall = make_metrics(fell=True, fall_time=0.3, fall_reason="x", touchdowns=td)
+    ok, why = judge_simulation(fall)
     assert not ok
     assert "landed 2 of 8 planned footfalls" in why
     assert "22 mm beyond its spot (front foot, +29 ms)" in why
     short = dict(worst, error=-0.005)
     td = dict(td, worst_error=short)
-    _, why = judge_simulation(_metrics(fell=True, fall_time=0.3, fall_reason="x", touchdowns=td))
+    _, why = judge_simulation(
+        make_metrics(fell=True, fall_time=0.3, fall_reason="x", touchdowns=td)
+    )
     assert "5 mm short of its spot" in why
 
 
@@ -286,12 +273,12 @@ def test_cross_refine_simulate_writes_every_stage(gap_run):
     sim = json.loads((out / "sim" / "sim.json").read_text())
     assert sim["plan"]["terrain"] == nlp_plan.terrain.to_dict(), "simulated on the plan's terrain"
     assert sim["plan"]["method"] == "nlp"
-    m = sim["metrics"]
-    assert stages["sim"]["numbers"]["fell"] == m["fell"]
-    if m["fell"]:  # said honestly, with the time and the cause
+    m = SimMetrics.from_dict(sim["metrics"])
+    assert stages["sim"]["numbers"]["fell"] == m.fell
+    if m.fell:  # said honestly, with the time and the cause
         assert stages["sim"]["status"] == "failed"
-        assert f"fell at t = {m['fall_time']:.3f} s" in stages["sim"]["message"]
-        assert m["fall_reason"] in stages["sim"]["message"]
+        assert f"fell at t = {m.fall_time:.3f} s" in stages["sim"]["message"]
+        assert m.fall_reason in stages["sim"]["message"]
         assert "FAILED at stage sim" in r.stdout and r.returncode == 1
     assert "boxes match the 2 segments (1 gap(s)" in stages["sim"]["numbers"]["ground"]
     assert _leftover_temp_files(out) == []

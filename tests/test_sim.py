@@ -11,6 +11,7 @@ slow tests at the end.
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -19,8 +20,9 @@ import footfall
 import footfall.sim as fs
 from footfall.cli import main
 from footfall.errors import FootfallError, ParameterError
-from footfall.plan import FootTrajectory, Plan
+from footfall.plan import FootTrajectory, Plan, _jsonable, json_safe
 from footfall.robot import GRAVITY, get_robot
+from footfall.sim.metrics import SimMetrics
 from footfall.sim.reference import make_reference, standing_plan
 
 ROBOT = get_robot("planar_littledog")
@@ -170,25 +172,25 @@ def test_reference_refuses_to_repeat_a_non_periodic_plan():
 # ------------------------------------------------------------------ physics
 def test_standing_plan_stands_still(standing_run):
     m, log = standing_run.metrics, standing_run.log
-    assert not m["fell"] and m["finished"]
-    assert m["sim_time"] == pytest.approx(2.0, abs=0.01)
-    assert abs(m["distance"]) < 1e-3
-    assert m["tracking"]["base_y"]["max"] < 3e-3  # [m]; only the contact sink
-    assert m["tracking"]["base_qz"]["max"] < 1e-2  # [rad]
-    assert m["tracking"]["joint_max"] < 1e-2  # [rad]
+    assert not m.fell and m.finished
+    assert m.sim_time == pytest.approx(2.0, abs=0.01)
+    assert abs(m.distance) < 1e-3
+    assert m.tracking["base_y"]["max"] < 3e-3  # [m]; only the contact sink
+    assert m.tracking["base_qz"]["max"] < 1e-2  # [rad]
+    assert m.tracking["joint_max"] < 1e-2  # [rad]
     # Newton: the feet carry the weight, half each
     fz = log.foot_force[-500:, :, 2].mean(axis=0)
     np.testing.assert_allclose(fz, [MG / 2, MG / 2], rtol=0.02)
-    assert m["contact_model_ran"] == "point" and np.all(log.n_hydro == 0)
-    assert m["body_contact_steps"] == 0
+    assert m.contact_model_ran == "point" and np.all(log.n_hydro == 0)
+    assert m.body_contact_steps == 0
 
 
 def test_hydroelastic_contact_really_runs(stand):
     r = fs.simulate(stand, strides=1, contact="hydroelastic")
     log, m = r.log, r.metrics
-    assert not m["fell"]
-    assert m["contact_model_ran"] == "hydroelastic"
-    assert m["hydroelastic_fraction"] == pytest.approx(1.0)
+    assert not m.fell
+    assert m.contact_model_ran == "hydroelastic"
+    assert m.hydroelastic_fraction == pytest.approx(1.0)
     assert np.all(log.n_hydro[10:] == 2) and np.all(log.n_point[10:] == 0)
     assert log.foot_force[-100:, :, 2].sum(axis=1).mean() == pytest.approx(MG, rel=0.02)
 
@@ -197,8 +199,8 @@ def test_hydroelastic_contact_really_runs(stand):
 def test_double_support_sway_is_tracked(sway, controller):
     r = fs.simulate(sway, strides=2, controller=controller)
     m = r.metrics
-    assert not m["fell"] and m["finished"]
-    tr = m["tracking"]
+    assert not m.fell and m.finished
+    tr = m.tracking
     # the stated bounds for a motion the hips can fully drive
     assert tr["base_x"]["rms"] < 2e-3 and tr["base_x"]["max"] < 3e-3  # [m]
     assert tr["base_y"]["max"] < 3e-3  # [m]
@@ -207,7 +209,7 @@ def test_double_support_sway_is_tracked(sway, controller):
     # it really swayed: +-2 cm
     x = r.log.q[:, 0]
     assert x.max() > 0.017 and x.min() < -0.017
-    assert all(s["distance"] < 2e-3 for s in m["slip"].values())
+    assert all(s["distance"] < 2e-3 for s in m.slip.values())
 
 
 def test_leaning_forward_advances_x():
@@ -216,17 +218,17 @@ def test_leaning_forward_advances_x():
     )
     r = fs.simulate(plan, settle=0.3)
     m = r.metrics
-    assert m["strides"] == 1 and not m["fell"]
-    assert m["distance"] == pytest.approx(0.03, abs=3e-3)  # [m]
-    assert m["mean_speed"] > 0
+    assert m.strides == 1 and not m.fell
+    assert m.distance == pytest.approx(0.03, abs=3e-3)  # [m]
+    assert m.mean_speed > 0
 
 
 def test_small_push_survived_large_push_falls(stand):
     small = fs.simulate(stand, strides=1, push=(0.3, 0.5))
     assert not small.fell
     big = fs.simulate(stand, strides=1, push=(0.3, 8.0))
-    assert big.fell and big.metrics["fall_time"] > 0.3
-    assert big.metrics["fall_reason"]
+    assert big.fell and big.metrics.fall_time > 0.3
+    assert big.metrics.fall_reason
     # the push moved the robot forward before it fell
     assert big.log.q[-1, 0] > 0.05
 
@@ -267,11 +269,11 @@ def test_body_contact_is_a_fall_unless_turned_off(stand):
     which ends the run; without the criterion the run goes on until the
     pitch criterion ends it later."""
     hit = fs.simulate(stand, strides=1, push=(0.3, 8.0))
-    assert hit.fell and "touched the ground" in hit.metrics["fall_reason"]
+    assert hit.fell and "touched the ground" in hit.metrics.fall_reason
     late = fs.simulate(stand, strides=1, push=(0.3, 8.0), fall=fs.FallCriteria(body_contact=False))
-    assert late.fell and "pitch" in late.metrics["fall_reason"]
-    assert late.metrics["fall_time"] > hit.metrics["fall_time"]
-    assert late.metrics["body_contact_steps"] > 0
+    assert late.fell and "pitch" in late.metrics.fall_reason
+    assert late.metrics.fall_time > hit.metrics.fall_time
+    assert late.metrics.body_contact_steps > 0
 
 
 def test_mass_error_changes_the_load(stand):
@@ -284,8 +286,8 @@ def test_low_friction_makes_the_feet_slip(sway):
     grip = fs.simulate(sway, strides=1)
     ice = fs.simulate(sway, strides=1, friction=0.02)
     assert ice.info.friction == pytest.approx(0.02)
-    slip_grip = sum(s["distance"] for s in grip.metrics["slip"].values())
-    slip_ice = sum(s["distance"] for s in ice.metrics["slip"].values())
+    slip_grip = sum(s["distance"] for s in grip.metrics.slip.values())
+    slip_ice = sum(s["distance"] for s in ice.metrics.slip.values())
     assert slip_ice > 10 * max(slip_grip, 1e-4)
 
 
@@ -326,12 +328,12 @@ def test_pd_controller_holds_with_its_gains(stand):
     r = fs.simulate(stand, strides=1, controller="pd", push=(0.3, 0.5))
     assert not r.fell
     # the plant's PD really acts (TAMSI, or gains set on a copy, would give 0)
-    assert r.metrics["torque"]["front_hip"]["peak"] > 0.1
+    assert r.metrics.torque["front_hip"]["peak"] > 0.1
 
 
 def test_torque_stays_within_the_urdf_limit(sway):
     r = fs.simulate(sway, strides=1, push=(0.5, 1.0))
-    for name, tq in r.metrics["torque"].items():
+    for name, tq in r.metrics.torque.items():
         assert tq["limit"] == pytest.approx(5.0)
         assert tq["peak"] <= tq["limit"] + 1e-9, name
 
@@ -364,8 +366,12 @@ def test_run_and_save_writes_json_plot_and_animation(tmp_path):
     K = len(traj["t"])
     assert K == len(r.log.t) > 250
     assert len(traj["q"]) == K and len(traj["q"][0]) == 5 and len(traj["feet"][0]["force"]) == K
-    assert data["metrics"]["fell"] is False
-    assert data["metrics"]["contact_model_ran"] == "point"
+    m = SimMetrics.from_dict(data["metrics"])
+    assert m.fell is False and m.contact_model_ran == "point"
+    # the file's metrics are the result's, key for key, and read back to the same file
+    assert list(data["metrics"]) == list(r.metrics.to_dict())
+    assert json.dumps(json_safe(_jsonable(m.to_dict()))) == json.dumps(data["metrics"])
+    assert math.isnan(m.speed_ratio), "the stand's 0 m/s plan: NaN, written as null"
     assert data["options"]["contact"] == "point"
     assert (tmp_path / "out" / "sim_tracking.png").stat().st_size > 10_000
     html = (tmp_path / "out" / "sim.html").read_text()
@@ -414,33 +420,33 @@ def assert_walks(r, strides: int = 5) -> None:
     (the amble 1.13; the shuffle 1.05-1.28 over five 1e-6 rad perturbations
     of its plan's joint angles; lab/notebook.md, 2026-12-20)."""
     m = r.metrics
-    assert not m["fell"], m["fall_reason"]
-    assert m["finished"] and m["strides"] == strides
-    assert 0.8 <= m["speed_ratio"] <= 1.3
-    assert m["distance"] > 0.8 * m["planned_distance"]
+    assert not m.fell, m.fall_reason
+    assert m.finished and m.strides == strides
+    assert 0.8 <= m.speed_ratio <= 1.3
+    assert m.distance > 0.8 * m.planned_distance
     # x advances in every stride, by at least half the planned stride
-    assert len(m["stride_speeds"]) == strides
-    assert min(m["stride_speeds"]) > 0.5 * m["planned_speed"]
-    tr = m["tracking"]
+    assert len(m.stride_speeds) == strides
+    assert min(m.stride_speeds) > 0.5 * m.planned_speed
+    tr = m.tracking
     assert tr["base_pitch_rms"] < 0.06  # [rad]
     assert tr["joint_rms"] < 0.13  # [rad]
     assert tr["base_y"]["max"] < 0.02  # [m] body height
-    assert m["body_contact_steps"] == 0
-    assert all(t["peak"] <= t["limit"] + 1e-9 for t in m["torque"].values())
+    assert m.body_contact_steps == 0
+    assert all(t["peak"] <= t["limit"] + 1e-9 for t in m.torque.values())
 
 
 def test_rigid_contact_walk_walks_five_strides(slow_walk):
     r = fs.simulate(slow_walk, strides=5)
     assert r.info.controller == "lqr"
     assert_walks(r)
-    assert r.metrics["contact_model_ran"] == "point" and np.all(r.log.n_hydro == 0)
+    assert r.metrics.contact_model_ran == "point" and np.all(r.log.n_hydro == 0)
     # it walked: each foot was loaded and unloaded every stride (>= 5 touchdowns)
     for j in range(2):
         loaded = r.log.foot_force[:, j, 2] > 1.0
         assert np.count_nonzero(np.diff(loaded.astype(int)) == 1) >= 5
     # and every planned landing happened, near where and when it was planned
     # (measured: 3-11 mm beyond the planned spot, 1-4 ms late)
-    td = r.metrics["touchdowns"]
+    td = r.metrics.touchdowns
     assert td["planned"] == 10 and td["landed"] == 10  # one per foot per stride
     for e in td["events"]:
         assert abs(e["error"]) < 0.02 and abs(e["delay"]) < 0.02, e  # [m], [s]
@@ -469,7 +475,7 @@ def test_shuffle_walks_five_strides_at_the_walk_speed():
     assert stance.any(axis=0).all()  # a foot down at every knot
     r = fs.simulate(plan, strides=5)
     assert_walks(r)
-    assert 0.8 * 0.4 <= r.metrics["mean_speed"] <= 1.3 * 0.4  # [m/s]
+    assert 0.8 * 0.4 <= r.metrics.mean_speed <= 1.3 * 0.4  # [m/s]
 
 
 @pytest.mark.slow
@@ -477,8 +483,8 @@ def test_faster_rigid_contact_walk_walks_on_hydroelastic_feet():
     plan = rigid_contact_walk(0.2, 0.1)
     r = fs.simulate(plan, strides=5, contact="hydroelastic")
     assert_walks(r)
-    assert r.metrics["contact_model_ran"] == "hydroelastic"
-    assert r.metrics["hydroelastic_fraction"] > 0.99
+    assert r.metrics.contact_model_ran == "hydroelastic"
+    assert r.metrics.hydroelastic_fraction > 0.99
 
 
 @pytest.mark.slow
@@ -493,7 +499,7 @@ def test_rigid_contact_walk_keeps_walking_for_twenty_strides(slow_walk):
 def test_planned_gait_contact_model_runs(gait, request):
     plan = request.getfixturevalue(gait)
     r = fs.simulate(plan, strides=1, contact="hydroelastic")
-    assert r.metrics["contact_model_ran"] == "hydroelastic"
+    assert r.metrics.contact_model_ran == "hydroelastic"
     assert r.log.n_hydro.max() >= 1
 
 
@@ -549,10 +555,10 @@ def test_planned_gait_walks_five_strides_at_speed(gait, request):
     plan = request.getfixturevalue(gait)
     r = fs.simulate(plan, strides=5)
     m = r.metrics
-    assert not m["fell"], m["fall_reason"]
-    assert m["finished"]
-    assert m["distance"] > 0.8 * m["planned_distance"]
-    assert 0.8 <= m["speed_ratio"] <= 1.2
+    assert not m.fell, m.fall_reason
+    assert m.finished
+    assert m.distance > 0.8 * m.planned_distance
+    assert 0.8 <= m.speed_ratio <= 1.2
 
 
 # ------------------------------------------------------------ the knee robot
@@ -568,11 +574,11 @@ def test_knee_walk_stays_up_for_ten_strides(knee_walk, contact):
     feet landing every stride, moving forward near the planned speed."""
     r = fs.simulate(knee_walk, strides=10, contact=contact)
     m = r.metrics
-    assert m["controller"] == "pd"
-    assert not m["fell"], m["fall_reason"]
-    assert m["finished"]
-    assert m["touchdowns"]["landed"] == m["touchdowns"]["planned"] == 20
-    assert 0.85 <= m["speed_ratio"] <= 1.15
+    assert m.controller == "pd"
+    assert not m.fell, m.fall_reason
+    assert m.finished
+    assert m.touchdowns["landed"] == m.touchdowns["planned"] == 20
+    assert 0.85 <= m.speed_ratio <= 1.15
 
 
 @pytest.mark.xfail(
@@ -584,10 +590,10 @@ def test_knee_walk_stays_up_for_ten_strides(knee_walk, contact):
 def test_knee_walk_lands_where_and_when_planned(knee_walk):
     r = fs.simulate(knee_walk, strides=10)
     m = r.metrics
-    assert 0.9 <= m["speed_ratio"] <= 1.1
-    assert abs(m["touchdowns"]["worst_error"]["error"]) <= 0.01  # [m]
-    assert abs(m["touchdowns"]["worst_delay"]["delay"]) <= 0.02  # [s]
-    for foot, slip in m["slip"].items():
+    assert 0.9 <= m.speed_ratio <= 1.1
+    assert abs(m.touchdowns["worst_error"]["error"]) <= 0.01  # [m]
+    assert abs(m.touchdowns["worst_delay"]["delay"]) <= 0.02  # [s]
+    for foot, slip in m.slip.items():
         assert slip["distance"] <= 0.005 * 10, foot  # [m]: 5 mm per stance
 
 
@@ -655,8 +661,17 @@ def test_touchdowns_match_each_planned_landing_to_the_nearest_contact():
         (True, True, 1.0, False),
     ],
 )
-def test_a_run_follows_its_plan_when_up_finished_and_far_enough(fell, finished, distance, expected):
-    from footfall.sim.metrics import followed
+def test_a_run_follows_its_plan_when_up_finished_and_far_enough(
+    fell, finished, distance, expected, make_metrics
+):
+    m = make_metrics(fell=fell, finished=finished, distance=distance, planned_distance=1.0)
+    assert m.followed is expected
 
-    m = {"fell": fell, "finished": finished, "distance": distance, "planned_distance": 1.0}
-    assert followed(m) is expected
+
+def test_sim_metrics_from_dict_refuses_other_keys(make_metrics):
+    d = make_metrics().to_dict()
+    assert SimMetrics.from_dict(d) == make_metrics()
+    with pytest.raises(FootfallError, match="missing fell"):
+        SimMetrics.from_dict({k: v for k, v in d.items() if k != "fell"})
+    with pytest.raises(FootfallError, match="unknown followed"):
+        SimMetrics.from_dict(dict(d, followed=True))

@@ -30,7 +30,7 @@ def pushed(plan, **options):
 
 
 def peak_torque(r) -> float:
-    return max(t["peak"] for t in r.metrics["torque"].values())  # [N m]
+    return max(t["peak"] for t in r.metrics.torque.values())  # [N m]
 
 
 LQR_PERIOD = 4e-3  # [s] the LQR tests' control period: half the gain-table steps of the default
@@ -229,7 +229,7 @@ def test_time_step_and_contact_approximation_set_the_plant(stand):
         stand, strides=1, controller="pd", discrete_approximation="sap", push=(0.1, 0.3)
     )
     assert sap.info.discrete_approximation == "sap" and not sap.fell
-    assert sap.metrics["torque"]["front_hip"]["peak"] > 0.1  # [N m]: SAP honours the PD gains
+    assert sap.metrics.torque["front_hip"]["peak"] > 0.1  # [N m]: SAP honours the PD gains
     with pytest.raises(ParameterError, match="TAMSI"):
         fs.simulate(stand, discrete_approximation="tamsi")
     with pytest.raises(ParameterError, match="time step"):
@@ -239,7 +239,7 @@ def test_time_step_and_contact_approximation_set_the_plant(stand):
 def test_control_period_is_the_controllers_update_rate(stand):
     r = fs.simulate(stand, strides=3, controller="qp", control_period=4e-3)
     assert r.info.control_period == 4e-3
-    assert r.metrics["qp"]["solves"] == pytest.approx(r.metrics["sim_time"] / 4e-3, abs=2)
+    assert r.metrics.qp["solves"] == pytest.approx(r.metrics.sim_time / 4e-3, abs=2)
     with pytest.raises(ParameterError, match="control period"):
         fs.simulate(stand, control_period=0.5)
 
@@ -248,8 +248,8 @@ def test_fall_criteria_decide_what_counts_as_a_fall(stand):
     standing = fs.simulate(stand, strides=1, controller="pd")
     assert not standing.fell
     low = fs.simulate(stand, strides=1, controller="pd", fall=fs.FallCriteria(min_height=0.2))
-    assert low.fell and "body height" in low.metrics["fall_reason"]
-    assert low.metrics["fall_time"] < 0.01  # [s]: the body stands at about 0.1 m
+    assert low.fell and "body height" in low.metrics.fall_reason
+    assert low.metrics.fall_time < 0.01  # [s]: the body stands at about 0.1 m
     pushed_over = pushed(stand, controller="pd", fall=fs.FallCriteria(max_pitch=1e-4))
-    assert pushed_over.fell and "pitch" in pushed_over.metrics["fall_reason"]  # it tips 0.3 mrad
-    assert pushed_over.metrics["fall_time"] > 0.3  # [s] after the push, not before
+    assert pushed_over.fell and "pitch" in pushed_over.metrics.fall_reason  # it tips 0.3 mrad
+    assert pushed_over.metrics.fall_time > 0.3  # [s] after the push, not before

@@ -418,17 +418,17 @@ def measure_sim(row: Row, plan: Plan, folder: Path | None) -> None:
             row.failed_stage, row.reason = "sim", f"the simulation could not run: {e}"
         return
     m = sim.metrics
-    row.survived = not m["fell"]
-    row.finished = bool(m["finished"])
-    row.distance = float(m["distance"])
-    row.planned_distance = float(m["planned_distance"])
-    row.tracking_rms = float(m["tracking"]["base_position_rms"])
-    td = m["touchdowns"]
+    row.survived = not m.fell
+    row.finished = bool(m.finished)
+    row.distance = float(m.distance)
+    row.planned_distance = float(m.planned_distance)
+    row.tracking_rms = float(m.tracking["base_position_rms"])
+    td = m.touchdowns
     row.landed, row.landings_planned = int(td["landed"]), int(td["planned"])
     if td["worst_error"] is not None:
         row.landing_error = abs(float(td["worst_error"]["error"]))
-    if m["fell"]:
-        row.fall = f"t = {float(m['fall_time']):.3f} s: {m['fall_reason']}"
+    if m.fell:
+        row.fall = f"t = {float(m.fall_time):.3f} s: {m.fall_reason}"
     ok, why = judge_simulation(m)
     if not ok and row.failed_stage is None:
         row.failed_stage, row.reason = "sim", why

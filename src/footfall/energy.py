@@ -96,5 +96,5 @@ def simulated_effort(sim) -> Effort:
         torque=log.u[1:],
         speed=log.v[1:, v_index],
         weight=float(sim.plan.mass * np.linalg.norm(sim.plan.gravity)),
-        distance=float(sim.metrics["distance"]),
+        distance=float(sim.metrics.distance),
     )

@@ -37,7 +37,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -49,6 +49,9 @@ from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.plan import FootTrajectory, Plan, _jsonable, write_json
 from footfall.robot import get_robot
 from footfall.terrain import Terrain, get_terrain
+
+if TYPE_CHECKING:
+    from footfall.sim.metrics import SimMetrics
 
 STAGES = ("miqp", "nlp", "check", "sim")
 
@@ -444,15 +447,15 @@ def sim_stage(
     ok, why = judge_simulation(sim.metrics)
     m = sim.metrics
     s.numbers = SimNumbers(
-        survived=not m["fell"],
-        fell=bool(m["fell"]),
-        fall_time=m["fall_time"],
-        fall_reason=m["fall_reason"],
-        finished=bool(m["finished"]),
-        distance=m["distance"],
-        planned_distance=m["planned_distance"],
-        sim_time=m["sim_time"],
-        base_position_rms=m["tracking"]["base_position_rms"],
+        survived=not m.fell,
+        fell=bool(m.fell),
+        fall_time=m.fall_time,
+        fall_reason=m.fall_reason,
+        finished=bool(m.finished),
+        distance=m.distance,
+        planned_distance=m.planned_distance,
+        sim_time=m.sim_time,
+        base_position_rms=m.tracking["base_position_rms"],
         ground=ground_note,
     )
     s.status = "ok" if ok else "failed"
@@ -760,25 +763,25 @@ def _final_animation(result: PipelineResult, out_dir: Path) -> None:
     stage.files += _figures(lambda: [_animation(plan, folder / "animation.html")])
 
 
-def judge_simulation(metrics: dict[str, Any]) -> tuple[bool, str]:
+def judge_simulation(metrics: SimMetrics) -> tuple[bool, str]:
     """Did the simulated robot do what the plan says? (ok, one line why).
 
-    It must follow it (:func:`footfall.sim.metrics.followed`): not fall,
+    It must follow it (:attr:`footfall.sim.metrics.SimMetrics.followed`): not fall,
     finish the reference, and travel at least
     :data:`~footfall.sim.metrics.FOLLOWED_DISTANCE_FRACTION` of the planned distance."""
     from footfall.sim.metrics import FOLLOWED_DISTANCE_FRACTION
 
     m = metrics
-    d, plan_d = float(m["distance"]), float(m["planned_distance"])
-    rms = 1000 * float(m["tracking"]["base_position_rms"])
-    if m["fell"]:
+    d, plan_d = float(m.distance), float(m.planned_distance)
+    rms = 1000 * float(m.tracking["base_position_rms"])
+    if m.fell:
         return False, (
-            f"the robot fell at t = {float(m['fall_time']):.3f} s of {m['planned_time']:.3f} s: "
-            f"{m['fall_reason']} (travelled {d:.3f} of {plan_d:.3f} m{_landing_note(m)})"
+            f"the robot fell at t = {float(m.fall_time):.3f} s of {m.planned_time:.3f} s: "
+            f"{m.fall_reason} (travelled {d:.3f} of {plan_d:.3f} m{_landing_note(m)})"
         )
-    if not m["finished"]:
+    if not m.finished:
         return False, (
-            f"stayed up but did not finish the plan ({m['phase_lag']:.2f} s behind at the time "
+            f"stayed up but did not finish the plan ({m.phase_lag:.2f} s behind at the time "
             f"limit; travelled {d:.3f} of {plan_d:.3f} m)"
         )
     if d < FOLLOWED_DISTANCE_FRACTION * plan_d:
@@ -787,16 +790,16 @@ def judge_simulation(metrics: dict[str, Any]) -> tuple[bool, str]:
             f"(base tracking RMS {rms:.0f} mm)"
         )
     return True, (
-        f"stayed up for {m['sim_time']:.2f} s, travelled {d:.3f} of {plan_d:.3f} m, "
+        f"stayed up for {m.sim_time:.2f} s, travelled {d:.3f} of {plan_d:.3f} m, "
         f"base tracking RMS {rms:.1f} mm"
     )
 
 
-def _landing_note(metrics: dict[str, Any]) -> str:
+def _landing_note(metrics: SimMetrics) -> str:
     """ ", landed k of n planned footfalls, the worst 16 mm beyond its spot"
     (empty without landing metrics): where a crossing goes wrong, that is
     usually why."""
-    td = metrics.get("touchdowns")
+    td = metrics.touchdowns
     if not td or not td.get("planned"):
         return ""
     note = f"; landed {td['landed']} of {td['planned']} planned footfalls"

@@ -187,14 +187,13 @@ def _measure(row: dict, robot: Robot | str, gait: Gait | str) -> None:
     row["peak_torque"] = e.peak_torque
     if row["simulated"]:
         from footfall.sim import simulate as run_simulation
-        from footfall.sim.metrics import followed
 
         sim = run_simulation(plan)
         m = sim.metrics
-        row["survived"] = not m["fell"]
-        row["followed"] = followed(m)
-        row["speed_ratio"] = float(m["speed_ratio"])
-        worst = m["touchdowns"]["worst_error"]
+        row["survived"] = not m.fell
+        row["followed"] = m.followed
+        row["speed_ratio"] = float(m.speed_ratio)
+        worst = m.touchdowns["worst_error"]
         row["landing_error"] = None if worst is None else abs(float(worst["error"]))
         if row["survived"]:
             row["sim_cost_of_transport"] = simulated_effort(sim).cost_of_transport

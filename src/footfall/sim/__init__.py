@@ -14,7 +14,7 @@ controllers' robot model), one module per controller with its gains
 
 >>> import footfall, footfall.sim
 >>> result = footfall.sim.simulate(footfall.plan("walk"), strides=5)   # doctest: +SKIP
->>> result.fell, round(result.metrics["speed_ratio"], 2)              # doctest: +SKIP
+>>> result.fell, round(result.metrics.speed_ratio, 2)                 # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from pathlib import Path
 
 from footfall.plan import Plan
 from footfall.sim.lqr import LqrGains
+from footfall.sim.metrics import SimMetrics
 from footfall.sim.pd import PdGains
 from footfall.sim.plant import CONTACT_MODELS
 from footfall.sim.qp import QpGains
@@ -39,6 +40,7 @@ __all__ = [
     "Push",
     "QpGains",
     "Reference",
+    "SimMetrics",
     "SimResult",
     "make_reference",
     "run_and_save",
@@ -91,7 +93,7 @@ def simulate(
             held in between).
 
     Returns:
-        :class:`SimResult` with ``metrics`` and the per-step ``log``.
+        :class:`SimResult` with ``metrics`` (:class:`SimMetrics`) and the per-step ``log``.
     """
     from footfall.sim.metrics import compute_metrics
     from footfall.sim.model import RobotModel

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
 import numpy as np
 
+from footfall.errors import FootfallError
 from footfall.sim.model import RobotModel
 
 CONTACT_FORCE_THRESHOLD = 1.0  # [N] a foot carrying more than this normal force is in contact
@@ -17,44 +21,123 @@ LANDING_AIR_TIME = 0.01
 FOLLOWED_DISTANCE_FRACTION = 0.8
 
 
-def followed(metrics: dict) -> bool:
-    """Did the simulated robot follow its plan (see :data:`FOLLOWED_DISTANCE_FRACTION`)?"""
-    m = metrics
-    return bool(
-        not m["fell"]
-        and m["finished"]
-        and m["distance"] >= FOLLOWED_DISTANCE_FRACTION * m["planned_distance"]
-    )
+@dataclass
+class SimMetrics:
+    """What the simulation says about a plan (:func:`compute_metrics`).
 
+    The fields, in this order, are the ``metrics`` object of ``sim.json``
+    (:meth:`to_dict`, :meth:`from_dict`). Times are simulated time.
 
-def compute_metrics(ref, log, info, model: RobotModel) -> dict:
-    """All metrics as a flat-ish JSON-able dict (units in the key docs below).
-
-    Keys:
-        fell, fall_reason, fall_time [s]
-        sim_time, planned_time [s]
-        distance, planned_distance [m]: base_x travel (simulated; planned for
-            the whole reference)
-        mean_speed, planned_speed [m/s]; speed_ratio = mean_speed / planned_speed
-        stride_speeds [m/s]: base_x travel of each completed stride / period
+    Attributes:
+        fell: the run met a fall criterion (:class:`footfall.sim.FallCriteria`).
+        fall_reason: which, in words ("" if it did not fall).
+        fall_time: when [s] (None if it did not fall).
+        sim_time: simulated time from the reference's start to the run's end [s].
+        planned_time: the whole reference's duration (all strides) [s].
+        strides: number of cycles K in the reference.
+        distance: simulated base_x travel [m].
+        planned_distance: planned base_x travel over the whole reference [m].
+        mean_speed: distance / sim_time [m/s].
+        planned_speed: the reference's speed [m/s].
+        speed_ratio: mean_speed / planned_speed [-] (NaN if the plan stands still).
+        stride_speeds: base_x travel of each completed stride / period [m/s].
         tracking: per coordinate {rms, max} of q_sim - q_ref(phase) [m or rad],
             the reference taken at the controller's phase clock (see
             :class:`footfall.sim.qp.WholeBodyQP`), plus
             base_position_rms [m] (x and height together), base_pitch_rms [rad],
-            joint_rms [rad] (all hips together)
-        tracking_vs_time: the same against the reference at simulated time
-        finished: the phase reached the end of the reference (all K strides)
-        phase_lag: simulated time minus phase at the end [s] (> 0: slower than planned)
-        slip: per foot {distance [m], max_speed [m/s]}: horizontal foot motion
-            while the foot carries > 1 N
+            joint_rms, joint_max [rad] (all hips together), indexed_by "phase".
+        tracking_vs_time: per coordinate {rms, max} against the reference at
+            simulated time, base_position_rms [m], indexed_by "time".
+        finished: the phase reached the end of the reference (all K strides).
+        phase_lag: simulated time minus phase at the end [s] (> 0: slower than planned).
+        slip: per foot {distance [m], max_speed [m/s], contact_time [s]}:
+            horizontal foot motion while the foot carries more than
+            :data:`CONTACT_FORCE_THRESHOLD`.
         touchdowns: where and when each planned landing happened, see
-            :func:`touchdowns`
-        torque: per actuator {peak [N m], limit [N m], peak_fraction, saturated_fraction}
-        contact_model_asked, contact_model_ran ("hydroelastic" | "point" | "mixed" | "none"),
-            hydroelastic_fraction: share of foot-contact steps whose force came
-            from a hydroelastic surface
-        real_time_factor: simulated time / wall time of the stepping loop
+            :func:`touchdowns`.
+        torque: per actuator {peak [N m], limit [N m], peak_fraction [-],
+            saturated_fraction [-] (share of steps at the limit)}.
+        contact_model_asked: the contact model asked for ("point" | "hydroelastic").
+        contact_model_ran: what carried the feet ("hydroelastic" | "point" |
+            "mixed" | "none").
+        hydroelastic_fraction: share of foot-contact steps whose force came
+            from a hydroelastic surface [-].
+        body_contact_steps: steps at which a part other than a foot touched the ground.
+        real_time_factor: simulated time / wall time of the stepping loop [-].
+        wall_time: wall time of the stepping loop [s].
+        controller: the controller that ran ("lqr" | "qp" | "pd").
+        plan_dynamics_residual: the plan's own inverse dynamics with its forces
+            (``RunInfo.plan_residual``: base residual rms, max [N or N m],
+            torque_required, torque_limit per actuator [N m]).
+        qp: what the controller core did (``RunInfo.qp``, see
+            :func:`footfall.sim.run.controller_report`; empty for the PD).
     """
+
+    fell: bool
+    fall_reason: str
+    fall_time: float | None
+    sim_time: float
+    planned_time: float
+    strides: int
+    distance: float
+    planned_distance: float
+    mean_speed: float
+    planned_speed: float
+    speed_ratio: float
+    stride_speeds: list[float]
+    tracking: dict[str, Any]
+    tracking_vs_time: dict[str, Any]
+    finished: bool
+    phase_lag: float
+    slip: dict[str, dict[str, float]]
+    touchdowns: dict[str, Any]
+    torque: dict[str, dict[str, float]]
+    contact_model_asked: str
+    contact_model_ran: str
+    hydroelastic_fraction: float
+    body_contact_steps: int
+    real_time_factor: float
+    wall_time: float
+    controller: str
+    plan_dynamics_residual: dict[str, Any]
+    qp: dict[str, Any]
+
+    @property
+    def followed(self) -> bool:
+        """Did the simulated robot follow its plan: it stayed up, finished the
+        reference and travelled at least :data:`FOLLOWED_DISTANCE_FRACTION` of
+        the planned distance?"""
+        return bool(
+            not self.fell
+            and self.finished
+            and self.distance >= FOLLOWED_DISTANCE_FRACTION * self.planned_distance
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``metrics`` object of ``sim.json``: one key per field, in field order."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SimMetrics:
+        """Read :meth:`to_dict`'s form back, also as loaded from ``sim.json``
+        (where NaN and inf were written as null: speed_ratio and
+        real_time_factor read back as NaN; nested values stay as read)."""
+        names = [f.name for f in fields(cls)]
+        missing = [n for n in names if n not in data]
+        unknown = [k for k in data if k not in names]
+        problems = [f"missing {', '.join(missing)}"] if missing else []
+        problems += [f"unknown {', '.join(map(str, unknown))}"] if unknown else []
+        if problems:
+            raise FootfallError(f"not simulation metrics: {'; '.join(problems)}")
+        values = dict(data)
+        for name in ("speed_ratio", "real_time_factor"):
+            if values[name] is None:
+                values[name] = float("nan")
+        return cls(**values)
+
+
+def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
+    """All metrics of a run (see :class:`SimMetrics` for each, with its units)."""
     names = ref.plan.position_names
     t = log.t
     s = ref.sample(log.phase)
@@ -144,36 +227,36 @@ def compute_metrics(ref, log, info, model: RobotModel) -> dict:
     else:
         ran = "mixed"
 
-    return {
-        "fell": bool(info.fell),
-        "fall_reason": info.fall_reason,
-        "fall_time": info.fall_time,
-        "sim_time": sim_time,
-        "planned_time": ref.duration,
-        "strides": ref.strides,
-        "distance": distance,
-        "planned_distance": ref.distance,
-        "mean_speed": mean_speed,
-        "planned_speed": planned_speed,
-        "speed_ratio": mean_speed / planned_speed if abs(planned_speed) > 1e-9 else float("nan"),
-        "stride_speeds": stride_speeds,
-        "tracking": tracking,
-        "tracking_vs_time": tracking_time,
-        "finished": bool(info.finished),
-        "phase_lag": lag,
-        "slip": slip,
-        "touchdowns": touchdowns(ref, t, log.foot_force[:, :, 2], foot_x, model),
-        "torque": torque,
-        "contact_model_asked": info.contact,
-        "contact_model_ran": ran,
-        "hydroelastic_fraction": hydro_fraction,
-        "body_contact_steps": int(np.sum(log.body_contact)),
-        "real_time_factor": info.sim_time / info.wall_time if info.wall_time > 0 else float("inf"),
-        "wall_time": info.wall_time,
-        "controller": info.controller,
-        "plan_dynamics_residual": info.plan_residual,
-        "qp": info.qp,
-    }
+    return SimMetrics(
+        fell=bool(info.fell),
+        fall_reason=info.fall_reason,
+        fall_time=info.fall_time,
+        sim_time=sim_time,
+        planned_time=ref.duration,
+        strides=ref.strides,
+        distance=distance,
+        planned_distance=ref.distance,
+        mean_speed=mean_speed,
+        planned_speed=planned_speed,
+        speed_ratio=mean_speed / planned_speed if abs(planned_speed) > 1e-9 else float("nan"),
+        stride_speeds=stride_speeds,
+        tracking=tracking,
+        tracking_vs_time=tracking_time,
+        finished=bool(info.finished),
+        phase_lag=lag,
+        slip=slip,
+        touchdowns=touchdowns(ref, t, log.foot_force[:, :, 2], foot_x, model),
+        torque=torque,
+        contact_model_asked=info.contact,
+        contact_model_ran=ran,
+        hydroelastic_fraction=hydro_fraction,
+        body_contact_steps=int(np.sum(log.body_contact)),
+        real_time_factor=info.sim_time / info.wall_time if info.wall_time > 0 else float("inf"),
+        wall_time=info.wall_time,
+        controller=info.controller,
+        plan_dynamics_residual=info.plan_residual,
+        qp=info.qp,
+    )
 
 
 def touchdowns(ref, t, normal_force, foot_x, model: RobotModel) -> dict:

@@ -8,7 +8,7 @@
     plan          {gait, method, robot, knots, duration [s], stride [m], friction,
                    terrain (the plan file's form)}
     options       how the run was set up (contact, controller, push, ...)
-    metrics       see :func:`footfall.sim.metrics.compute_metrics`
+    metrics       see :class:`footfall.sim.metrics.SimMetrics` (its to_dict)
     trajectory    {t [K] [s], position_names, velocity_names, q [K][nq], v [K][nv],
                    u [K][nu] net actuation [N m], actuator_names,
                    feet: [{name, force [K][3] world [N], hydroelastic [K] bool}],
@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from footfall.plan import Plan, _jsonable, write_json
+from footfall.sim.metrics import SimMetrics, _actuator_names
 
 FORMAT = "footfall-sim"
 VERSION = 1
@@ -37,19 +38,19 @@ class SimResult:
         reference: the K-stride reference the controller tracked.
         log: the per-step record (t, q, v, u, foot forces, contact counts).
         info: the run's set-up and bookkeeping.
-        metrics: the numbers (see :func:`footfall.sim.metrics.compute_metrics`).
+        metrics: the numbers (:class:`footfall.sim.metrics.SimMetrics`).
     """
 
     plan: Plan
     reference: object
     log: object
     info: object
-    metrics: dict
+    metrics: SimMetrics
     files: list = field(default_factory=list)  # paths written by run_and_save
 
     @property
     def fell(self) -> bool:
-        return bool(self.metrics["fell"])
+        return bool(self.metrics.fell)
 
     @property
     def survived(self) -> bool:
@@ -59,38 +60,35 @@ class SimResult:
     def summary(self) -> str:
         """A few human-readable lines."""
         m = self.metrics
-        tr = m["tracking"]
+        tr = m.tracking
         lines = [
-            f"{m['controller']} controller, contact asked {m['contact_model_asked']}, "
-            f"ran {m['contact_model_ran']} (hydroelastic share {m['hydroelastic_fraction']:.2f}), "
-            f"{m['strides']} strides",
-            (f"FELL at {m['fall_time']:.3f} s: {m['fall_reason']}")
-            if m["fell"]
+            f"{m.controller} controller, contact asked {m.contact_model_asked}, "
+            f"ran {m.contact_model_ran} (hydroelastic share {m.hydroelastic_fraction:.2f}), "
+            f"{m.strides} strides",
+            (f"FELL at {m.fall_time:.3f} s: {m.fall_reason}")
+            if m.fell
             else "stayed up"
             + (
                 ""
-                if m["finished"]
+                if m.finished
                 else ", but did not finish the reference (it was "
-                f"{m['phase_lag']:.2f} s behind when "
+                f"{m.phase_lag:.2f} s behind when "
                 "the time limit came)"
             ),
-            f"distance {m['distance']:.3f} m in {m['sim_time']:.3f} s "
-            f"(plan {m['planned_distance']:.3f} m"
-            f" in {m['planned_time']:.3f} s); mean speed {m['mean_speed']:.3f} m/s vs plan "
-            f"{m['planned_speed']:.3f} m/s (ratio {m['speed_ratio']:.2f})",
+            f"distance {m.distance:.3f} m in {m.sim_time:.3f} s "
+            f"(plan {m.planned_distance:.3f} m"
+            f" in {m.planned_time:.3f} s); mean speed {m.mean_speed:.3f} m/s vs plan "
+            f"{m.planned_speed:.3f} m/s (ratio {m.speed_ratio:.2f})",
             f"tracking RMS: base position {tr['base_position_rms'] * 1000:.1f} mm, pitch "
             f"{tr['base_pitch_rms']:.3f} rad, joints {tr['joint_rms']:.3f} rad "
             f"(max {tr['joint_max']:.3f} rad)",
-            "slip: "
-            + ", ".join(f"{k} {v['distance'] * 1000:.1f} mm" for k, v in m["slip"].items()),
-            landing_line(m.get("touchdowns")),
+            "slip: " + ", ".join(f"{k} {v['distance'] * 1000:.1f} mm" for k, v in m.slip.items()),
+            landing_line(m.touchdowns),
             "peak torque: "
-            + ", ".join(
-                f"{k} {v['peak']:.2f}/{v['limit']:.1f} N m" for k, v in m["torque"].items()
-            ),
-            f"real-time factor {m['real_time_factor']:.2f} ({m['wall_time']:.2f} s wall)",
+            + ", ".join(f"{k} {v['peak']:.2f}/{v['limit']:.1f} N m" for k, v in m.torque.items()),
+            f"real-time factor {m.real_time_factor:.2f} ({m.wall_time:.2f} s wall)",
         ]
-        res = m.get("plan_dynamics_residual") or {}
+        res = m.plan_dynamics_residual or {}
         if res.get("torque_required"):
             lines.append(
                 "the plan itself (inverse dynamics with its forces) asks for "
@@ -104,8 +102,6 @@ class SimResult:
 
     def to_dict(self) -> dict:
         ref, log, plan = self.reference, self.log, self.plan
-        from footfall.sim.metrics import _actuator_names
-
         q_ref = ref.sample(log.t)["q"] if len(log.t) else np.zeros((0, len(plan.position_names)))
         return {
             "format": FORMAT,
@@ -121,7 +117,7 @@ class SimResult:
                 "terrain": plan.terrain.to_dict(),
             },
             "options": _jsonable(asdict(self.info)),
-            "metrics": _jsonable(self.metrics),
+            "metrics": _jsonable(self.metrics.to_dict()),
             "trajectory": {
                 "t": log.t.tolist(),
                 "position_names": list(plan.position_names),
@@ -155,7 +151,7 @@ class SimResult:
 
 
 def landing_line(td: dict | None) -> str:
-    """One line on the planned landings (``metrics["touchdowns"]``): how many
+    """One line on the planned landings (``SimMetrics.touchdowns``): how many
     happened, and the worst placement and timing; "" if none was planned."""
     if not td or not td["planned"]:
         return ""

@@ -63,10 +63,10 @@ def plot_tracking(result, path: str | Path) -> Path:
     axes[-1].set_xlabel("time [s]  (grey: planned stance)", fontsize=8)
     m = result.metrics
     fig.suptitle(
-        f"{ref.plan.gait.get('name', '?')}: {m['controller']} controller, "
-        f"{m['contact_model_ran']} contact, "
-        + ("FELL: " + m["fall_reason"] if m["fell"] else "stayed up")
-        + f"; speed {m['mean_speed']:.3f} m/s (plan {m['planned_speed']:.3f})",
+        f"{ref.plan.gait.get('name', '?')}: {m.controller} controller, "
+        f"{m.contact_model_ran} contact, "
+        + ("FELL: " + m.fall_reason if m.fell else "stayed up")
+        + f"; speed {m.mean_speed:.3f} m/s (plan {m.planned_speed:.3f})",
         fontsize=9,
     )
     fig.tight_layout()

@@ -24,7 +24,7 @@ from footfall.errors import (
     UnknownNameError,
 )
 from footfall.miqp.centroidal import CentroidalModel
-from footfall.miqp.geometry import leg_reach, min_swing_knots
+from footfall.miqp.geometry import hip_error, leg_reach, min_swing_knots
 from footfall.miqp.mccormick import add_bilinear, envelope
 from footfall.miqp.program import Program
 from footfall.miqp.reach import arc_hull
@@ -140,8 +140,8 @@ def check_plan_constraints(plan: Plan) -> None:
                 assert others.all(), f"foot {i} lifts off at knot {n} without a hand-over"
     # reach: foot - hip (linearised in pitch) inside the leg's reach polygon
     for i, foot in enumerate(model.feet):
-        poly = leg_reach(model.legs[foot], SimpleNamespace(**s))
         d = model.hip_from_com(foot)
+        poly = leg_reach(model.legs[foot], SimpleNamespace(**s), hip_error(d, s["max_pitch"]))
         Jd = np.array([-d[1], d[0]])
         for n in range(N):
             u = feet[i, n] - com[n] - d - Jd * pitch[n]

@@ -22,6 +22,7 @@ plan on any machine; a time limit [s] gives the best found in that time. See
 from __future__ import annotations
 
 import dataclasses
+import time
 
 from footfall.errors import SolveFailedError
 from footfall.miqp.formulation import FAMILIES, FORMULATION, Crossing, build
@@ -77,7 +78,8 @@ def solve_crossing(
 
     Args:
         solver: "scip" (default) or "gurobi".
-        time_limit: wall-clock limit of the solve [s]; None:
+        time_limit: wall-clock limit of the whole solve (warm start, the
+            solver's model and its search) [s]; None:
             :data:`DEFAULT_TIME_LIMIT`, or none when a node limit is given.
         node_limit: stop after this many branch-and-bound nodes, or None.
             Unlike a time limit, it gives the same plan on any machine.
@@ -97,17 +99,18 @@ def solve_crossing(
     """
     from footfall.miqp.extract import to_plan
     from footfall.miqp.heuristics import warm_start
-    from footfall.miqp.solvers import resolve_limits, solve
+    from footfall.miqp.solvers import MIN_SEARCH_TIME, resolve_limits, solve
 
+    t0 = time.perf_counter()
     time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, params)
     backend = get_solver(solver)
     start = warm_start(crossing)
     # the local search spends part of the budget the user gave
-    spent = start.seconds if start is not None else 0.0
+    spent = time.perf_counter() - t0
     sol = solve(
         crossing.prog,
         solver=backend.name,
-        time_limit=None if time_limit is None else max(time_limit - spent, 0.1),
+        time_limit=None if time_limit is None else max(time_limit - spent, MIN_SEARCH_TIME),
         node_limit=node_limit,
         gap=gap,
         verbose=verbose,

@@ -10,6 +10,7 @@ the counter-clockwise H used here.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,6 +60,8 @@ class Leg:
         line search, from `start` and from the standing angles (which keep the
         knee bent the standing pose's way); the nearer result wins."""
         u = np.asarray(u, dtype=float)
+        if self.dof == 1:
+            return self._hip_angle(u, pitch)
         lo, hi = np.asarray(self.lower), np.asarray(self.upper)
         starts = [np.asarray(self.nominal, dtype=float)]
         if start is not None:
@@ -72,14 +75,22 @@ class Leg:
                     break
                 r = self.contact(a, pitch) - u
                 J = self.jacobian(a, pitch)
+                g = J.T @ r
+                # stationary within the limits: the nearest the leg gets to an unreachable u
+                g[((a <= lo) & (g > 0)) | ((a >= hi) & (g < 0))] = 0.0
+                if np.linalg.norm(g) < 1e-13:
+                    break
                 step = np.linalg.solve(J.T @ J + 1e-9 * np.eye(self.dof), -J.T @ r)
+                trial, trial_miss = a, miss
                 for _ in range(30):  # halve the step until the miss shrinks
                     trial = np.clip(a + step, lo, hi)
+                    if np.array_equal(trial, a):
+                        break  # the limits stop it
                     trial_miss = float(np.sum((self.contact(trial, pitch) - u) ** 2))
                     if trial_miss < miss:
                         break
                     step = 0.5 * step
-                else:
+                if not trial_miss < miss:
                     break
                 a, miss = trial, trial_miss
             if miss < best_miss:
@@ -87,6 +98,21 @@ class Leg:
             if best_miss < 1e-20:
                 break
         return best
+
+    def _hip_angle(self, u: np.ndarray, pitch: float) -> np.ndarray:
+        """A one-joint leg's angle [rad] that points it at u (the nearest
+        point of its circle), clipped to the limits: the closed form of
+        :meth:`angles_for`."""
+        if self.rolling:
+            u = u + [0.0, self.radius]
+        w = _turn(u, pitch) - np.asarray(self.origins[0])  # back into the body frame
+        t = np.asarray(self.tip, dtype=float) - np.asarray(self.origins[0])
+        turn = math.atan2(t[1], t[0]) - math.atan2(w[1], w[0])  # _turn(t, turn) points along w
+        a = self.signs[0] * turn
+        lo, hi = self.lower[0], self.upper[0]
+        mid = 0.5 * (lo + hi)
+        a = mid + (a - mid + math.pi) % (2 * math.pi) - math.pi  # the turn nearest the range
+        return np.array([min(max(a, lo), hi)])
 
     def contact(self, angles, pitch=0.0) -> np.ndarray:
         """Contact point - hip [..., 2] (x, z) [m] for joint angles [..., dof]

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from footfall.errors import ParameterError
-from footfall.miqp.centroidal import CentroidalModel, Leg
+from footfall.miqp.centroidal import CentroidalModel, Leg, rot
 from footfall.miqp.reach import ReachPolygon, arc_hull, workspace_box
 from footfall.miqp.task import CrossingTask, InfeasibleCrossingError
 from footfall.terrain import FreeRegion, Region, Terrain
@@ -73,21 +73,35 @@ class Geometry:
         return arm_bounds(self.reach[foot], *self.hips[foot], max_pitch, direction)
 
 
-def leg_reach(leg: Leg, task: CrossingTask) -> ReachPolygon:
+def leg_reach(leg: Leg, task: CrossingTask, hip_error=(0.0, 0.0)) -> ReachPolygon:
     """Where `leg` puts its contact point about its hip: a straight leg (one
     joint), the hull of its arc of world angles |alpha| <= max_leg_angle
     (``tangents`` lines); a leg with a knee, the box inside its workspace at
-    every pitch |theta| <= max_pitch (:mod:`footfall.miqp.reach`)."""
+    every pitch |theta| <= max_pitch (:mod:`footfall.miqp.reach`), shrunk by
+    `hip_error` (x, z) [m] on each side, the most the formulation's hip
+    (linear in pitch) may lie from the true one, so that the true foot is
+    reached too."""
     if leg.dof == 1:
         nominal = leg.contact(leg.nominal)
         return arc_hull(float(np.linalg.norm(nominal)), task.max_leg_angle, task.tangents)
-    return _workspace_box(leg, float(task.max_pitch))
+    return _workspace_box(leg, float(task.max_pitch), tuple(float(e) for e in hip_error))
+
+
+def hip_error(d: np.ndarray, max_pitch: float) -> np.ndarray:
+    """The most |R(theta) d - (d + theta J d)| gets in x and in z for
+    |theta| <= max_pitch: how far the hip linear in pitch lies from the true
+    one [m]."""
+    d = np.asarray(d, dtype=float)
+    errors = [
+        rot(t) @ d - d - t * np.array([-d[1], d[0]]) for t in np.linspace(-max_pitch, max_pitch, 61)
+    ]
+    return np.max(np.abs(errors), axis=0)
 
 
 @functools.lru_cache(maxsize=32)
-def _workspace_box(leg: Leg, max_pitch: float) -> ReachPolygon:
+def _workspace_box(leg: Leg, max_pitch: float, margin: tuple[float, float]) -> ReachPolygon:
     # a second of rasterising per leg: the same legs are built again for each crossing
-    box = workspace_box(leg.workspace(), leg.contact(leg.nominal), max_pitch)
+    box = workspace_box(leg.workspace(), leg.contact(leg.nominal), max_pitch, margin)
     for array in (box.A, box.b, box.vertices, box.nominal):
         array.setflags(write=False)  # shared by every crossing of this leg
     return box
@@ -113,8 +127,8 @@ def crossing_geometry(task: CrossingTask) -> Geometry:
     the start, the goal or a gap rules every crossing out."""
     model = CentroidalModel.from_robot(task.robot)
     feet = model.feet
-    reach = {f: leg_reach(model.legs[f], task) for f in feet}
     hips = {f: hip_terms(model, f) for f in feet}
+    reach = {f: leg_reach(model.legs[f], task, hip_error(hips[f][0], task.max_pitch)) for f in feet}
     x0, x1 = task.start, task.goal
     span = (min(x0, x1) - SPAN_MARGIN, max(x0, x1) + SPAN_MARGIN)
     terrain = task.terrain.clipped(*span)

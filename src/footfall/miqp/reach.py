@@ -79,9 +79,10 @@ def arc_hull(leg_length: float, max_angle: float, tangents: int = 7) -> ReachPol
     return ReachPolygon(A, b, np.array(verts), np.array([0.0, -L]), L, float(error))
 
 
-def workspace_box(points: np.ndarray, nominal, max_pitch: float) -> ReachPolygon:
+def workspace_box(points: np.ndarray, nominal, max_pitch: float, margin=(0.0, 0.0)) -> ReachPolygon:
     """The largest axis-aligned box of u that contains `nominal` and that the
-    leg reaches at every body pitch in [-max_pitch, max_pitch] [rad].
+    leg reaches at every body pitch in [-max_pitch, max_pitch] [rad], less
+    `margin` (x, z) [m] on each side.
 
     Args:
         points: [K, 2] contact points - hip in the body frame (x, z) [m],
@@ -111,8 +112,14 @@ def workspace_box(points: np.ndarray, nominal, max_pitch: float) -> ReachPolygon
             f"+-{max_pitch} rad; lower the pitch bound"
         )
     i0, i1, j0, j1 = _largest_box_around(reached, tuple(home))
-    x_lo, z_lo = lo + GRID_CELL * np.array([i0, j0])
-    x_hi, z_hi = lo + GRID_CELL * np.array([i1 + 1, j1 + 1])
+    margin = np.asarray(margin, dtype=float)
+    x_lo, z_lo = lo + GRID_CELL * np.array([i0, j0]) + margin
+    x_hi, z_hi = lo + GRID_CELL * np.array([i1 + 1, j1 + 1]) - margin
+    if not (x_lo <= nominal[0] <= x_hi and z_lo <= nominal[1] <= z_hi):
+        raise ValueError(
+            f"the leg's workspace box less {margin} m no longer holds the standing foot; "
+            "lower the pitch bound"
+        )
     A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     b = np.array([x_hi, -x_lo, z_hi, -z_lo])
     verts = np.array([[x_lo, z_lo], [x_hi, z_lo], [x_hi, z_hi], [x_lo, z_hi]])

@@ -220,6 +220,10 @@ class ScipBackend(Backend):
 
         With `isolate` (default) SCIP runs in a child process, so that a crash
         inside the solver library cannot take the caller down with it."""
+        if options.get("time_limit") is not None:
+            # the limit covers this whole call: the child process, the model's
+            # translation and the search
+            options = {**options, "deadline": time.time() + float(options["time_limit"])}
         if not isolate:
             return _scip_solve(prog, **options)
         return _run_isolated(prog, options)
@@ -292,6 +296,9 @@ def _worker_main(argv: list[str]) -> int:
     return 0
 
 
+#: the least time [s] a search gets when the model's translation used up its limit
+MIN_SEARCH_TIME = 0.1
+
 _DIVING_HEURISTICS = (
     "actconsdiving",
     "adaptivediving",
@@ -318,6 +325,7 @@ def _scip_solve(
     verbose: bool = False,
     warm_start: np.ndarray | None = None,
     params: dict[str, Any] | None = None,
+    deadline: float | None = None,
 ) -> Solution:
     import pyscipopt as scip
     from pyscipopt.scip import Term
@@ -421,6 +429,8 @@ def _scip_solve(
                 model.setSolVal(sol, xs[k], float(v))
         model.addSol(sol)
     translate_time = time.perf_counter() - t0
+    if deadline is not None:
+        model.setParam("limits/time", max(deadline - time.time(), MIN_SEARCH_TIME))
     model.optimize()
     status = model.getStatus()
     nsols = model.getNSols()

@@ -1031,3 +1031,14 @@ def test_the_solve_reports_its_warm_start_and_first_plan():
     assert s["primal_bound"] <= w["cost"] + 1e-6  # the search starts from it
     assert 0 < s["first_solution_time"] <= w["seconds"]
     assert s["solve_time"] >= s["search_time"] + w["seconds"] - 1e-9
+
+
+def test_a_robots_miqp_options_are_its_crossing_defaults():
+    from footfall.robot import get_robot
+
+    knee = get_robot("sagittal_littledog")
+    assert knee.miqp_options  # the knee robot ships one
+    for key, value in knee.miqp_options.items():
+        assert getattr(miqp.make_task("gap", robot=knee.name), key) == value
+    assert miqp.make_task("gap", robot=knee.name, swing_speed=0.9).swing_speed == 0.9
+    assert miqp.make_task("gap").swing_speed == miqp.CrossingTask.swing_speed

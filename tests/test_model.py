@@ -195,3 +195,25 @@ def test_a_registered_variant_robot_plans_and_checks(tmp_path, monkeypatch):
     assert plan.mass == pytest.approx(base.mass + 0.4)
     report = plan.check()
     assert report.ok, report.table()
+
+
+def test_bend_limits_keep_each_knee_on_its_standing_side():
+    """The planners' bounds: a knee stays on the side of zero it stands on
+    (LittleDog's URDF range lets it fold through straight); hips and the
+    straight-leg robot keep the URDF's limits."""
+
+    knee = get_robot("sagittal_littledog")
+    lower, upper = knee.bend_limits()
+    urdf = knee.limits()
+    names = knee.position_names
+    home = knee.nominal_q()
+    for name in ("front_knee_q", "back_knee_q"):
+        i = names.index(name)
+        assert (lower[i] >= 0.0) if home[i] > 0 else (upper[i] <= 0.0), name
+        assert urdf["q_lower"][i] < 0.0 < urdf["q_upper"][i], name  # the URDF allows both
+    for name in ("front_hip_q", "back_hip_q"):
+        i = names.index(name)
+        assert (lower[i], upper[i]) == (urdf["q_lower"][i], urdf["q_upper"][i])
+    straight = get_robot("planar_littledog")
+    assert np.array_equal(straight.bend_limits()[0], straight.limits()["q_lower"])
+    assert np.array_equal(straight.bend_limits()[1], straight.limits()["q_upper"])

@@ -82,6 +82,9 @@ class Robot:
         planar: True when the robot moves in the x-z plane only.
         nlp_options: this robot's defaults for :class:`footfall.nlp.NlpOptions`
             fields (a gait's preset and explicit options override them).
+        miqp_options: this robot's defaults for
+            :class:`footfall.miqp.CrossingTask` fields (explicit settings
+            override them).
         controller: the simulation's tracking controller for this robot
             ("lqr", "qp" or "pd", see :func:`footfall.sim.simulate`).
     """
@@ -96,6 +99,7 @@ class Robot:
     nominal: dict[str, float] = field(default_factory=dict)
     planar: bool = True
     nlp_options: dict = field(default_factory=dict)
+    miqp_options: dict = field(default_factory=dict)
     controller: str = "lqr"
 
     @property
@@ -117,6 +121,7 @@ class Robot:
             "nominal": {k: float(v) for k, v in self.nominal.items()},
             "planar": bool(self.planar),
             "nlp_options": dict(self.nlp_options),
+            "miqp_options": dict(self.miqp_options),
             "controller": self.controller,
         }
 
@@ -206,6 +211,7 @@ class Robot:
                 },
                 planar=flag(data.get("planar", True), "planar"),
                 nlp_options=dict(table(data.get("nlp_options", {}), "nlp_options")),
+                miqp_options=dict(table(data.get("miqp_options", {}), "miqp_options")),
                 controller=controller,
             )
         except KeyError as e:
@@ -362,6 +368,23 @@ class Robot:
         """Joint limits from the URDF: q [rad or m], v [rad/s or m/s], effort [N m]."""
         return {k: v.copy() for k, v in self._facts.items() if isinstance(v, np.ndarray)}
 
+    def bend_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The planners' position bounds: the URDF's limits, with every joint
+        beyond a hip kept on the side of zero its standing angle is on (a knee
+        bends one way, as when standing; the URDF's range lets it fold through
+        straight to the other) [rad or m]."""
+        lower, upper = self._facts["q_lower"].copy(), self._facts["q_upper"].copy()
+        home = self.nominal_q()
+        plant = self.make_plant()
+        for foot in self.feet:
+            for joint in self.leg_joints(plant, foot)[1:]:
+                i = joint.position_start()
+                if home[i] > 0:
+                    lower[i] = max(lower[i], 0.0)
+                elif home[i] < 0:
+                    upper[i] = min(upper[i], 0.0)
+        return lower, upper
+
     def nominal_q(self) -> np.ndarray:
         """The standing pose as a position vector (the paper's q0)."""
         names = self.position_names
@@ -424,6 +447,10 @@ SAGITTAL_LITTLEDOG = Robot(
     # rigid contact (no push on a foot over the interval in which it lifts
     # off), landings at most 0.5 m/s, the body at least 0.11 m up and 20% of
     # each motor's torque left to the tracking controller
+    # swing feet at most 0.7 m/s on average in the mixed-integer plan: at the
+    # default 1 m/s its stepping_stones crossing takes 0.35 m steps that the
+    # legs make only by folding a knee through straight (lab/notebook.md)
+    miqp_options={"swing_speed": 0.7},
     nlp_options={
         "force_gating": "both",
         "touchdown_speed": 0.5,

@@ -30,7 +30,7 @@ class Leg:
 
     Attributes:
         joints: the joints' names, hip first.
-        lower, upper: joint limits [rad].
+        lower, upper: joint limits [rad] (:meth:`footfall.robot.Robot.bend_limits`).
         nominal: joint angles of the standing pose [rad].
         origins: each joint's axis at all-zero angles [m] (the first is 0).
         signs: +1 where a joint turns about +y, -1 about -y.
@@ -140,16 +140,13 @@ class Leg:
         return np.array(cols).T
 
     def workspace(self, cell: float = 0.002) -> np.ndarray:
-        """Contact points - hip [K, 2] (body frame) over the joint limits, no
-        two neighbours farther apart than about cell/2 [m]; a joint beyond
-        the hip keeps the side of zero its standing angle is on (the knee
-        bends one way, as when standing)."""
+        """Contact points - hip [K, 2] (body frame) over the joint limits
+        (:meth:`footfall.robot.Robot.bend_limits`: a knee bends one way), no
+        two neighbours farther apart than about cell/2 [m]."""
         reach = float(np.hypot(*self.tip)) + 1e-9
         most = int(MAX_WORKSPACE_SAMPLES ** (1.0 / self.dof))  # per joint: a long leg is coarser
         axes = []
-        for k, (lo, hi, q0) in enumerate(zip(self.lower, self.upper, self.nominal)):
-            if k > 0 and q0 != 0.0:
-                lo, hi = (max(lo, 0.0), hi) if q0 > 0 else (lo, min(hi, 0.0))
+        for lo, hi in zip(self.lower, self.upper):
             count = int(np.ceil((hi - lo) * reach / (0.5 * cell))) + 1
             axes.append(np.linspace(lo, hi, min(max(count, 2), most)))
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dof)
@@ -229,6 +226,7 @@ def _build(robot: Robot) -> CentroidalModel:
     plant = robot.make_plant()
     ctx = plant.CreateDefaultContext()
     q_home = robot.nominal_q()
+    q_lower, q_upper = robot.bend_limits()
     plant.SetPositions(ctx, q_home)
     instance = robot.model_instance(plant)
     bodies = plant.GetBodyIndices(instance)
@@ -272,8 +270,8 @@ def _build(robot: Robot) -> CentroidalModel:
         tip = in_body(plant.GetFrameByName(foot.frame), foot.point) - hip
         legs[foot.name] = Leg(
             joints=tuple(j.name() for j in chain),
-            lower=tuple(float(j.position_lower_limits()[0]) for j in chain),
-            upper=tuple(float(j.position_upper_limits()[0]) for j in chain),
+            lower=tuple(float(q_lower[j.position_start()]) for j in chain),
+            upper=tuple(float(q_upper[j.position_start()]) for j in chain),
             nominal=tuple(float(q_home[j.position_start()]) for j in chain),
             origins=tuple((float(a), float(b)) for a, b in origins),
             signs=signs,

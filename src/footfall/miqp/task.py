@@ -14,6 +14,7 @@ from typing import Any
 
 from footfall.errors import FootfallError, ParameterError
 from footfall.gaits import DEFAULT_CLEARANCE, DEFAULT_FRICTION
+from footfall.robot import get_robot
 from footfall.terrain import Terrain, get_terrain
 
 #: Knots N of a crossing. At 12-16 knots the MIQP swings a foot for a single
@@ -154,8 +155,12 @@ SETTINGS = tuple(f for f in CrossingTask.__dataclass_fields__ if f != "terrain")
 
 def make_task(terrain: str | Terrain = "gap", **settings) -> CrossingTask:
     """A validated :class:`CrossingTask`; start and goal default to the
-    terrain's suggested crossing. Bad settings raise ParameterError."""
+    terrain's suggested crossing, other fields to the robot's
+    ``miqp_options``, then to the task's defaults. Bad settings raise
+    ParameterError."""
     terrain = get_terrain(terrain)
+    robot = get_robot(settings.get("robot", CrossingTask.robot))
+    settings = {**robot.miqp_options, **settings}
     weights = settings.pop("weights", None)
     if isinstance(weights, dict):
         unknown = set(weights) - set(CostWeights.__dataclass_fields__)

@@ -153,8 +153,7 @@ def _ik(problem, base_x, feet_x, feet_z, stance, iterations: int = 30) -> np.nda
         q[:, free] += step
         if np.max(np.abs(step)) < 1e-10:
             break
-    lim = problem.robot.limits()
-    return np.clip(q, lim["q_lower"], lim["q_upper"])
+    return np.clip(q, *problem.robot.bend_limits())
 
 
 _IK_FUNCTIONS: dict = {}

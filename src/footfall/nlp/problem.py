@@ -354,7 +354,7 @@ class GaitProblem:
 
     def _add_joint_limits(self):
         lim = self.robot.limits()
-        qlo, qhi = lim["q_lower"].copy(), lim["q_upper"].copy()
+        qlo, qhi = self.robot.bend_limits()
         qlo[self.pitch_index], qhi[self.pitch_index] = -PITCH_LIMIT, PITCH_LIMIT
         self._bound(self.vars.q, qlo, qhi)
         self._bound(self.vars.v, lim["v_lower"], lim["v_upper"])

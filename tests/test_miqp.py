@@ -909,33 +909,36 @@ def test_a_robot_with_knees_crosses_with_exact_reach():
 
 
 def test_the_greedy_start_crosses_every_terrain_on_the_knee_robot():
-    """SCIP starts from the greedy walk (heuristics.warm_start). On the knee
-    robot it used to get stuck one knot before the goal on stepping_stones
-    and gaps (a back foot 6 mm out of reach, too late to lift); a foot now
-    lifts at the last knot a swing can start from if it cannot stay."""
-    from footfall.miqp.heuristics import greedy_schedule
+    """SCIP starts from the best greedy walk over the COM profiles
+    (heuristics.warm_start). On the knee robot it used to get stuck one knot
+    before the goal on stepping_stones and gaps (a back foot 6 mm out of
+    reach, too late to lift); a foot now lifts at the last knot a swing can
+    start from if it cannot stay. With its 0.7 m/s swings the smooth-step COM
+    outruns the feet on the gap; the constant-speed one crosses."""
+    from footfall.miqp.heuristics import PROFILES, greedy_schedule
     from footfall.terrain import TERRAINS
 
     for name in TERRAINS:
         cr = miqp.build_crossing(name, robot="sagittal_littledog")
-        schedule = greedy_schedule(cr)
-        assert schedule is not None, name
-        region, _ = schedule
+        walks = [greedy_schedule(cr, profile=p) for p in PROFILES]
+        assert any(w is not None for w in walks), name
+        region, _ = next(w for w in walks if w is not None)
         for f in cr.feet:
             assert region[f][-1] >= 0 and region[f][-2] >= 0, (name, f)
             assert (region[f] < 0).any(), (name, f)  # it walks
 
 
 def test_a_knee_legs_box_lies_inside_its_workspace_at_every_pitch():
-    """workspace_box on a leg of two 0.1 m links, knee bent one way: the box
-    holds the standing foot, and every point of it is reached exactly (by the
-    leg's own IK) at pitch 0 and at +-max_pitch."""
+    """workspace_box on a leg of two 0.1 m links, knee bent one way (its
+    limits as Robot.bend_limits gives them): the box holds the standing foot,
+    and every point of it is reached exactly (by the leg's own IK) at pitch 0
+    and at +-max_pitch."""
     from footfall.miqp.centroidal import Leg
     from footfall.miqp.reach import workspace_box
 
     leg = Leg(
         joints=("hip", "knee"),
-        lower=(-1.5, -2.5),
+        lower=(-1.5, 0.0),
         upper=(1.5, 2.5),
         nominal=(-0.6, 1.2),
         origins=((0.0, 0.0), (0.0, -0.1)),

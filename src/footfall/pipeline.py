@@ -85,6 +85,7 @@ class MiqpNumbers:
     status: str  # the solver's status ("optimal", "gaplimit", "nodelimit", ...)
     gap: float  # relative optimality gap reached [-]
     solve_time: float  # [s]
+    first_solution_time: float  # when a first plan was known [s]
     cost: float  # objective of the plan [-]
     nodes: int  # branch-and-bound nodes
     torque_relaxation_error_max: float  # |tau_relaxed - tau_true| [N m]
@@ -299,6 +300,7 @@ def miqp_stage(
         status=sv.get("status"),
         gap=sv.get("gap"),
         solve_time=sv.get("solve_time"),
+        first_solution_time=sv.get("first_solution_time", math.nan),
         cost=sv.get("cost"),
         nodes=sv.get("nodes"),
         torque_relaxation_error_max=ex.get("torque_relaxation_error_max"),
@@ -307,7 +309,8 @@ def miqp_stage(
     )
     n = s.numbers
     s.message = (
-        f"{n.status}, gap {100 * float(n.gap):.1f}%, cost {float(n.cost):.4g}; relaxation: "
+        f"{n.status}, gap {100 * float(n.gap):.1f}% (a first plan after "
+        f"{float(n.first_solution_time):.2f} s), cost {float(n.cost):.4g}; relaxation: "
         f"torque error {float(n.torque_relaxation_error_max):.2f} N m, reach error "
         f"{1000 * float(n.reach_error_max):.1f} mm"
     )

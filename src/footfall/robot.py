@@ -332,13 +332,25 @@ class Robot:
         plant = self.make_plant()
         context = plant.CreateDefaultContext()
         actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+        lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+        bent_lower, bent_upper = lower.copy(), upper.copy()
+        home = self._home(list(plant.GetPositionNames(add_model_instance_prefix=False)))
+        for foot in self.feet:
+            for joint in self.leg_joints(plant, foot)[1:]:
+                i = joint.position_start()
+                if home[i] > 0:
+                    bent_lower[i] = max(bent_lower[i], 0.0)
+                elif home[i] < 0:
+                    bent_upper[i] = min(bent_upper[i], 0.0)
         return {
+            # a tuple, so that limits() (the URDF's own) does not list it
+            "bend_limits": (bent_lower, bent_upper),
             "actuated": [(a.joint().name(), a.joint().velocity_start()) for a in actuators],
             "position_names": list(plant.GetPositionNames(add_model_instance_prefix=False)),
             "velocity_names": list(plant.GetVelocityNames(add_model_instance_prefix=False)),
             "mass": float(plant.CalcTotalMass(context)),
-            "q_lower": plant.GetPositionLowerLimits(),
-            "q_upper": plant.GetPositionUpperLimits(),
+            "q_lower": lower,
+            "q_upper": upper,
             "v_lower": plant.GetVelocityLowerLimits(),
             "v_upper": plant.GetVelocityUpperLimits(),
             "effort_upper": plant.GetEffortUpperLimits(),
@@ -373,21 +385,14 @@ class Robot:
         beyond a hip kept on the side of zero its standing angle is on (a knee
         bends one way, as when standing; the URDF's range lets it fold through
         straight to the other) [rad or m]."""
-        lower, upper = self._facts["q_lower"].copy(), self._facts["q_upper"].copy()
-        home = self.nominal_q()
-        plant = self.make_plant()
-        for foot in self.feet:
-            for joint in self.leg_joints(plant, foot)[1:]:
-                i = joint.position_start()
-                if home[i] > 0:
-                    lower[i] = max(lower[i], 0.0)
-                elif home[i] < 0:
-                    upper[i] = min(upper[i], 0.0)
-        return lower, upper
+        lower, upper = self._facts["bend_limits"]
+        return lower.copy(), upper.copy()
 
     def nominal_q(self) -> np.ndarray:
         """The standing pose as a position vector (the paper's q0)."""
-        names = self.position_names
+        return self._home(self.position_names)
+
+    def _home(self, names: list[str]) -> np.ndarray:
         q = np.zeros(len(names))
         for key, value in self.nominal.items():
             q[names.index(key)] = value

@@ -129,7 +129,7 @@ def solve_crossing(
         search_time=search.solve_time,
         first_solution_time=first,
         time_limit=search.time_limit if time_limit is None else float(time_limit),
-        warm_start=_warm_start_report(start),
+        warm_start=None if start is None else start.summary(),
     )
     status = report.status
     if sol.x is None:
@@ -191,15 +191,3 @@ def cross(
         verbose=verbose,
         params=params,
     )
-
-
-def _warm_start_report(start) -> dict | None:
-    if start is None:
-        return None
-    return {
-        "cost": float(start.cost),
-        "greedy_cost": float(start.greedy_cost),
-        "exact": bool(start.exact),
-        "evaluations": int(start.evaluations),
-        "seconds": float(start.seconds),
-    }

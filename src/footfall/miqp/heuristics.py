@@ -255,6 +255,16 @@ class WarmStart:
     seconds: float
     first_seconds: float | None
 
+    def summary(self) -> dict[str, float | int | bool]:
+        """What the plan's solver entries say of it."""
+        return {
+            "cost": float(self.cost),
+            "greedy_cost": float(self.greedy_cost),
+            "exact": bool(self.exact),
+            "evaluations": int(self.evaluations),
+            "seconds": float(self.seconds),
+        }
+
 
 def warm_start(cr: Crossing, max_evaluations: int = MAX_EVALUATIONS) -> WarmStart | None:
     """The best greedy walk over :data:`PROFILES`, improved by
@@ -282,8 +292,11 @@ def warm_start(cr: Crossing, max_evaluations: int = MAX_EVALUATIONS) -> WarmStar
     best, boxes = _exact(qp, schedule, best)
     if first is None and best.exact:
         first = time.perf_counter() - t0
+    x = np.full(cr.prog.num_vars, np.nan)  # a partial solution: NaN = left to the solver
+    idx, values = qp.binaries(schedule, boxes)
+    x[idx] = values
     return WarmStart(
-        x=_partial(cr, schedule, boxes),
+        x=x,
         schedule=schedule,
         cost=best.cost,
         greedy_cost=start[1].cost,
@@ -305,28 +318,3 @@ def _exact(
     boxes = free_boxes(qp.crossing, schedule, done.x)
     exact = qp.solve(schedule, boxes)
     return (exact, boxes) if exact is not None else (done, None)
-
-
-def _partial(cr: Crossing, schedule: Schedule, boxes: np.ndarray | None) -> np.ndarray:
-    """The schedule's binaries as a partial solution (NaN = unknown); the
-    free boxes of swing knots are left to the solver unless `boxes` gives
-    them or there is only one."""
-    prog = cr.prog
-    x = np.full(prog.num_vars, np.nan)
-    zc, zf = cr.v["zc"], cr.v["zf"]
-    nc, nq = len(cr.contact), len(cr.free)
-    for i in range(len(cr.feet)):
-        for n in range(cr.task.knots):
-            j = int(schedule[i, n])
-            for jj in range(nc):
-                (k,) = zc[i, jj, n].terms
-                x[k] = 1.0 if jj == j else 0.0
-            for kk in range(nq):
-                (k,) = zf[i, kk, n].terms
-                if j >= 0:
-                    x[k] = 0.0
-                elif nq == 1:
-                    x[k] = 1.0
-                elif boxes is not None:
-                    x[k] = 1.0 if kk == boxes[i, n] else 0.0
-    return x

@@ -90,37 +90,40 @@ class ScheduleQP:
         self.evaluations = 0
 
     # ------------------------------------------------------------ bounds
-    def bounds(
+    def binaries(
         self, schedule: Schedule, boxes: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, float]]] | None:
-        """Variable bounds with the schedule's binaries fixed, and the rows
-        (coefficients, constant) that must vanish; None if the schedule puts a
-        foot where it cannot be. `boxes`: per foot and knot the free box of a
-        swing foot (-1 in stance); None leaves the choice open when there are
-        several boxes."""
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The program's variables a schedule fixes, and their values: every
+        contact-region binary, and the free-box binaries of a foot in stance
+        (all 0) or in swing when there is one box or `boxes` (per foot and
+        knot, -1 in stance) names it; other free boxes stay open."""
+        schedule = np.asarray(schedule, dtype=int)
         nf, nc, N = self.zc.shape
         nq = self.zf.shape[1]
+        zc = schedule[:, None, :] == np.arange(nc)[None, :, None]
+        swing = schedule < 0
+        if nq == 1:
+            zf = swing[:, None, :]
+        elif boxes is not None:
+            zf = swing[:, None, :] & (np.asarray(boxes)[:, None, :] == np.arange(nq)[None, :, None])
+        else:
+            zf = np.zeros((nf, nq, N), dtype=bool)
+        known = np.broadcast_to((~swing | (nq == 1) | (boxes is not None))[:, None, :], zf.shape)
+        idx = np.r_[self.zc.ravel(), self.zf[known]]
+        values = np.r_[zc.ravel(), np.broadcast_to(zf, known.shape)[known]].astype(float)
+        return idx, values
+
+    def bounds(
+        self, schedule: Schedule, boxes: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, list] | None:
+        """Variable bounds with the schedule's binaries fixed (:meth:`binaries`),
+        and the affine expressions that must vanish; None if the schedule puts
+        a foot where it cannot be."""
         lb, ub = self.lb.copy(), self.ub.copy()
-        for i in range(nf):
-            for n in range(N):
-                j = int(schedule[i, n])
-                zc = np.zeros(nc)
-                if j >= 0:
-                    zc[j] = 1.0
-                zf = np.zeros(nq)
-                if j < 0 and nq == 1:
-                    zf[0] = 1.0
-                elif j < 0 and boxes is not None:
-                    zf[int(boxes[i, n])] = 1.0
-                for idx, values, fix in (
-                    (self.zc[i, :, n], zc, True),
-                    (self.zf[i, :, n], zf, j >= 0 or nq == 1 or boxes is not None),
-                ):
-                    if not fix:
-                        continue
-                    if np.any(values > ub[idx] + _TOL) or np.any(values < lb[idx] - _TOL):
-                        return None
-                    lb[idx] = ub[idx] = values
+        idx, values = self.binaries(schedule, boxes)
+        if np.any(values > ub[idx] + _TOL) or np.any(values < lb[idx] - _TOL):
+            return None
+        lb[idx] = ub[idx] = values
         zero = []
         for on, exprs in self._off:
             if on.value(lb) > 0.5:
@@ -133,7 +136,7 @@ class ScheduleQP:
                         return None
                     lb[k] = ub[k] = value
                 else:
-                    zero.append((e, 0.0))
+                    zero.append(e)
         return lb, ub, zero
 
     # ------------------------------------------------------------- solve
@@ -146,10 +149,10 @@ class ScheduleQP:
         A, lo, hi = self.A, self.lo, self.hi
         if zero:
             extra = sp.vstack(
-                [sp.csr_matrix(_dense_row(e, A.shape[1])) for e, _ in zero], format="csr"
+                [sp.csr_matrix(_dense_row(e, A.shape[1])) for e in zero], format="csr"
             )
             A = sp.vstack([A, extra], format="csr")
-            consts = np.array([-e.const for e, _ in zero])
+            consts = np.array([-e.const for e in zero])
             lo, hi = np.r_[lo, consts], np.r_[hi, consts]
         reduced = _reduce(A, lo, hi, lb, ub)
         if reduced is None:

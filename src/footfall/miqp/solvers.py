@@ -331,6 +331,8 @@ def _scip_solve(
     from pyscipopt.scip import Term
 
     t0 = time.perf_counter()
+    if deadline is None and time_limit is not None:
+        deadline = time.time() + float(time_limit)
     model = scip.Model("footfall-crossing")
     if not verbose:
         model.hideOutput()
@@ -400,8 +402,6 @@ def _scip_solve(
         model.addCons(scip.quicksum(parts) <= t)
         objective = objective + p.weight * t
     model.setObjective(objective, "minimize")
-    if time_limit is not None:
-        model.setParam("limits/time", float(time_limit))
     if node_limit is not None:
         model.setParam("limits/nodes", int(node_limit))
     model.setParam("limits/gap", float(gap))

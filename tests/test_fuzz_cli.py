@@ -263,7 +263,7 @@ def _robot_mutations(good: dict, folder: Path, rng: random.Random) -> list[tuple
         "planar": ["yes", 1],
         "nlp_options": ["fast", [1], {"no_such_option": 1}, {"min_com_height": -1.0},
                         {"min_com_height": 0.5}, {"effort_fraction": 0.0}],
-        "controller": ["mpc", 3, ""],
+        "controller": ["neural", 3, ""],
         "description": [{"a": 1}, 3],
     }  # fmt: skip
     for key, values in fields.items():
@@ -411,7 +411,7 @@ def _option_cases(plan_file: Path, rng: random.Random) -> list[tuple[str, list[s
         ["plan", "walk", "--robot", ""],
         ["robots", "--all"],
         ["simulate", plan_file, "--contact", "soft"],
-        ["simulate", plan_file, "--controller", "mpc"],
+        ["simulate", plan_file, "--controller", "neural"],
         ["simulate", plan_file, "--interpolation", "quintic"],
         ["simulate", plan_file, "--push", "0.3"],
         ["simulate", plan_file, "--push", "nan,0.5"],

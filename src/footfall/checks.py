@@ -11,12 +11,16 @@ from the URDF; the body's collision box is read through a ``SceneGraph``.
 The discretisation the plan file promises (the contract with the planners):
 
 * knot times ``t[0] = 0``, steps ``h[n] = t[n+1] - t[n] > 0`` [s];
-* backward Euler for positions and the COM:
+* positions and the COM by the plan's ``integration``
+  (:data:`footfall.plan.INTEGRATIONS`), backward Euler by default:
   ``q[n+1] = q[n] + h[n] * qdot(q[n+1], v[n+1])`` and
-  ``com[n+1] = com[n] + h[n] * com_velocity[n+1]``;
+  ``com[n+1] = com[n] + h[n] * com_velocity[n+1]``; trapezoidal: the mean of
+  the two knots' rates instead of the end one's;
 * foot force ``F[n]`` acts over interval ``n`` (knots ``n`` to ``n+1``):
   ``m (com_velocity[n+1] - com_velocity[n]) = h[n] (sum_feet F[n] + m g)`` and
-  ``H[n+1] - H[n] = h[n] sum_feet (p_foot[n] - com[n]) x F[n]``;
+  ``H[n+1] - H[n] = h[n] sum_feet (p_foot[n] - c[n]) x F[n]``, with the lever
+  arms from ``c[n] = com[n]`` (backward Euler) or from the COM's mean over the
+  interval (trapezoidal);
 * a foot not in stance at knot ``n`` carries no force over interval ``n``.
 
 Where a quantity is both stored in the plan and computable with Drake (foot
@@ -425,7 +429,8 @@ class _Data:
     com_vel: np.ndarray | None = None  # [N, 3] J_com(q) v
     qdot: np.ndarray | None = None  # [N, nq] N(q) v
     box_corners: list[list[np.ndarray]] = field(default_factory=list)  # [N][box] -> [8, 3]
-    # M(q) v̇ + C - g - sum J' F over each interval at its end knot (backward Euler)
+    # M(q) v̇ + C - g - sum J' F over each interval, where the plan's
+    # integration evaluates it (its end knot, or its middle)
     generalized: np.ndarray | None = None  # [N-1, nv] [N or N m]
 
     @property
@@ -487,6 +492,25 @@ def _evaluate(plan, model: _Model, terrain: _Terrain, tol: dict[str, float]) -> 
     return data
 
 
+def _trapezoidal(plan) -> bool:
+    return plan.integration == "trapezoidal"
+
+
+def _rate_over_interval(rate: np.ndarray, plan) -> np.ndarray:
+    """[N-1, k] the rate that advances each interval: the end knot's
+    (backward Euler) or the mean of both knots' (trapezoidal)."""
+    return 0.5 * (rate[1:] + rate[:-1]) if _trapezoidal(plan) else rate[1:]
+
+
+def _lever_origin(com: np.ndarray, com_velocity: np.ndarray, h: np.ndarray, plan) -> np.ndarray:
+    """[N-1, 3] the point about which each interval's contact torques act:
+    com[n] (backward Euler), or the COM's mean over the interval under a
+    constant force (trapezoidal)."""
+    if not _trapezoidal(plan):
+        return com[:-1]
+    return com[:-1] + h[:, None] * (com_velocity[:-1] / 3 + com_velocity[1:] / 6)
+
+
 def _foot_frames(plan, plant) -> list:
     """The plant frame of each of the plan's feet."""
     frames = []
@@ -502,8 +526,9 @@ def _foot_frames(plan, plant) -> list:
 
 
 def _inverse_dynamics(plan, plant, context, frames, h) -> np.ndarray:
-    """Per interval n: M(q) a + C(q, v) - g(q) - sum_feet J' F[n] at the
-    interval's end knot (q = q[n+1], v = v[n+1], a = (v[n+1] - v[n]) / h[n]),
+    """Per interval n: M(q) a + C(q, v) - g(q) - sum_feet J' F[n] with
+    a = (v[n+1] - v[n]) / h[n], at the interval's end knot (q = q[n+1],
+    v = v[n+1]; backward Euler) or its middle (the knots' means; trapezoidal),
     the forces acting at the feet's material contact points [N or N m]."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
@@ -513,8 +538,12 @@ def _inverse_dynamics(plan, plant, context, frames, h) -> np.ndarray:
     for k in range(1, n):
         if h[k - 1] <= 0:  # the time check reports it; no acceleration to speak of
             continue
-        plant.SetPositions(context, plan.q[k])
-        plant.SetVelocities(context, plan.v[k])
+        if _trapezoidal(plan):
+            plant.SetPositions(context, 0.5 * (plan.q[k] + plan.q[k - 1]))
+            plant.SetVelocities(context, 0.5 * (plan.v[k] + plan.v[k - 1]))
+        else:
+            plant.SetPositions(context, plan.q[k])
+            plant.SetVelocities(context, plan.v[k])
         a = (plan.v[k] - plan.v[k - 1]) / h[k - 1]
         f = plant.CalcMassMatrix(context) @ a + plant.CalcBiasTerm(context)
         f -= plant.CalcGravityGeneralizedForces(context)
@@ -934,36 +963,39 @@ def check_angular_momentum(d: _Data) -> Check:
 
 
 def check_position_integration(d: _Data) -> Check:
-    """Backward Euler: q[n+1] - q[n] = h[n] qdot(q[n+1], v[n+1]) [m or rad]."""
+    """q[n+1] - q[n] = h[n] qdot(q[n+1], v[n+1]) (backward Euler), or h[n]
+    times the mean of both knots' qdot (trapezoidal) [m or rad]."""
     q = np.asarray(d.plan.q)
     if d.n < 2:
         return _skip("position_integration", "one knot", d.tol["position_tol"], "m, rad")
-    res = q[1:] - q[:-1] - d.h[:, None] * d.qdot[1:]
+    rate = _rate_over_interval(d.qdot, d.plan)
+    res = q[1:] - q[:-1] - d.h[:, None] * rate
     value, k = _worst(_inf(res))
     j = int(np.argmax(np.abs(res[k])))
     detail = (
         f"interval {k} (knots {k}-{k + 1}), {d.plan.position_names[j]}: "
         f"q[{k + 1}] - q[{k}] = {q[k + 1, j] - q[k, j]:.4g}, "
-        f"h v[{k + 1}] = {d.h[k] * d.qdot[k + 1, j]:.4g}"
+        f"h qdot = {d.h[k] * rate[k, j]:.4g} ({d.plan.integration})"
     )
     return _make("position_integration", value, d.tol["position_tol"], "m, rad", detail, k)
 
 
 def check_com_integration(d: _Data) -> Check:
-    """Backward Euler: com[n+1] = com[n] + h[n] com_velocity[n+1], with the stored
+    """com[n+1] = com[n] + h[n] com_velocity[n+1] (backward Euler), or h[n]
+    times the mean of both knots' com_velocity (trapezoidal), with the stored
     and with Drake's COM [m]."""
     if d.n < 2:
         return _skip("com_integration", "one knot", d.tol["position_tol"], "m")
-    cv = np.asarray(d.plan.com_velocity)
+    rate = _rate_over_interval(np.asarray(d.plan.com_velocity), d.plan)
     worst, where, knot = -1.0, "", None
     for source, com in (("stored", np.asarray(d.plan.com)), ("Drake", d.com)):
-        value, k = _worst(_inf(com[1:] - com[:-1] - d.h[:, None] * cv[1:]))
+        value, k = _worst(_inf(com[1:] - com[:-1] - d.h[:, None] * rate))
         if value > worst:
             worst, knot = value, k
             where = (
                 f"interval {k} (knots {k}-{k + 1}), {source} COM: "
                 f"com[{k + 1}] - com[{k}] = {_vec(com[k + 1] - com[k])}, "
-                f"h com_velocity[{k + 1}] = {_vec(d.h[k] * cv[k + 1])} m"
+                f"h com_velocity = {_vec(d.h[k] * rate[k])} m ({d.plan.integration})"
             )
     return _make("com_integration", worst, d.tol["position_tol"], "m", where, knot)
 
@@ -992,8 +1024,9 @@ def check_linear_momentum(d: _Data) -> Check:
 
 
 def check_angular_momentum_balance(d: _Data) -> Check:
-    """H[n+1] - H[n] = h[n] sum_feet (p_foot[n] - com[n]) x F[n]: with the stored
-    H, COM and foot positions, and with Drake's [N m s]."""
+    """H[n+1] - H[n] = h[n] sum_feet (p_foot[n] - c[n]) x F[n], c[n] as the
+    plan's integration says (:func:`_lever_origin`): with the stored H, COM and
+    foot positions, and with Drake's [N m s]."""
     if d.n < 2:
         return _skip("angular_momentum_balance", "one knot", d.tol["angular_momentum_tol"], "N m s")
     worst, where, knot = -1.0, "", None
@@ -1006,11 +1039,13 @@ def check_angular_momentum_balance(d: _Data) -> Check:
         ),
         ("Drake", d.H, d.com, [d.fk[f.name] for f in d.plan.feet]),
     ]
+    cv = np.asarray(d.plan.com_velocity)
     for source, H, com, feet_p in sources:
         torque = np.zeros((d.n - 1, 3))
+        origin = _lever_origin(com, cv, d.h, d.plan)
         for foot, p in zip(d.plan.feet, feet_p, strict=True):
             F = np.asarray(foot.force, dtype=float)[: d.n - 1]
-            torque += np.cross(p[:-1] - com[:-1], F)
+            torque += np.cross(p[:-1] - origin, F)
         dH = H[1:] - H[:-1]
         value, k = _worst(_inf(dH - d.h[:, None] * torque))
         if value > worst:
@@ -1133,9 +1168,9 @@ def check_joint_limits(d: _Data) -> Check:
 
 
 def check_joint_torques(d: _Data) -> Check:
-    """The joint torques the plan needs, by inverse dynamics at each interval's
-    end knot with the planned contact forces, stay within the URDF effort
-    limits [N m]."""
+    """The joint torques the plan needs, by inverse dynamics over each interval
+    (:func:`_inverse_dynamics`) with the planned contact forces, stay within
+    the URDF effort limits [N m]."""
     B, effort = d.model.B, d.model.effort
     if d.generalized is None or not d.generalized.size or not B.size:
         return _skip("joint_torques", "no interval or no actuator", d.tol["torque_tol"], "N m")
@@ -1158,8 +1193,8 @@ def check_joint_torques(d: _Data) -> Check:
 
 def check_base_wrench(d: _Data) -> Check:
     """Informational: the wrench on the unactuated base that the plan's knots
-    need from outside (inverse dynamics with the planned contact forces, at
-    each interval's end knot), RMS over the intervals [m g]. The centroidal
+    need from outside (inverse dynamics with the planned contact forces over
+    each interval, :func:`_inverse_dynamics`), RMS over the intervals [m g]. The centroidal
     dynamics holds exactly over each interval, the full dynamics at the knots
     only up to the discretisation."""
     B = d.model.B

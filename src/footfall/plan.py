@@ -39,6 +39,8 @@ physics with nothing but the file and the shipped URDF. Layout (version 1)::
                       URDF, body, base joint, feet, body box, nominal pose), so
                       that a plan of a robot of one's own can be reloaded
     solver            the solver report (status, success, iterations, times, cost, violation)
+    integration       how the knots are read over an interval (optional, default
+                      "backward_euler"); see INTEGRATIONS
 
 All vectors are 3D in the world frame, even for the planar robot.
 """
@@ -59,6 +61,17 @@ from footfall.terrain import Region, Terrain, TerrainError
 
 FORMAT = "footfall-plan"
 VERSION = 1
+#: How a plan's knots are read over interval n (knots n, n+1), with its force
+#: F[n] constant over it:
+#: "backward_euler" (the paper's eq. (6)): q[n+1] = q[n] + h qdot[n+1],
+#: com[n+1] = com[n] + h com_velocity[n+1], the torques at knot n+1, the
+#: angular momentum's lever arms from com[n];
+#: "trapezoidal": the velocity linear over the interval, so q[n+1] = q[n] +
+#: h (qdot[n] + qdot[n+1]) / 2 and the same for the COM (exact under a constant
+#: force), the torques at the interval's middle ((q[n] + q[n+1]) / 2, (v[n] +
+#: v[n+1]) / 2), lever arms from the COM's mean over the interval,
+#: com[n] + h (com_velocity[n] / 3 + com_velocity[n+1] / 6).
+INTEGRATIONS = ("backward_euler", "trapezoidal")
 #: The ground of a plan that names none: flat at z = 0 over x in [-100, 100] m.
 FLAT_TERRAIN = Terrain("flat", (Region(-100.0, 100.0, 0.0),))
 
@@ -120,8 +133,14 @@ class Plan:
     solver: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
     robot_spec: dict[str, Any] = field(default_factory=dict)
+    integration: str = "backward_euler"
 
     def __post_init__(self):
+        if self.integration not in INTEGRATIONS:
+            raise PlanFileError(
+                f"unknown integration {self.integration!r}; a plan's knots are read by one "
+                f"of {', '.join(INTEGRATIONS)}"
+            )
         if not isinstance(self.terrain, Terrain):
             self.terrain = Terrain.from_dict(self.terrain, source="plan terrain")
 
@@ -250,6 +269,7 @@ class Plan:
             "solver": _jsonable(self.solver),
             "extra": _jsonable(self.extra),
             "robot_spec": _jsonable(self.robot_spec),
+            "integration": self.integration,
         }
 
     @classmethod
@@ -321,6 +341,7 @@ class Plan:
                 solver=dict(data.get("solver", {})),
                 extra=dict(data.get("extra", {})),
                 robot_spec=dict(data.get("robot_spec") or {}),
+                integration=str(data.get("integration", "backward_euler")),
             )
         except PlanFileError:
             raise

@@ -19,7 +19,7 @@ from footfall.errors import FootfallError, UnknownNameError
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # [m/s^2], world frame
 #: The simulation's tracking controllers a robot may name (footfall.sim.run.CONTROLLERS).
-CONTROLLERS = ("lqr", "qp", "pd")
+CONTROLLERS = ("lqr", "qp", "pd", "mpc")
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from footfall.commands import DefaultsHelpFormatter, finite_float, number_in, wr
 from footfall.errors import FootfallError, ParameterError
 from footfall.nlp.options import DEFAULT_MIN_COM_HEIGHT
 from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
+from footfall.plan import INTEGRATIONS
 
 # Sizes past these cannot be meant (100000 knots ran for minutes at 1.6 GB);
 # they are refused before any work.
@@ -86,6 +87,13 @@ def register(sub) -> None:
         help="a foot may push over an interval if in stance at its start (paper eq. 8, "
         "default) or at both ends (rigid contact: no push on a foot lifting off; the "
         "default of the rigid-* gaits)",
+    )
+    p.add_argument(
+        "--integration",
+        choices=list(INTEGRATIONS),
+        help="how the knots are read over an interval: backward_euler (the paper's eq. 6, "
+        "default) or trapezoidal (the COM follows each interval's force exactly, a landing "
+        "foot arrives at rest; what --controller mpc follows)",
     )
     p.add_argument(
         "--cost",
@@ -183,6 +191,8 @@ def run(args) -> int:
         kwargs["force_gating"] = args.force_gating
     if args.period_slack is not None:
         kwargs["period_slack"] = args.period_slack
+    if args.integration is not None:
+        kwargs["integration"] = args.integration
     robot = footfall.get_robot(args.robot)
     options = NlpOptions.for_gait(gait, robot, cost=args.cost, **kwargs)
     try:

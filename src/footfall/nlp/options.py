@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 from footfall.errors import ParameterError
+from footfall.plan import INTEGRATIONS
 
 COSTS = ("shaped", "paper")
 FORCE_GATINGS = ("start", "both")
@@ -71,6 +72,11 @@ class NlpOptions:
         effort_fraction: the joint torques of the plan stay within this
             fraction of the URDF effort limits [-] (1: the full limit; less
             leaves the tracking controller headroom).
+        integration: how the knots are read over an interval, one of
+            :data:`footfall.plan.INTEGRATIONS`: "backward_euler" (the paper's
+            eq. (6)) or "trapezoidal" (velocities linear over the interval:
+            the COM then follows each interval's constant force exactly, and
+            a landing foot arrives at rest).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -82,6 +88,7 @@ class NlpOptions:
     force_gating: str = "start"
     touchdown_speed: float | None = None
     effort_fraction: float = 1.0
+    integration: str = "backward_euler"
     weights: dict = field(default_factory=dict)
 
     @classmethod
@@ -110,6 +117,10 @@ class NlpOptions:
             raise ParameterError(
                 f"unknown force_gating {self.force_gating!r}; choose one of "
                 f"{', '.join(FORCE_GATINGS)}"
+            )
+        if self.integration not in INTEGRATIONS:
+            raise ParameterError(
+                f"unknown integration {self.integration!r}; choose one of {', '.join(INTEGRATIONS)}"
             )
         check_min_com_height(self.min_com_height)
         for name, low, high in (

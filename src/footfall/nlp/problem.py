@@ -233,6 +233,7 @@ class GaitProblem:
             profile=None if self.flat else self.profile.key(),
             touchdown=o.touchdown_speed is not None,
             hdot_scale=self.scale["Hdot"],
+            integration=o.integration,
         )
         self.structure, self.cached = structure_for(self.robot, spec)
         s = self.structure
@@ -370,6 +371,10 @@ class GaitProblem:
 
     def _add_kinematics(self):
         self._rows("kinematics", 0.0, 0.0)
+        if "com_velocity" in self._segments:
+            idx = self._segments["com_velocity"][0]
+            self.lbg[idx], self.ubg[idx] = 0.0, 0.0
+            self._family.rows.append(idx.ravel())
         self._rows("corners", self.ground + self.options.body_clearance, np.inf)
 
     def _add_leg_clearance(self):
@@ -447,6 +452,45 @@ class GaitProblem:
         # height is fixed already)
         both = (S[:, :-1] & S[:, 1:]).T
         self._rows_where("no_slip", both, 0.0, 0.0)
+        if "foot_velocity" in self._segments:
+            self._rows_where("foot_velocity", np.repeat(self._touchdowns().T, 2, axis=1), 0.0, 0.0)
+
+    def _touchdowns(self) -> np.ndarray:
+        """[feet, N] the first knot of each stance phase (a periodic gait's
+        knot 0 follows knot N-2; a task's first knot counts if in stance)."""
+        S = self.stance
+        before = np.roll(S, 1, axis=1)
+        if self.gait.periodic:
+            before[:, 0] = S[:, -2]
+        else:
+            before[:, 0] = False
+        return S & ~before
+
+    def segment_rows(self, segment: str) -> np.ndarray:
+        """Indices into g of one row segment (:mod:`footfall.nlp.structure`),
+        shaped [columns (knots or intervals), rows of the segment]; an empty
+        array if the structure has no such segment."""
+        return self._segments.get(segment, np.zeros((0, 0), dtype=int))
+
+    def free_rows(self, segment: str, columns=None) -> None:
+        """Leave the rows of one segment (at the given knots or intervals, or
+        all) unbounded; a segment the structure lacks is skipped."""
+        idx = self.segment_rows(segment)
+        if idx.size:
+            idx = idx if columns is None else idx[list(columns)]
+            self.lbg[idx], self.ubg[idx] = -np.inf, np.inf
+
+    def set_tracking(self, q: np.ndarray, v: np.ndarray, weight) -> None:
+        """Add sum_n sum_j w_j ((q[n, j] - q_ref[n, j])^2 + 0.01 s^2 (v[n, j] -
+        v_ref[n, j])^2) to the cost: stay near a reference trajectory q [N, nq],
+        v [N, nv] (re-planning near a plan); `weight` is w, one per position
+        [1/m^2 or 1/rad^2], or one for all (for a planar robot q and v pair up)."""
+        s = self.structure
+        L = s.knot_param_layout
+        knot = self.p[s.np_cycle :].reshape(self.N, s.np_knot)  # a view into p
+        knot[:, L["track_q"]] = np.asarray(q, dtype=float)
+        knot[:, L["track_v"]] = np.asarray(v, dtype=float)
+        knot[:, L["track_weight"]] = np.broadcast_to(np.asarray(weight, dtype=float), (self.nq,))
 
     def _rows_where(self, segment: str, mask, lb, ub) -> None:
         """Bound the rows of a per-foot segment where mask [columns, feet] holds."""
@@ -506,7 +550,9 @@ class GaitProblem:
         tied += [V.v[last], V.comdot[last], V.com[last, 1], V.H[last], V.r[:, last, 1]]
         for idx in tied:
             self.lbx[idx], self.ubx[idx] = -np.inf, np.inf
-        for segment in ("corners", "legs_apart", "above_ground"):
+        for segment in ("corners", "legs_apart", "above_ground", "foot_velocity", "com_velocity"):
+            if segment not in self._segments:
+                continue
             idx = self._segments[segment][last]
             self.lbg[idx], self.ubg[idx] = -np.inf, np.inf
 

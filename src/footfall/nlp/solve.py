@@ -355,6 +355,8 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
         "force_gating": o.force_gating,
         "touchdown_speed": o.touchdown_speed,
         "period_slack": o.period_slack,
+        "effort_fraction": o.effort_fraction,
+        "integration": o.integration,
         "weights": dict(o.weights),
     }
     return Plan.for_robot(
@@ -374,6 +376,7 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
         terrain=dict(problem.terrain),
         gait=gait,
         solver=report.to_dict(),
+        integration=o.integration,
     )
 
 

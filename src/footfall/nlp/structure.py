@@ -29,6 +29,7 @@ from footfall.nlp.costs import WEIGHT_NAMES, interval_cost, knot_cost
 from footfall.nlp.model import RobotFunctions
 
 H_SCALE = 0.01  # [kg m^2/s] unit of the angular-momentum variables
+TRACK_RATE_WEIGHT = 0.01  # [s^2] the velocities' share of the tracking cost (set_tracking)
 AXES, ROT_AXES, UP = (0, 2), (1,), 1  # planar: world (x, z), momentum about y; UP indexes AXES
 
 
@@ -43,6 +44,8 @@ class Spec:
             None on flat ground (no terrain-clearance rows).
         touchdown: touchdown-speed rows.
         hdot_scale: unit of Hdot [N m].
+        integration: "backward_euler" or "trapezoidal" (see
+            :data:`footfall.nlp.options.INTEGRATIONS`).
     """
 
     N: int
@@ -50,6 +53,7 @@ class Spec:
     profile: tuple | None
     touchdown: bool
     hdot_scale: float
+    integration: str = "backward_euler"
 
 
 class _Columns:
@@ -100,8 +104,17 @@ class Structure:
             ]
         )
         self.np_cycle = sum(s.stop - s.start for s in self.param_layout.values())
-        self.knot_param_layout = _offsets([("target_x", nf), ("target_weight", nf)])
-        self.np_knot = nf * 2
+        # per knot: foothold targets, and a reference state to stay near (re-planning)
+        self.knot_param_layout = _offsets(
+            [
+                ("target_x", nf),
+                ("target_weight", nf),
+                ("track_q", nq),
+                ("track_v", nv),
+                ("track_weight", nq),
+            ]
+        )
+        self.np_knot = sum(s.stop - s.start for s in self.knot_param_layout.values())
 
         self.knot_rows, self.interval_rows, self.cycle_rows = _Columns(), _Columns(), _Columns()
         knot = self._knot_function()
@@ -308,7 +321,7 @@ class Structure:
         z = ca.SX.sym("z", self.nz)
         pc = ca.SX.sym("pc", self.np_cycle)
         pk = ca.SX.sym("pk", self.np_knot)
-        q, v, com, _, H, r = self._split_knot(z)
+        q, v, com, comdot, H, r = self._split_knot(z)
         P = self._split_params(pc)
         feet = [self._contact(f, q)[0] for f in robot.feet]
         corners = [m.point(robot.body, c)(q) for c in robot.body_corners()]
@@ -317,6 +330,17 @@ class Structure:
         rows = [_axes(m.com(q)) - com, ang[list(ROT_AXES)] / H_SCALE - H]
         rows += [p - ri for p, ri in zip(feet, r)]
         cols.add("kinematics", "kinematics", self.d + self.a + self.nf * self.d)
+        if spec.integration == "trapezoidal":
+            # the knots' velocities are instantaneous, so the COM velocity is
+            # the full model's (backward Euler ties them only over an interval)
+            lin, _ = m.momentum(q, v)
+            rows += [_axes(lin) / m.mass - comdot]
+            cols.add("com_velocity", "kinematics", self.d)
+            # a landing foot arrives at rest (bounded at touchdown knots only:
+            # the trapezoid then keeps the stance foot at rest, and bounding
+            # every stance knot over-determines a pivoting stance)
+            rows += [ca.mtimes(self._contact_jacobian(f, q), v) for f in robot.feet]
+            cols.add("foot_velocity", "stance", self.nf * self.d)
         rows += [c[2] for c in corners]
         cols.add("corners", "kinematics", len(corners))
         apart, shins = self._leg_clearance(q)
@@ -334,6 +358,10 @@ class Structure:
         tx = pk[self.knot_param_layout["target_x"]]
         tw = pk[self.knot_param_layout["target_weight"]]
         cost = knot_cost(w, c1, c2, q, P["q_nominal"], v, r, tx, tw)
+        L = self.knot_param_layout
+        e_q, e_v = q - pk[L["track_q"]], v - pk[L["track_v"]]
+        w_t = pk[L["track_weight"]]  # per position (and its rate)
+        cost += ca.dot(w_t, e_q * e_q) + TRACK_RATE_WEIGHT * ca.dot(w_t, e_v * e_v)
         return ca.Function(
             "knot", [z, pc, pk], [ca.vertcat(*rows), cost], ["z", "pc", "pk"], ["rows", "cost"]
         )
@@ -411,11 +439,12 @@ class Structure:
         velocity plus r dtheta/dt along x."""
         import casadi as ca
 
-        contact, angle = self._contact(foot, q)
-        J = ca.jacobian(contact, q)
+        qs = ca.SX.sym("q", self.nq)  # q may be an expression (an interval's middle)
+        contact, angle = self._contact(foot, qs)
+        J = ca.jacobian(contact, qs)
         if angle is not None:
-            J[0, :] += foot.radius * ca.jacobian(angle, q)
-        return J
+            J[0, :] += foot.radius * ca.jacobian(angle, qs)
+        return ca.substitute(J, qs, q)
 
     def base_indices(self) -> tuple[int, int, int]:
         """Positions of the base's world x, world z and pitch in q."""
@@ -444,13 +473,20 @@ class Structure:
         g = -float(m.gravity[2])
         mass = m.mass
         cols = self.interval_rows
-        rows = [q1 - q0 - h * v1]
+        if spec.integration == "trapezoidal":
+            # constant acceleration over the interval: exact for the COM under
+            # the interval's constant force
+            qm, vm, vc = 0.5 * (q0 + q1), 0.5 * (v0 + v1), 0.5 * (cd0 + cd1)
+            arm_com = com0 + h * (cd0 / 3 + cd1 / 6)  # the COM's mean over the interval
+        else:  # the paper's eq. (6): backward Euler, the interval's end values
+            qm, vm, vc, arm_com = q1, v1, cd1, com0
+        rows = [q1 - q0 - h * vm]
         cols.add("velocity", "velocity_consistency", self.nq)
         gravity = ca.DM(np.asarray(m.gravity)[list(AXES)] / g)
-        rows += [com1 - com0 - h * cd1, cd1 - cd0 - g * h * (sum(f, ca.SX.zeros(self.d)) + gravity)]
+        rows += [com1 - com0 - h * vc, cd1 - cd0 - g * h * (sum(f, ca.SX.zeros(self.d)) + gravity)]
         cols.add("com", "com_dynamics", 2 * self.d)
         torque = sum(
-            (mass * g / spec.hdot_scale * _moment(ri - com0, fi) for ri, fi in zip(r0, f)),
+            (mass * g / spec.hdot_scale * _moment(ri - arm_com, fi) for ri, fi in zip(r0, f)),
             ca.SX.zeros(self.a),
         )
         rows += [H1 - H0 - (spec.hdot_scale / H_SCALE) * h * Hd, Hd - torque]
@@ -460,10 +496,11 @@ class Structure:
             rows += [fi[0] - mu * fi[UP], -fi[0] - mu * fi[UP]]  # |f_x| <= mu f_z
         cols.add("friction", "contact_forces", 2 * self.nf)
         # joint torques by inverse dynamics at the interval's end (backward
-        # Euler): M(q1) (v1 - v0) / h + bias(q1, v1) - sum_i J_i(q1)' F_i
-        tau = ca.mtimes(m.mass_matrix(q1), (v1 - v0) / h) + m.bias(q1, v1)
+        # Euler) or its middle (trapezoidal), q and v there:
+        # M(q) (v1 - v0) / h + bias(q, v) - sum_i J_i(q)' F_i
+        tau = ca.mtimes(m.mass_matrix(qm), (v1 - v0) / h) + m.bias(qm, vm)
         for foot, fi in zip(robot.feet, f):
-            tau -= ca.mtimes(self._contact_jacobian(foot, q1).T, mass * g * fi)
+            tau -= ca.mtimes(self._contact_jacobian(foot, qm).T, mass * g * fi)
         actuated = [j for j in range(self.nv) if np.isfinite(m.effort[j])]
         rows += [tau[j] / m.effort[j] for j in actuated]
         count = len(actuated)

@@ -1,14 +1,16 @@
 """Run a plan in Drake's physics with contact and a tracking controller.
 
 plan -> Reference (K strides, interpolated) -> discrete MultibodyPlant with
-ground from plan.terrain -> controller (time-varying LQR, whole-body QP, or
-feed-forward + PD) -> per-step log -> metrics, sim.json (and, from
+ground from plan.terrain -> controller (time-varying LQR, whole-body QP,
+feed-forward + PD, or PD on plans re-made from the measured state at every
+knot) -> per-step log -> metrics, sim.json (and, from
 :mod:`footfall.viz`, the HTML animation and the tracking plot)
 
 Modules: :mod:`~footfall.sim.reference` (the plan in continuous time),
 :mod:`~footfall.sim.plant` (the world), :mod:`~footfall.sim.model` (the
 controllers' robot model), one module per controller with its gains
-(:mod:`~footfall.sim.lqr`, :mod:`~footfall.sim.qp`, :mod:`~footfall.sim.pd`),
+(:mod:`~footfall.sim.lqr`, :mod:`~footfall.sim.qp`, :mod:`~footfall.sim.pd`,
+:mod:`~footfall.sim.mpc`),
 :mod:`~footfall.sim.run` (diagram, start state, recording),
 :mod:`~footfall.sim.metrics` and :mod:`~footfall.sim.result`.
 
@@ -24,6 +26,7 @@ from pathlib import Path
 from footfall.plan import Plan
 from footfall.sim.lqr import LqrGains
 from footfall.sim.metrics import SimMetrics
+from footfall.sim.mpc import MpcGains
 from footfall.sim.pd import PdGains
 from footfall.sim.plant import CONTACT_MODELS
 from footfall.sim.qp import QpGains
@@ -36,6 +39,7 @@ __all__ = [
     "CONTROLLERS",
     "FallCriteria",
     "LqrGains",
+    "MpcGains",
     "PdGains",
     "Push",
     "QpGains",

@@ -6,14 +6,16 @@ strides. A periodic plan's knot N-1 is knot 0 of the next cycle shifted
 forward by the plan's stride in ``base_x``, so stride k is the plan with
 times shifted by k*T [s] and base_x (and foot/COM x) shifted by k*stride [m].
 
-The plan is read the way its backward-Euler transcription means it: the
-velocity is linear between the knot velocities, and the acceleration over
-interval n is the constant (v[n+1] - v[n]) / h[n], which is what the planned
-force on that interval produces. Positions are the cubic Hermite through the
-knot positions with the knot velocities as slopes (the robot is planar, so
-the base angle is a plain angle). The velocity is therefore not exactly the
-derivative of the position (they differ by up to h^2 |a| / 2 within an
-interval); the controller's position feedback closes that gap.
+The velocity is linear between the knot velocities, and the acceleration
+over interval n is the constant (v[n+1] - v[n]) / h[n], which is what the
+planned force on that interval produces. Positions are the cubic Hermite
+through the knot positions with the knot velocities as slopes (the robot is
+planar, so the base angle is a plain angle). For a plan with trapezoidal
+integration (``Plan.integration``) that is its own reading: the cubic is then
+the quadratic of constant acceleration, and the velocity its derivative.
+Under backward Euler the velocity is not exactly the derivative of the
+position (they differ by up to h^2 |a| / 2 within an interval); the
+controller's position feedback closes that gap.
 
 Planned forces are piecewise constant over each interval (as in the plan).
 """

@@ -16,13 +16,19 @@ from footfall.plan import Plan
 from footfall.sim.controller import Gains
 from footfall.sim.lqr import LqrGains, make_lqr_controller
 from footfall.sim.model import RobotModel, feedforward_table
+from footfall.sim.mpc import Following, MpcGains, Replanner, Stepper, add_mpc_source
 from footfall.sim.pd import PdGains, add_pd_controller
 from footfall.sim.plant import World, build_world, quiet_drake, scale_masses
 from footfall.sim.qp import QpGains, make_qp_controller
 from footfall.sim.reference import Reference, make_reference
 
 #: The controllers by name, each with its gains class (the default first).
-CONTROLLERS: dict[str, type[Gains]] = {"lqr": LqrGains, "qp": QpGains, "pd": PdGains}
+CONTROLLERS: dict[str, type[Gains]] = {
+    "lqr": LqrGains,
+    "qp": QpGains,
+    "pd": PdGains,
+    "mpc": MpcGains,
+}
 #: The QP's phase clock may run slow; a run stops at this many times the
 #: reference duration (plus the settle time) even if unfinished [s/s].
 TIME_LIMIT_FACTOR = 2.0
@@ -196,7 +202,12 @@ def run(
     clocked = built.controller is not None
     t_limit = TIME_LIMIT_FACTOR * ref.duration + settle if clocked else ref.t[-1] + settle
     t0 = time.perf_counter()
-    simulator.AdvanceTo(t_limit)
+    if built.stepper is not None:
+        built.stepper.advance(
+            simulator, plant, inst, t_limit, lambda: recorder.fell and stop_on_fall
+        )
+    else:
+        simulator.AdvanceTo(t_limit)
     wall = time.perf_counter() - t0
     info = RunInfo(
         contact=contact,
@@ -220,7 +231,11 @@ def run(
         sim_time=float(context.get_time()),
         setup_time=setup_time,
         start_lift=float(start_lift),
-        qp=controller_report(built.controller),
+        qp=(
+            built.stepper.replanner.stats.to_dict()
+            if built.stepper is not None
+            else controller_report(built.controller)
+        ),
         plan_residual=built.residual,
     )
     return ref, recorder.log(), info
@@ -276,6 +291,7 @@ class Built:
     world: World
     controller: Any  # the controller LeafSystem (None for the PD, which runs in the plant)
     residual: dict  # the plan's inverse-dynamics residual (RunInfo.plan_residual)
+    stepper: Any = None  # runs the simulator between re-plans (the mpc controller)
 
 
 def build_diagram(
@@ -307,7 +323,7 @@ def build_diagram(
         friction=friction,
         time_step=time_step,
         discrete_approximation=discrete_approximation,
-        pd_gains=(gains.kp, gains.kd) if controller == "pd" else None,
+        pd_gains=(gains.kp, gains.kd) if controller in ("pd", "mpc") else None,
         builder=builder,
     )
     plant, inst = world.plant, world.robot_instance
@@ -325,9 +341,14 @@ def build_diagram(
         },
         "torque_what": "peak |u| of that inverse dynamics [N m]: what the plan asks of each hip",
     }
-    system = None
+    system = stepper = None
     if controller == "pd":
         add_pd_controller(builder, plant, inst, model, ref, times, u_ff, time_step)
+    elif controller == "mpc":
+        following = Following(model)
+        following.set(plan, 0.0, strides=ref.strides)
+        add_mpc_source(builder, plant, inst, following)
+        stepper = Stepper(Replanner(plan, gains), following, model, plan.terrain)
     else:
         if controller == "lqr":
             system = make_lqr_controller(model, ref, gains, control_period, time_step, plan.terrain)
@@ -343,7 +364,7 @@ def build_diagram(
     with quiet_drake():
         diagram = builder.Build()
     world.diagram = diagram
-    return Built(diagram, world, system, residual)
+    return Built(diagram, world, system, residual, stepper)
 
 
 def _add_push(builder, plant, robot, push: Push, end_time: float) -> None:

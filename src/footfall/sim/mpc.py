@@ -1,0 +1,301 @@
+"""Model-predictive control by re-planning (``controller="mpc"``).
+
+The joint PD of :mod:`footfall.sim.pd` follows one plan open loop: nothing
+acts on the unactuated base, and an error of the body's pitch or speed at a
+touchdown grows through the stance like an inverted pendulum's (lab/notebook.md,
+2026-12-21). This controller closes that loop with the planner itself. At every
+knot of the plan it follows (but those where the contacts change), it solves
+the fixed-mode NLP again over one period from the measured state:
+
+* the schedule is the gait's, rolled to start at that knot; a foot planned
+  down but still in the air lands a knot later, one on the ground before its
+  planned touchdown stays down;
+* the first knot is the measured q and v (a stance foot's height free within
+  :data:`FOOT_SLACK`, which compliant contact lets it sink);
+* the last knot is the periodic plan's at that phase (all but base x), so
+  each re-plan steers back onto the planned cycle within one period;
+* the cost is the gait's, plus ``track`` times the squared distance of every
+  knot to the planned cycle (its position in time, x included), which the
+  gait's cost alone leaves flat in the swing; IPOPT starts from the planned
+  cycle shifted to the measured x, time steps fixed to the plan's.
+
+The joint PD (in the plant, as for ``"pd"``) then follows the new plan, with
+its inverse-dynamics torques fed forward. A re-plan that does not converge
+within :data:`MAX_ITERATIONS` keeps the previous one. The simulation waits for
+each solve (about 0.35 s), so a run takes 15-20 times its simulated time.
+
+Only periodic NLP plans with trapezoidal integration (``NlpOptions.integration``)
+can be followed so: under backward Euler a plan's flight falls about 1 cm
+faster than physics (g h t / 2), which no re-plan from the measured state can
+then reach.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from footfall.errors import ParameterError
+from footfall.sim.controller import Gains
+from footfall.sim.model import RobotModel, feedforward_table
+from footfall.sim.reference import make_reference
+
+MAX_ITERATIONS = 60  # IPOPT iterations a re-plan may take
+FOOT_SLACK = 0.003  # [m] a measured stance foot's height may be this far off the ground
+TOUCH_HEIGHT = 0.002  # [m] a foot sphere this close to the ground is on it
+FEEDFORWARD_STEP = 0.005  # [s] the feed-forward torques' table step
+
+
+@dataclass(frozen=True)
+class MpcGains(Gains):
+    """Gains of the re-planning controller (``controller="mpc"``).
+
+    Attributes:
+        kp: the joint PD's stiffness [N m/rad].
+        kd: its damping [N m s/rad].
+        track: weight of each re-plan's distance to the planned cycle, per
+            knot and coordinate [1/m^2, 1/rad^2] (velocities weighted 0.01 s^2
+            of that).
+        track_x: the same for the base's forward position [1/m^2], which the
+            plan has at every instant: it keeps the robot from falling behind.
+    """
+
+    controller = "mpc"
+
+    kp: float = 20.0
+    kd: float = 0.5
+    track: float = 100.0
+    track_x: float = 3000.0
+
+    def __post_init__(self):
+        for name in ("kp", "kd", "track", "track_x"):
+            self._number(name)
+
+
+@dataclass
+class MpcStats:
+    """What the re-planner did over a run."""
+
+    solves: int = 0
+    failures: int = 0
+    solve_time: float = 0.0  # [s], in all
+    iterations: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {
+            "solves": self.solves,
+            "failures": self.failures,
+            "mean_solve_time": self.solve_time / max(self.solves, 1),
+            "mean_iterations": float(np.mean(self.iterations)) if self.iterations else 0.0,
+        }
+
+
+def check_plan(plan) -> None:
+    """Refuse a plan this controller cannot follow, saying why."""
+    if plan.method != "nlp" or not plan.periodic:
+        raise ParameterError(
+            "the mpc controller re-plans periodic gaits of the NLP (footfall plan); "
+            f"this plan is {'an MIQP plan' if plan.method != 'nlp' else 'not periodic'}: "
+            "simulate it with --controller pd"
+        )
+    if plan.integration != "trapezoidal":
+        raise ParameterError(
+            "the mpc controller follows plans with trapezoidal integration (under backward "
+            "Euler a plan's flight falls faster than physics); plan with --integration "
+            "trapezoidal"
+        )
+
+
+class Replanner:
+    """The plan's cycle as NLP values, and re-plans of it from measured states."""
+
+    def __init__(self, plan, gains: MpcGains):
+        from footfall.gaits import Gait
+        from footfall.nlp.guess import guess_from_plan
+        from footfall.nlp.options import NlpOptions
+        from footfall.nlp.problem import GaitProblem
+
+        check_plan(plan)
+        self.robot = plan.robot_model()
+        g = plan.gait
+        self.gait = Gait(
+            name=str(g.get("name", "gait")),
+            schedule=np.array([f.in_stance for f in plan.feet], dtype=bool),
+            feet=tuple(f.name for f in plan.feet),
+            speed=float(g["speed"]),
+            stride=float(g["stride"]),
+            friction=float(plan.friction),
+            clearance=float(plan.clearance),
+        )
+        known = NlpOptions.__dataclass_fields__
+        stored = {k: v for k, v in dict(g.get("options", {})).items() if k in known}
+        self.options = NlpOptions(**{**stored, "integration": plan.integration})
+        nominal = GaitProblem(self.gait, robot=self.robot, options=self.options)
+        self.values = nominal.values(guess_from_plan(nominal, plan))
+        self.plan, self.gains = plan, gains
+        self.N = self.gait.knots
+        self.ix = nominal.base_x_index
+        S = self.gait.schedule
+        #: knots a re-plan may start at: a task's last two knots need the same contacts
+        self.knots = [k for k in range(1, self.N - 2) if (S[:, k] == S[:, k - 1]).all()]
+        self.stats = MpcStats()
+
+    def next_knot(self, k: int) -> int:
+        """The first knot after k (of the cycle, 0..N-2) a re-plan may start
+        at, counted from k (1..N-1)."""
+        M = self.N - 1
+        for j in range(1, M + 1):
+            if (k + j) % M in self.knots:
+                return j
+        raise ParameterError("no knot of this schedule can start a re-plan")
+
+    def _rolled(self, k: int, dx: float) -> dict:
+        """The plan's cycle started at its knot k (one period), x moved by dx [m]."""
+        N, M, ix = self.N, self.N - 1, self.ix
+        knots = [(k + n) % M for n in range(N)]
+        ints = [(k + n) % M for n in range(M)]
+        v = self.values
+        out = {name: v[name][knots].copy() for name in ("q", "v", "com", "comdot", "H")}
+        out["r"] = v["r"][:, knots].copy()
+        out.update({name: v[name][ints].copy() for name in ("h", "Hdot")})
+        out["f"] = v["f"][:, ints].copy()
+        shift = np.array([(k + n) // M for n in range(N)]) * self.gait.stride + dx
+        out["q"][:, ix] += shift
+        out["com"][:, 0] += shift
+        out["r"][:, :, 0] += shift[None, :]
+        return out
+
+    def replan(self, k: int, q: np.ndarray, v: np.ndarray, touching, lap_x: float):
+        """A plan over one period from the cycle's knot k at the measured
+        (q, v), or None if the solve fails. `touching`: per foot, on the
+        ground now; `lap_x`: the plan's x at knot k now, minus its x in the
+        first cycle [m]."""
+        from footfall.nlp.problem import GaitProblem
+
+        N, ix = self.N, self.ix
+        S = np.roll(self.gait.schedule[:, :-1], -k, axis=1)
+        S = np.concatenate([S, S[:, :1]], axis=1)
+        for i, down in enumerate(touching):
+            if S[i, 1] and S[i, 0] != down:  # late or early landing
+                S[i, 0] = down
+        guess = self._rolled(k, q[ix] - self.values["q"][k, ix])
+        track = self._rolled(k, lap_x)
+        task = replace(self.gait, schedule=S, periodic=False)
+        p = GaitProblem(task, robot=self.robot, options=self.options)
+        V, lo, hi = p.vars, p.lbx, p.ubx
+        # the start is measured, the end is the plan's: undo the task's rest-to-rest bounds
+        lo[V.com[:, 0]], hi[V.com[:, 0]] = -np.inf, np.inf
+        lo[V.comdot], hi[V.comdot] = -np.inf, np.inf
+        lo[V.q[0]], hi[V.q[0]] = q, q
+        lo[V.v[0]], hi[V.v[0]] = v, v
+        for i in range(p.nf):
+            if S[i, 0]:
+                z = p.footholds["z"][i, 0]
+                lo[V.r[i, 0, 1]], hi[V.r[i, 0, 1]] = z - FOOT_SLACK, z + FOOT_SLACK
+            else:  # a swing foot starts where it is, clearance or not
+                lo[V.r[i, 0, 1]] = p.ground - FOOT_SLACK
+        keep = [j for j in range(p.nq) if j != ix]
+        lo[V.q[N - 1, keep]] = hi[V.q[N - 1, keep]] = self.values["q"][k, keep]
+        lo[V.v[N - 1]] = hi[V.v[N - 1]] = self.values["v"][k]
+        # rows that the fixed first and last knots decide are not asked again
+        # (a repeated equality stalls IPOPT)
+        lo[V.r[:, N - 1, 1]], hi[V.r[:, N - 1, 1]] = -np.inf, np.inf
+        for segment in ("corners", "legs_apart", "above_ground", "foot_velocity"):
+            p.free_rows(segment, (0, N - 1))
+        lo[V.h] = hi[V.h] = guess["h"]  # re-plans change the motion, not the timing
+        p.free_rows("duration")
+        w = np.full(p.nq, self.gains.track)
+        w[ix] = self.gains.track_x
+        p.set_tracking(track["q"], track["v"], w)
+        x0 = np.clip(p.variable_vector(guess), lo, hi)
+        t0 = time.perf_counter()
+        res = p.solve(guess=x0, solver_options={"max_iter": MAX_ITERATIONS})
+        st = self.stats
+        st.solves += 1
+        st.solve_time += time.perf_counter() - t0
+        st.iterations.append(res.report.iterations)
+        if not res.success:
+            st.failures += 1
+            return None
+        return res.to_plan()
+
+
+class Following:
+    """The plan the PD follows now: its reference from time t0 [s] on, and
+    its feed-forward torques."""
+
+    def __init__(self, model: RobotModel):
+        self.model = model
+
+    def set(self, plan, t0: float, strides: int = 1) -> None:
+        self.ref = make_reference(plan, strides)
+        self.times, self.u_ff, _ = feedforward_table(self.model, self.ref, FEEDFORWARD_STEP)
+        self.t0 = t0
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(feed-forward u [N m], desired joint state [q, v]) at time t [s]."""
+        tr = min(max(t - self.t0, self.ref.t[0]), self.ref.t[-1])
+        q, v, _ = self.ref.state(tr)
+        m = self.model
+        u = np.array([np.interp(tr, self.times, self.u_ff[:, j]) for j in range(m.nu)])
+        return u, np.concatenate([q[m.actuator_q], v[m.actuator_v]])
+
+
+def add_mpc_source(builder, plant, instance, following: Following):
+    """Wire the plant's actuation and PD set-points to what `following` holds."""
+    from pydrake.systems.framework import BasicVector, LeafSystem
+
+    nu = following.model.nu
+
+    class Source(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorOutputPort("u", nu, self._u)
+            self.DeclareVectorOutputPort("desired_state", 2 * nu, self._x)
+
+        def _u(self, context, out: BasicVector):
+            out.SetFromVector(following.at(context.get_time())[0])
+
+        def _x(self, context, out: BasicVector):
+            out.SetFromVector(following.at(context.get_time())[1])
+
+    src = builder.AddSystem(Source())
+    builder.Connect(src.get_output_port(0), plant.get_actuation_input_port(instance))
+    builder.Connect(src.get_output_port(1), plant.get_desired_state_input_port(instance))
+
+
+class Stepper:
+    """Runs the simulator from re-plan to re-plan (``Built.stepper``)."""
+
+    def __init__(self, replanner: Replanner, following: Following, model: RobotModel, terrain):
+        self.replanner, self.following = replanner, following
+        self.model, self.terrain = model, terrain
+
+    def advance(self, simulator, plant, instance, t_end: float, stopped) -> None:
+        """Advance to t_end [s], re-planning at each start knot on the way;
+        `stopped()` says the run has ended (a fall). Re-plans keep the plan's
+        time steps, so its knot times say when the next one is due."""
+        rp = self.replanner
+        M, T = rp.N - 1, rp.plan.duration
+        h = np.diff(np.asarray(rp.plan.t, dtype=float))
+        context = simulator.get_mutable_context()
+        pctx = plant.GetMyMutableContextFromRoot(context)
+        k, t_knot = 0, 0.0
+        while context.get_time() < t_end - 1e-9 and not stopped():
+            j = rp.next_knot(k)
+            t_knot += float(sum(h[(k + n) % M] for n in range(j)))
+            simulator.AdvanceTo(min(t_knot, t_end))
+            if stopped() or context.get_time() >= t_end - 1e-9:
+                return
+            q = plant.GetPositions(pctx, instance)
+            v = plant.GetVelocities(pctx, instance)
+            feet = self.model.update(q, v)["p"]
+            touching = [p[2] - self.terrain.height(p[0]) < TOUCH_HEIGHT for p in feet]
+            k = (k + j) % M
+            laps = round((t_knot - float(rp.plan.t[k])) / T)
+            new = rp.replan(k, q, v, touching, laps * rp.gait.stride)
+            if new is not None:
+                self.following.set(new, t_knot)
+            # else the plan followed goes on; the next re-plan is due at its next start knot

@@ -1,0 +1,160 @@
+"""Trapezoidal integration (NlpOptions.integration) and the re-planning controller
+that follows its plans (controller="mpc"), on the knee robot."""
+
+import json
+
+import numpy as np
+import pytest
+
+import footfall
+import footfall.sim as fs
+from footfall.cli import main
+from footfall.errors import ParameterError, PlanFileError
+from footfall.nlp import NlpOptions
+from footfall.plan import Plan
+
+ROBOT = "sagittal_littledog"
+G = 9.81
+
+
+def trapezoidal(gait, **kw):
+    g = footfall.get_gait(gait)
+    robot = footfall.get_robot(ROBOT)
+    return footfall.plan(
+        gait, robot=ROBOT, options=NlpOptions.for_gait(g, robot, integration="trapezoidal"), **kw
+    )
+
+
+@pytest.fixture(scope="module")
+def run_tr():
+    return trapezoidal("run")
+
+
+@pytest.fixture(scope="module")
+def run_be():
+    return footfall.plan("run", robot=ROBOT)
+
+
+@pytest.mark.parametrize("gait", ["walk", "bound", "pronk"])
+def test_trapezoidal_knee_gaits_converge_and_pass_the_checks(gait, tmp_path):
+    plan = trapezoidal(gait)
+    assert plan.succeeded, plan.solver["status"]
+    assert plan.integration == "trapezoidal"
+    report = Plan.load(plan.save(tmp_path / "plan.json")).check()
+    assert report.ok, report.table()
+    assert report["base_wrench"].value < 0.1, report["base_wrench"]  # [m g]
+
+
+def _flight_drop_error(plan) -> float:
+    """Worst gap [m] between the plan's COM height and a body thrown from the
+    first knot of each flight phase, over that phase (exact ballistics)."""
+    S = np.array([f.in_stance for f in plan.feet])
+    t, z, vz = plan.t, plan.com[:, 2], plan.com_velocity[:, 2]
+    worst, n = 0.0, 0
+    while n < plan.knots:
+        if S[:, n].any():
+            n += 1
+            continue
+        m = n
+        while m + 1 < plan.knots and not S[:, m + 1].any():
+            m += 1
+        s = t[n : m + 1] - t[n]
+        ballistic = z[n] + vz[n] * s - 0.5 * G * s**2
+        worst = max(worst, float(np.abs(z[n : m + 1] - ballistic).max()))
+        n = m + 1
+    return worst
+
+
+def test_trapezoidal_flight_is_ballistic_and_backward_euler_falls_too_fast(run_tr, run_be):
+    """Under backward Euler each flight knot falls g h^2 more than a thrown
+    body (about 1 cm over the knee run's flight: what made the simulated
+    robot land late); the trapezoid is exact for a constant force."""
+    assert run_tr.check().ok
+    assert _flight_drop_error(run_tr) < 1e-6
+    assert _flight_drop_error(run_be) > 2e-3  # [m]
+
+
+def test_trapezoidal_landings_arrive_at_rest(run_tr):
+    """At every touchdown knot the landing foot's material point is still."""
+    from footfall.sim.model import RobotModel
+
+    model = RobotModel(run_tr.robot_model())
+    S = np.array([f.in_stance for f in run_tr.feet])
+    landings = 0
+    for n in range(1, run_tr.knots):
+        d = model.update(run_tr.q[n], run_tr.v[n])
+        for i in range(len(run_tr.feet)):
+            if S[i, n] and not S[i, n - 1]:
+                landings += 1
+                assert np.linalg.norm(d["vfoot"][i]) < 1e-4, (n, i, d["vfoot"][i])
+    assert landings == 2
+
+
+def test_the_checker_reads_a_plan_as_its_integration_says(run_tr, run_be, tmp_path):
+    for plan, other in ((run_tr, "backward_euler"), (run_be, "trapezoidal")):
+        data = plan.to_dict()
+        data["integration"] = other
+        misread = Plan.from_dict(data).check()
+        assert not misread["position_integration"].ok
+        assert not misread["com_integration"].ok
+    data = run_tr.to_dict()
+    data["integration"] = "rk4"
+    with pytest.raises(PlanFileError, match="integration"):
+        Plan.from_dict(data)
+    del data["integration"]  # a plan file of before reads as backward Euler
+    assert Plan.from_dict(data).integration == "backward_euler"
+
+
+def test_unknown_integration_is_a_clear_error():
+    with pytest.raises(ParameterError, match="integration"):
+        NlpOptions(integration="rk4")
+
+
+@pytest.mark.slow
+def test_mpc_keeps_the_knee_run_up_and_on_time(run_tr):
+    """Re-planned from the measured state at every knot, the paper's run on the
+    knee robot stays up for four strides, lands every planned landing within
+    20 ms, keeps near the planned speed and does not slip."""
+    r = fs.simulate(run_tr, strides=4, controller="mpc")
+    m = r.metrics
+    assert m.controller == "mpc"
+    assert not m.fell, m.fall_reason
+    assert m.finished
+    assert m.touchdowns["landed"] == m.touchdowns["planned"] == 8
+    assert abs(m.touchdowns["worst_delay"]["delay"]) <= 0.02  # [s]
+    assert 0.8 <= m.speed_ratio <= 1.1
+    for foot, slip in m.slip.items():
+        assert slip["distance"] <= 0.005 * 4, foot  # [m]: 5 mm per stance
+    assert r.info.qp["solves"] > 50
+
+
+def test_mpc_refuses_plans_it_cannot_follow(run_be, tmp_path, capsys):
+    with pytest.raises(ParameterError, match="trapezoidal"):
+        fs.simulate(run_be, controller="mpc")
+    path = run_be.save(tmp_path / "plan.json")
+    out = tmp_path / "sim"
+    assert main(["simulate", str(path), "--controller", "mpc", "--out", str(out)]) != 0
+    assert "--integration trapezoidal" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_plan_takes_integration_on_the_command_line(tmp_path):
+    out = tmp_path / "pronk"
+    code = main(
+        [
+            "plan",
+            "pronk",
+            "--robot",
+            ROBOT,
+            "--integration",
+            "trapezoidal",
+            "--out",
+            str(out),
+            "--no-figures",
+            "--no-animation",
+        ]
+    )
+    assert code == 0
+    data = json.loads((out / "plan.json").read_text())
+    assert data["integration"] == "trapezoidal"
+    assert data["gait"]["options"]["integration"] == "trapezoidal"

@@ -10,8 +10,8 @@ double-support sway (no stepping) is included as a reference row set.
 
     python benchmarks/perturbation_table.py [--robot planar_littledog]
         [--gaits ds-walk-0.1 ds-walk-0.2 amble shuffle walk run]
-        [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd]
-        [--no-sway] [--knots N]
+        [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd|mpc]
+        [--no-sway] [--knots N] [--integration backward_euler|trapezoidal]
 
 The controller is the robot's (``Robot.controller``) unless given. Not yet
 in the table: an actuation delay and sensor noise (the simulation has
@@ -36,6 +36,8 @@ import numpy as np
 
 import footfall
 import footfall.sim as fs
+from footfall.nlp import NlpOptions
+from footfall.plan import INTEGRATIONS
 
 PUSHES = (0.25, 0.5, 1.0, -0.25, -0.5, -1.0)  # [N s]
 FRICTIONS = (0.5, 0.75, 1.25, 1.5)  # x the plan's mu
@@ -68,6 +70,12 @@ def main() -> None:
     ap.add_argument("--controller", choices=list(fs.CONTROLLERS), help="default: the robot's")
     ap.add_argument("--no-sway", action="store_true", help="skip the double-support reference rows")
     ap.add_argument("--knots", type=int, default=None, help="plan the gaits with this many knots")
+    ap.add_argument(
+        "--integration",
+        choices=list(INTEGRATIONS),
+        help="plan the gaits with this integration (default: the robot's; the mpc "
+        "controller needs trapezoidal)",
+    )
     args = ap.parse_args()
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -84,7 +92,11 @@ def main() -> None:
             speed = float(g.split("-")[-1])
             plan = rigid_contact_walk(speed, speed / 2)
         else:
-            plan = footfall.plan(g, robot=robot, knots=args.knots)
+            extra = {}
+            if args.integration is not None:
+                gait = footfall.get_gait(g)
+                extra["options"] = NlpOptions.for_gait(gait, robot, integration=args.integration)
+            plan = footfall.plan(g, robot=robot, knots=args.knots, **extra)
         plans.append((g, plan))
     controller = args.controller or f"{robot.controller} (the robot's)"
     print(f"{robot.name}, controller {controller}, {args.contact} contact, {args.strides} strides")

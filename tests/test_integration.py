@@ -122,10 +122,30 @@ def test_mpc_keeps_the_knee_run_up_and_on_time(run_tr):
     assert m.finished
     assert m.touchdowns["landed"] == m.touchdowns["planned"] == 8
     assert abs(m.touchdowns["worst_delay"]["delay"]) <= 0.02  # [s]
-    assert 0.8 <= m.speed_ratio <= 1.1
+    assert 0.85 <= m.speed_ratio <= 1.1
     for foot, slip in m.slip.items():
         assert slip["distance"] <= 0.005 * 4, foot  # [m]: 5 mm per stance
     assert r.info.qp["solves"] > 50
+
+
+@pytest.mark.parametrize("laps", [0, 6])
+def test_a_replan_from_the_plan_itself_converges_at_once_on_any_lap(run_tr, laps):
+    """Re-planning from the plan's own state at one of its start knots, many
+    strides on (the problem's bounds move with the robot), gives back the
+    plan's motion from there within a few iterations."""
+    from footfall.sim.mpc import MpcGains, Replanner
+
+    rp = Replanner(run_tr, MpcGains())
+    k = rp.knots[len(rp.knots) // 2]
+    shift = laps * rp.gait.stride
+    q, v = rp.values["q"][k].copy(), rp.values["v"][k]
+    q[rp.ix] += shift
+    touching = [bool(f.in_stance[k]) for f in run_tr.feet]
+    new = rp.replan(k, q, v, touching, shift)
+    assert new is not None, rp.stats
+    assert rp.stats.iterations[-1] <= 30
+    np.testing.assert_allclose(new.q[0], q, atol=1e-9)
+    assert new.q[-1, rp.ix] == pytest.approx(run_tr.q[k, rp.ix] + shift + rp.gait.stride, abs=0.01)
 
 
 def test_mpc_refuses_plans_it_cannot_follow(run_be, tmp_path, capsys):

@@ -1039,6 +1039,8 @@ def check_angular_momentum_balance(d: _Data) -> Check:
         ),
         ("Drake", d.H, d.com, [d.fk[f.name] for f in d.plan.feet]),
     ]
+    # the plan's com_velocity in both: it is the integrated one, which J_com v
+    # equals only to O(h^2) under the trapezoid
     cv = np.asarray(d.plan.com_velocity)
     for source, H, com, feet_p in sources:
         torque = np.zeros((d.n - 1, 3))
@@ -1061,11 +1063,12 @@ def check_angular_momentum_balance(d: _Data) -> Check:
 
 def check_com_velocity_kinematic(d: _Data) -> Check:
     """Informational: stored com_velocity vs Drake's J_com(q) v. Backward Euler makes
-    them differ by O(h), so the tolerance is loose [m/s]."""
+    them differ by O(h) (trapezoidal integration by O(h^2)), so the tolerance is
+    loose [m/s]."""
     value, k = _worst(_inf(np.asarray(d.plan.com_velocity) - d.com_vel))
     detail = (
         f"worst at knot {k}: stored {_vec(d.plan.com_velocity[k])}, J_com v "
-        f"{_vec(d.com_vel[k])} m/s (differs by O(h) under backward Euler)"
+        f"{_vec(d.com_vel[k])} m/s (differs by O(h) under backward Euler, O(h^2) trapezoidal)"
     )
     return _make(
         "com_velocity_kinematic",

@@ -294,7 +294,7 @@ def guess_from_plan(problem, plan) -> np.ndarray:
     comdot = lerp(plan.com_velocity)[:, [0, 2]]
     same = plan.knots == N
     v = lerp(plan.v) if same else np.zeros_like(q)
-    if not same:  # backward Euler, as the problem has it
+    if not same:  # finite differences, a start that either integration corrects
         v[1:] = np.diff(q, axis=0) / h[:, None]
         comdot[1:] = np.diff(com, axis=0) / h[:, None]
     if not problem.gait.periodic:

@@ -24,25 +24,28 @@ measured family by family without solving:
 * ``time_steps`` -- lo T/(N-1) <= h[n] <= hi T/(N-1) and sum h = T, or within
   ``NlpOptions.period_slack`` of T (the paper's eq. (2), typo corrected).
 * ``joint_limits`` -- eq. (4), limits read from the URDF.
-* ``velocity_consistency`` -- eq. (6), backward Euler: q[n+1] = q[n] + h[n] v[n+1].
-* ``com_dynamics`` -- com[n+1] = com[n] + h[n] comdot[n+1] and
-  m (comdot[n+1] - comdot[n]) = h[n] (sum_i F_i[n] + m g).
+* ``velocity_consistency`` -- eq. (6), backward Euler: q[n+1] = q[n] + h[n] v[n+1]
+  (``NlpOptions.integration="trapezoidal"``: h[n] (v[n] + v[n+1]) / 2).
+* ``com_dynamics`` -- com[n+1] = com[n] + h[n] comdot[n+1] (trapezoidal: the
+  mean of both knots' comdot) and m (comdot[n+1] - comdot[n]) = h[n] (sum_i F_i[n] + m g).
 * ``angular_momentum`` -- eqs. (10), (12): H[n+1] = H[n] + h[n] Hdot[n],
-  Hdot[n] = sum_i (r_i[n] - com[n]) x F_i[n].
+  Hdot[n] = sum_i (r_i[n] - com[n]) x F_i[n] (trapezoidal: lever arms from the
+  COM's mean over the interval).
 * ``kinematics`` -- eq. (11) on the full multibody model: com[n] = f_com(q[n]),
   H[n] = f_H(q[n], v[n]), r_i[n] = FK_i(q[n]); and the lower corners of the body
-  box above the ground.
+  box above the ground; trapezoidal: also comdot[0] = J_com(q[0]) v[0].
 * ``leg_clearance`` -- not in the paper: the legs' collision spheres (from the
   URDF's collision geometry) stay apart from each other, so that the legs
   cannot cross, and a shank stays off the ground.
 * ``contact_forces`` -- friction cone eq. (7) and normal-force bounds eq. (8);
   ``NlpOptions.force_gating`` says over which intervals a foot may push.
 * ``torque_limits`` -- not in the paper, which plans torques the motors cannot
-  give: the joint torques of inverse dynamics at each interval's end,
-  M(q) (v[n+1] - v[n]) / h + bias - sum_i J_iᵀ F_i, stay within the URDF
-  effort limits (times ``NlpOptions.effort_fraction``).
+  give: the joint torques of inverse dynamics at each interval's end (its
+  middle, trapezoidal), M(q) (v[n+1] - v[n]) / h + bias - sum_i J_iᵀ F_i, stay
+  within the URDF effort limits (times ``NlpOptions.effort_fraction``).
 * ``stance`` -- eqs. (13)-(14): stance feet on their terrain segment, not
-  slipping; swing feet at least epsilon above the ground.
+  slipping; swing feet at least epsilon above the ground; trapezoidal: a
+  landing foot at rest at its touchdown knot.
 * ``touchdown`` -- optional: a landing foot arrives slowly.
 * ``task`` -- eq. (15); a non-periodic task also starts and ends at rest.
 * ``periodicity`` -- eq. (16), and comdot[N-1] = comdot[0].
@@ -397,7 +400,7 @@ class GaitProblem:
 
     def _add_torque_limits(self):
         """Each actuated joint's torque by inverse dynamics at the interval's
-        end (see :meth:`Structure._interval_function`), within
+        end or middle (see :meth:`Structure._interval_function`), within
         ``effort_fraction`` of its URDF effort limit."""
         frac = self.options.effort_fraction
         self._rows("torque", -frac, frac)
@@ -453,7 +456,8 @@ class GaitProblem:
         both = (S[:, :-1] & S[:, 1:]).T
         self._rows_where("no_slip", both, 0.0, 0.0)
         if "foot_velocity" in self._segments:
-            self._rows_where("foot_velocity", np.repeat(self._touchdowns().T, 2, axis=1), 0.0, 0.0)
+            landing = np.repeat(self._touchdowns().T, self.structure.d, axis=1)
+            self._rows_where("foot_velocity", landing, 0.0, 0.0)
 
     def _touchdowns(self) -> np.ndarray:
         """[feet, N] the first knot of each stance phase (a periodic gait's
@@ -550,7 +554,7 @@ class GaitProblem:
         tied += [V.v[last], V.comdot[last], V.com[last, 1], V.H[last], V.r[:, last, 1]]
         for idx in tied:
             self.lbx[idx], self.ubx[idx] = -np.inf, np.inf
-        for segment in ("corners", "legs_apart", "above_ground", "foot_velocity", "com_velocity"):
+        for segment in ("corners", "legs_apart", "above_ground", "foot_velocity"):
             if segment not in self._segments:
                 continue
             idx = self._segments[segment][last]

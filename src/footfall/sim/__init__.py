@@ -82,16 +82,18 @@ def simulate(
         controller: the robot's (``Robot.controller``, the default), or
             "lqr" (time-varying LQR around the plan,
             impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
-            QP with a phase clock, :mod:`footfall.sim.qp`) or "pd"
-            (inverse-dynamics feed-forward + joint PD, :mod:`footfall.sim.pd`).
-        gains: the controller's gains: :class:`LqrGains`, :class:`QpGains`
-            or :class:`PdGains` (default: that class's defaults); gains of
-            another controller are refused.
+            QP with a phase clock, :mod:`footfall.sim.qp`), "pd"
+            (inverse-dynamics feed-forward + joint PD, :mod:`footfall.sim.pd`)
+            or "mpc" (joint PD on plans re-made from the measured state at
+            every knot, :mod:`footfall.sim.mpc`; periodic trapezoidal plans).
+        gains: the controller's gains: :class:`LqrGains`, :class:`QpGains`,
+            :class:`PdGains` or :class:`MpcGains` (default: that class's
+            defaults); gains of another controller are refused.
         time_step: discrete plant step [s].
         discrete_approximation: "lagged" or "sap" (both honour actuator gains).
         fall: fall criteria (see :class:`FallCriteria`).
         settle: extra simulated time after the reference ends [s] (the last
-            reference state is held).
+            reference state is held; "mpc" goes on re-planning).
         stop_on_fall: stop the run when the robot falls.
         control_period: the QP's / LQR's update period [s] (the torque is
             held in between).

@@ -4,7 +4,7 @@ The joint PD of :mod:`footfall.sim.pd` follows one plan open loop: nothing
 acts on the unactuated base, and an error of the body's pitch or speed at a
 touchdown grows through the stance like an inverted pendulum's (lab/notebook.md,
 2026-12-21). This controller closes that loop with the planner itself. At every
-knot of the plan it follows (but those where the contacts change), it solves
+knot of the plan's cycle whose contacts equal the previous knot's, it solves
 the fixed-mode NLP again over one period from the measured state:
 
 * the schedule is the gait's, rolled to start at that knot; a foot planned
@@ -14,15 +14,16 @@ the fixed-mode NLP again over one period from the measured state:
   :data:`FOOT_SLACK`, which compliant contact lets it sink);
 * the last knot is the periodic plan's at that phase (all but base x), so
   each re-plan steers back onto the planned cycle within one period;
-* the cost is the gait's, plus ``track`` times the squared distance of every
-  knot to the planned cycle (its position in time, x included), which the
-  gait's cost alone leaves flat in the swing; IPOPT starts from the planned
-  cycle shifted to the measured x, time steps fixed to the plan's.
+* the cost is the gait's, plus the squared distance of every knot to the
+  planned cycle at its time, base x included (weights :class:`MpcGains`),
+  which the gait's cost alone leaves flat in the swing; IPOPT starts from the
+  planned cycle shifted to the measured x, time steps fixed to the plan's.
 
 The joint PD (in the plant, as for ``"pd"``) then follows the new plan, with
 its inverse-dynamics torques fed forward. A re-plan that does not converge
-within :data:`MAX_ITERATIONS` keeps the previous one. The simulation waits for
-each solve (about 0.35 s), so a run takes 15-20 times its simulated time.
+within :data:`MAX_ITERATIONS` keeps the previous one, and the plan itself is
+followed again once that has run out. The simulation waits for each solve
+(about 0.35 s), so a run takes some 25 times its simulated time.
 
 Only periodic NLP plans with trapezoidal integration (``NlpOptions.integration``)
 can be followed so: under backward Euler a plan's flight falls about 1 cm
@@ -100,6 +101,11 @@ def check_plan(plan) -> None:
             f"this plan is {'an MIQP plan' if plan.method != 'nlp' else 'not periodic'}: "
             "simulate it with --controller pd"
         )
+    if not all(isinstance(plan.gait.get(k), (int, float)) for k in ("speed", "stride")):
+        raise ParameterError(
+            "the mpc controller needs the plan's gait speed and stride (the plan file's "
+            "'gait'); re-plan it with footfall plan"
+        )
     if plan.integration != "trapezoidal":
         raise ParameterError(
             "the mpc controller follows plans with trapezoidal integration (under backward "
@@ -132,14 +138,29 @@ class Replanner:
         known = NlpOptions.__dataclass_fields__
         stored = {k: v for k, v in dict(g.get("options", {})).items() if k in known}
         self.options = NlpOptions(**{**stored, "integration": plan.integration})
-        nominal = GaitProblem(self.gait, robot=self.robot, options=self.options)
+        self.terrain = plan.terrain.to_dict()
+        start_x = float(plan.com[0, 0])
+        nominal = GaitProblem(
+            self.gait,
+            robot=self.robot,
+            options=self.options,
+            terrain=self.terrain,
+            start_x=start_x,
+        )
         self.values = nominal.values(guess_from_plan(nominal, plan))
         self.plan, self.gains = plan, gains
         self.N = self.gait.knots
         self.ix = nominal.base_x_index
         S = self.gait.schedule
-        #: knots a re-plan may start at: a task's last two knots need the same contacts
-        self.knots = [k for k in range(1, self.N - 2) if (S[:, k] == S[:, k - 1]).all()]
+        M = self.N - 1
+        #: cycle knots a re-plan may start at: a task's last two knots need the
+        #: same contacts, and the last two of a rolled cycle are knots k-1 and k
+        self.knots = [k for k in range(M) if (S[:, k] == S[:, (k - 1) % M]).all()]
+        if not self.knots:
+            raise ParameterError(
+                "the mpc controller re-plans from knots whose contacts equal the previous "
+                "knot's, and this plan's schedule changes contacts at every knot"
+            )
         self.stats = MpcStats()
 
     def next_knot(self, k: int) -> int:
@@ -149,7 +170,7 @@ class Replanner:
         for j in range(1, M + 1):
             if (k + j) % M in self.knots:
                 return j
-        raise ParameterError("no knot of this schedule can start a re-plan")
+        raise AssertionError("unreachable: __init__ refuses a schedule without start knots")
 
     def _rolled(self, k: int, dx: float) -> dict:
         """The plan's cycle started at its knot k (one period), x moved by dx [m]."""
@@ -183,7 +204,14 @@ class Replanner:
         guess = self._rolled(k, q[ix] - self.values["q"][k, ix])
         track = self._rolled(k, lap_x)
         task = replace(self.gait, schedule=S, periodic=False)
-        p = GaitProblem(task, robot=self.robot, options=self.options)
+        # the task's bounds are centred on start_x: the plan's x there now
+        p = GaitProblem(
+            task,
+            robot=self.robot,
+            options=self.options,
+            terrain=self.terrain,
+            start_x=float(track["com"][0, 0]),
+        )
         V, lo, hi = p.vars, p.lbx, p.ubx
         # the start is measured, the end is the plan's: undo the task's rest-to-rest bounds
         lo[V.com[:, 0]], hi[V.com[:, 0]] = -np.inf, np.inf
@@ -234,6 +262,10 @@ class Following:
         self.times, self.u_ff, _ = feedforward_table(self.model, self.ref, FEEDFORWARD_STEP)
         self.t0 = t0
 
+    def end(self) -> float:
+        """When the plan followed ends [s]."""
+        return self.t0 + float(self.ref.t[-1])
+
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(feed-forward u [N m], desired joint state [q, v]) at time t [s]."""
         tr = min(max(t - self.t0, self.ref.t[0]), self.ref.t[-1])
@@ -269,9 +301,12 @@ def add_mpc_source(builder, plant, instance, following: Following):
 class Stepper:
     """Runs the simulator from re-plan to re-plan (``Built.stepper``)."""
 
-    def __init__(self, replanner: Replanner, following: Following, model: RobotModel, terrain):
+    def __init__(
+        self, replanner: Replanner, following: Following, model: RobotModel, terrain, strides: int
+    ):
         self.replanner, self.following = replanner, following
         self.model, self.terrain = model, terrain
+        self.strides = strides  # of the plan, when it is followed again after failed re-plans
 
     def advance(self, simulator, plant, instance, t_end: float, stopped) -> None:
         """Advance to t_end [s], re-planning at each start knot on the way;
@@ -298,4 +333,7 @@ class Stepper:
             new = rp.replan(k, q, v, touching, laps * rp.gait.stride)
             if new is not None:
                 self.following.set(new, t_knot)
+            elif self.following.end() < t_knot + float(h[k]) + 1e-9:
+                # the last re-plan ends before the next is due: back to the plan itself
+                self.following.set(rp.plan, 0.0, strides=self.strides)
             # else the plan followed goes on; the next re-plan is due at its next start knot

@@ -348,7 +348,7 @@ def build_diagram(
         following = Following(model)
         following.set(plan, 0.0, strides=ref.strides)
         add_mpc_source(builder, plant, inst, following)
-        stepper = Stepper(Replanner(plan, gains), following, model, plan.terrain)
+        stepper = Stepper(Replanner(plan, gains), following, model, plan.terrain, ref.strides)
     else:
         if controller == "lqr":
             system = make_lqr_controller(model, ref, gains, control_period, time_step, plan.terrain)

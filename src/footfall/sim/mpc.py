@@ -22,8 +22,10 @@ the fixed-mode NLP again over one period from the measured state:
 The joint PD (in the plant, as for ``"pd"``) then follows the new plan, with
 its inverse-dynamics torques fed forward. A re-plan that does not converge
 within :data:`MAX_ITERATIONS` keeps the previous one, and the plan itself is
-followed again once that has run out. The simulation waits for each solve
-(about 0.35 s), so a run takes some 25 times its simulated time.
+followed again once that has run out. The simulation waits for each solve:
+about 0.2 s with the derivatives compiled as C (:mod:`footfall.nlp.compiled`,
+used when the machine has a C compiler; built once per structure, some
+seconds), 0.45 s without, so a run takes 10-25 times its simulated time.
 
 Only periodic NLP plans with trapezoidal integration (``NlpOptions.integration``)
 can be followed so: under backward Euler a plan's flight falls about 1 cm
@@ -38,7 +40,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from footfall.errors import ParameterError
+from footfall.errors import FootfallError, ParameterError
+from footfall.nlp.compiled import compiler
 from footfall.sim.controller import Gains
 from footfall.sim.model import RobotModel, feedforward_table
 from footfall.sim.reference import make_reference
@@ -162,6 +165,7 @@ class Replanner:
                 "knot's, and this plan's schedule changes contacts at every knot"
             )
         self.stats = MpcStats()
+        self.compiled = compiler() is not None  # derivatives as C: half the solve time
 
     def next_knot(self, k: int) -> int:
         """The first knot after k (of the cycle, 0..N-2) a re-plan may start
@@ -239,7 +243,12 @@ class Replanner:
         p.set_tracking(track["q"], track["v"], w)
         x0 = np.clip(p.variable_vector(guess), lo, hi)
         t0 = time.perf_counter()
-        res = p.solve(guess=x0, solver_options={"max_iter": MAX_ITERATIONS})
+        options = {"max_iter": MAX_ITERATIONS}
+        try:
+            res = p.solve(guess=x0, solver_options=options, compiled=self.compiled)
+        except FootfallError:  # the C build failed: the same solve, uncompiled
+            self.compiled = False
+            res = p.solve(guess=x0, solver_options=options)
         st = self.stats
         st.solves += 1
         st.solve_time += time.perf_counter() - t0

@@ -555,10 +555,7 @@ class GaitProblem:
         for idx in tied:
             self.lbx[idx], self.ubx[idx] = -np.inf, np.inf
         for segment in ("corners", "legs_apart", "above_ground", "foot_velocity"):
-            if segment not in self._segments:
-                continue
-            idx = self._segments[segment][last]
-            self.lbg[idx], self.ubg[idx] = -np.inf, np.inf
+            self.free_rows(segment, [last])
 
     # ------------------------------------------------------------ solution
     def variable_vector(self, values: dict[str, np.ndarray]) -> np.ndarray:

@@ -96,18 +96,13 @@ class MpcStats:
         }
 
 
-def check_plan(plan) -> None:
+def require_followable(plan) -> None:
     """Refuse a plan this controller cannot follow, saying why."""
     if plan.method != "nlp" or not plan.periodic:
         raise ParameterError(
             "the mpc controller re-plans periodic gaits of the NLP (footfall plan); "
             f"this plan is {'an MIQP plan' if plan.method != 'nlp' else 'not periodic'}: "
             "simulate it with --controller pd"
-        )
-    if not all(isinstance(plan.gait.get(k), (int, float)) for k in ("speed", "stride")):
-        raise ParameterError(
-            "the mpc controller needs the plan's gait speed and stride (the plan file's "
-            "'gait'); re-plan it with footfall plan"
         )
     if plan.integration != "trapezoidal":
         raise ParameterError(
@@ -121,35 +116,16 @@ class Replanner:
     """The plan's cycle as NLP values, and re-plans of it from measured states."""
 
     def __init__(self, plan, gains: MpcGains):
-        from footfall.gaits import Gait
         from footfall.nlp.guess import guess_from_plan
         from footfall.nlp.options import NlpOptions
-        from footfall.nlp.problem import GaitProblem
+        from footfall.nlp.refine import problem_from_plan
 
-        check_plan(plan)
-        self.robot = plan.robot_model()
-        g = plan.gait
-        self.gait = Gait(
-            name=str(g.get("name", "gait")),
-            schedule=np.array([f.in_stance for f in plan.feet], dtype=bool),
-            feet=tuple(f.name for f in plan.feet),
-            speed=float(g["speed"]),
-            stride=float(g["stride"]),
-            friction=float(plan.friction),
-            clearance=float(plan.clearance),
-        )
+        require_followable(plan)
         known = NlpOptions.__dataclass_fields__
-        stored = {k: v for k, v in dict(g.get("options", {})).items() if k in known}
+        stored = {k: v for k, v in dict(plan.gait.get("options", {})).items() if k in known}
         self.options = NlpOptions(**{**stored, "integration": plan.integration})
-        self.terrain = plan.terrain.to_dict()
-        start_x = float(plan.com[0, 0])
-        nominal = GaitProblem(
-            self.gait,
-            robot=self.robot,
-            options=self.options,
-            terrain=self.terrain,
-            start_x=start_x,
-        )
+        nominal = problem_from_plan(plan, options=self.options)
+        self.robot, self.gait, self.terrain = nominal.robot, nominal.gait, nominal.terrain
         self.values = nominal.values(guess_from_plan(nominal, plan))
         self.plan, self.gains = plan, gains
         self.N = self.gait.knots

@@ -4,6 +4,7 @@ Prints one line per terrain: the MIQP's proven gap and cost (and the warm
 start's), the NLP's outcome, the physics check, the simulation's outcome.
 
     python lab/cross_all.py [--robot sagittal_littledog] [--time-limit 20] [--no-sim]
+        [--integration trapezoidal] [--controller mpc] [--contact hydroelastic]
 """
 
 from __future__ import annotations
@@ -19,6 +20,9 @@ def main() -> None:
     ap.add_argument("--robot", default="planar_littledog")
     ap.add_argument("--time-limit", type=float, default=None, help="MIQP budget [s]")
     ap.add_argument("--no-sim", action="store_true")
+    ap.add_argument("--integration", default=None, help="the NLP's (default: the robot's)")
+    ap.add_argument("--controller", default=None, help="the simulation's (default: the robot's)")
+    ap.add_argument("--contact", default=None)
     args = ap.parse_args()
     for name in TERRAINS:
         r = footfall.cross(
@@ -27,6 +31,13 @@ def main() -> None:
             simulate=not args.no_sim,
             time_limit=args.time_limit,
             miqp_settings={"robot": args.robot},
+            nlp_settings={"integration": args.integration} if args.integration else None,
+            sim_options={
+                k: v
+                for k, v in (("controller", args.controller), ("contact", args.contact))
+                if v and not args.no_sim
+            }
+            or None,
         )
         stages = {s.name: s for s in r.stages}
         m = stages["miqp"]
@@ -34,7 +45,8 @@ def main() -> None:
         for key in ("nlp", "check", "sim"):
             s = stages.get(key)
             if s is not None:
-                line += f" | {key} {s.status} {s.message[:60]}"
+                text = s.message if key == "sim" else s.message[:60]
+                line += f" | {key} {s.status} {text}"
         print(line, flush=True)
 
 

@@ -189,7 +189,11 @@ def test_bad_input_is_a_one_line_error_before_any_stage(tmp_path):
     assert r.returncode == 2 and "--foothold-mode only applies with --refine" in r.stderr
     r = _cli("--contact", "hydroelastic", "--refine", "--out", str(tmp_path / "v"))
     assert r.returncode == 2 and "--contact only applies with --simulate" in r.stderr
-    for name in "yzwv":
+    r = _cli("--integration", "trapezoidal", "--out", str(tmp_path / "u"))
+    assert r.returncode == 2 and "--integration only applies with --refine" in r.stderr
+    r = _cli("--controller", "mpc", "--refine", "--out", str(tmp_path / "t"))
+    assert r.returncode == 2 and "--controller only applies with --simulate" in r.stderr
+    for name in "yzwvut":
         assert not (tmp_path / name).exists()
     assert len(r.stderr.strip().splitlines()) == 1, "one line"
 
@@ -337,6 +341,28 @@ def test_stepping_stones_pipeline_gives_a_checked_plan_on_the_stones(tmp_path):
     n = sim.numbers
     followed = n.finished and n.distance >= 0.8 * n.planned_distance
     assert sim.ok == (not n.fell and followed)
+
+
+@pytest.mark.slow
+def test_cross_takes_the_integration_and_the_controller(tmp_path):
+    """--integration reaches the NLP and --controller the simulation: the knee
+    robot's flat crossing refined with trapezoidal integration and followed
+    by re-planning from the measured state."""
+    out = tmp_path / "knee"
+    r = _cli(
+        "--robot", "sagittal_littledog", "--terrain", "flat", "--refine", "--integration",
+        "trapezoidal", "--simulate", "--controller", "mpc", "--node-limit", "1",
+        "--no-animation", "--no-figures", "--out", str(out),
+    )  # fmt: skip
+    assert "Traceback" not in r.stderr, r.stderr
+    plan = Plan.load(out / "nlp" / "plan.json")
+    assert plan.integration == "trapezoidal" and plan.check().ok
+    sim = json.loads((out / "sim" / "sim.json").read_text())
+    assert sim["metrics"]["controller"] == "mpc"
+    assert sim["metrics"]["qp"]["solves"] > 0
+    settings = json.loads((out / "pipeline.json").read_text())["settings"]
+    assert settings["nlp"]["settings"]["integration"] == "trapezoidal"
+    assert settings["sim"]["controller"] == "mpc"
 
 
 def test_without_refine_the_pipeline_is_the_miqp_alone(tmp_path):

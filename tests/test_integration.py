@@ -148,6 +148,80 @@ def test_a_replan_from_the_plan_itself_converges_at_once_on_any_lap(run_tr, laps
     assert new.q[-1, rp.ix] == pytest.approx(run_tr.q[k, rp.ix] + shift + rp.gait.stride, abs=0.01)
 
 
+def test_guess_from_a_trapezoidal_plan_is_the_plan_itself(run_tr):
+    """The NLP's guess from a solved plan on its own grid gives that plan back:
+    the angular momentum's torque is taken about the trapezoid's mean COM, and
+    a rolling foot's contact point moves through its stance as the plan's
+    does (a re-plan starts from it)."""
+    from footfall.nlp.guess import guess_from_plan
+    from footfall.nlp.refine import problem_from_plan
+
+    options = NlpOptions(**{**run_tr.gait["options"], "integration": "trapezoidal"})
+    problem = problem_from_plan(run_tr, options=options)
+    x = guess_from_plan(problem, run_tr)
+    g = np.asarray(problem.structure.g_fun(x, problem.p)).ravel()
+    for segment in ("angular", "no_slip", "kinematics", "com"):
+        rows = problem.segment_rows(segment).ravel()
+        bounded = rows[np.isfinite(problem.lbg[rows])]
+        off = np.maximum(problem.lbg[bounded] - g[bounded], g[bounded] - problem.ubg[bounded])
+        assert off.max() <= 1e-6, segment
+
+
+@pytest.fixture(scope="module")
+def walk_task():
+    """Two walking cycles from rest to rest on flat ground (40 knots, 0.5 m),
+    trapezoidal: the last landing is at knot N-2, just before the rest."""
+    from test_nlp_terrain import crossing
+
+    gait = crossing()
+    robot = footfall.get_robot(ROBOT)
+    options = NlpOptions.for_gait(gait, robot, integration="trapezoidal")
+    result = footfall.nlp.GaitProblem(gait, robot=robot, options=options).solve()
+    assert result.success, result.report.status
+    return result
+
+
+def test_a_trapezoidal_task_converges_from_rest_to_rest(walk_task):
+    """At rest, knot 0's COM-velocity row and a landing at knot N-2 say nothing
+    the bounds do not (asking them again left IPOPT's multipliers unbounded:
+    3000 iterations without convergence)."""
+    assert walk_task.report.iterations <= 100
+    plan = walk_task.to_plan()
+    assert plan.check().ok
+    for n in (0, -1):
+        np.testing.assert_allclose(plan.v[n], 0.0, atol=1e-7)
+
+
+def test_a_replan_of_a_task_from_its_own_state_converges(walk_task):
+    """The mpc re-plans a task over its remaining knots (its end held at rest
+    to fill the plan's knot count): from the plan's own state at each start
+    knot, every re-plan converges and starts where it was asked to."""
+    from footfall.sim.mpc import MpcGains, Replanner
+
+    plan = walk_task.to_plan()
+    rp = Replanner(plan, MpcGains())
+    assert rp.knots[0] >= 1 and rp.knots[-1] <= rp.N - 3
+    for k in rp.knots[:: max(1, len(rp.knots) // 4)]:
+        q, v = rp.values["q"][k], rp.values["v"][k]
+        touching = [bool(f.in_stance[k]) for f in plan.feet]
+        new = rp.replan(k, q, v, touching, 0.0)
+        assert new is not None, (k, rp.stats)
+        np.testing.assert_allclose(new.q[0], q, atol=1e-9)
+        np.testing.assert_allclose(new.v[-1], 0.0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_mpc_follows_a_task_to_its_end(walk_task):
+    """Re-planned from the measured state, the knee robot walks a task from
+    rest to rest on flat ground: no fall, every planned landing made."""
+    r = fs.simulate(walk_task.to_plan(), controller="mpc")
+    m = r.metrics
+    assert not m.fell, m.fall_reason
+    assert m.finished
+    assert m.touchdowns["landed"] == m.touchdowns["planned"] == 4
+    assert m.distance >= 0.8 * m.planned_distance
+
+
 def test_mpc_refuses_plans_it_cannot_follow(run_be, tmp_path, capsys):
     with pytest.raises(ParameterError, match="trapezoidal"):
         fs.simulate(run_be, controller="mpc")

@@ -52,8 +52,15 @@ Terrains: flat, gap, gaps, stepping_stones, step_up, step_down, or a JSON file
 """
 
 # flags that mean something only with --refine or only with --simulate
-NLP_FLAGS = ("foothold_mode", "min_com_height", "force_gating", "nlp_guess", "nlp_solver")
-SIM_FLAGS = ("contact",)
+NLP_FLAGS = (
+    "foothold_mode",
+    "min_com_height",
+    "force_gating",
+    "integration",
+    "nlp_guess",
+    "nlp_solver",
+)
+SIM_FLAGS = ("contact", "controller")
 
 
 def register(subparsers) -> None:
@@ -180,6 +187,7 @@ def _nlp_arguments(g) -> None:
     from footfall.nlp.options import DEFAULT_MIN_COM_HEIGHT
     from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
     from footfall.pipeline import DEFAULT_FOOTHOLD_MODE, REFINE_MIN_COM_HEIGHT
+    from footfall.plan import INTEGRATIONS
 
     g.add_argument(
         "--refine",
@@ -209,6 +217,12 @@ def _nlp_arguments(g) -> None:
         "paper's eq. 8, default) or at both ends (what rigid contact can deliver)",
     )
     g.add_argument(
+        "--integration",
+        choices=list(INTEGRATIONS),
+        help="how the NLP reads its knots over an interval: backward_euler (the paper's "
+        "eq. 6, default) or trapezoidal (what --controller mpc follows)",
+    )
+    g.add_argument(
         "--nlp-guess",
         choices=("default", "reference"),
         help="where the NLP starts: its own guess (default) or the MIQP plan's trajectory "
@@ -223,6 +237,8 @@ def _nlp_arguments(g) -> None:
 
 def _sim_arguments(s) -> None:
     """The simulation's flags (they need --simulate)."""
+    from footfall.robot import CONTROLLERS
+
     s.add_argument(
         "--simulate",
         action="store_true",
@@ -232,6 +248,12 @@ def _sim_arguments(s) -> None:
         "--contact",
         choices=("point", "hydroelastic"),
         help="simulated contact model (default: point)",
+    )
+    s.add_argument(
+        "--controller",
+        choices=list(CONTROLLERS),
+        help="tracking controller (default: the robot's, see `footfall robots`); mpc "
+        "re-plans from the measured state and needs --integration trapezoidal",
     )
 
 
@@ -278,6 +300,10 @@ def run(args) -> int:
         "nlp_guess": args.nlp_guess,
         "nlp_solver": args.nlp_solver,
     }
+    if args.integration is not None:
+        nlp["nlp_settings"] = {"integration": args.integration}
+    sim = {"contact": args.contact, "controller": args.controller}
+    sim = {k: v for k, v in sim.items() if v is not None}
     limits = {"time_limit": args.time_limit, "node_limit": args.node_limit, "gap": args.gap}
     # bad values raise in cross_pipeline before it writes anything; the
     # folder check makes and removes only a probe
@@ -290,7 +316,7 @@ def run(args) -> int:
         miqp_solver=args.solver,
         **{k: v for k, v in limits.items() if v is not None},
         **{k: v for k, v in nlp.items() if v is not None},
-        sim_options={"contact": args.contact} if args.contact else None,
+        sim_options=sim or None,
         out=out,
         figures=not args.no_figures,
         animation=not args.no_animation,

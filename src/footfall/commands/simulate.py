@@ -94,7 +94,7 @@ def register(sub) -> None:
         choices=list(CONTROLLERS),
         help="time-varying LQR around the plan, whole-body QP, inverse-dynamics "
         "feed-forward + joint PD, or joint PD on plans re-made from the measured state at "
-        "every knot (mpc: periodic plans with --integration trapezoidal; about 10x slower "
+        "every knot (mpc: NLP plans with --integration trapezoidal; about 10x slower "
         "than real time) (default: the plan's robot's, see `footfall robots`)",
     )
     p.add_argument(

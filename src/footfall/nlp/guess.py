@@ -316,11 +316,14 @@ def guess_from_plan(problem, plan) -> np.ndarray:
         pos = lerp(foot.position)
         r[i, :, 0], r[i, :, 1] = pos[:, 0], pos[:, 2]
         # each stance phase stands where the plan has the foot then (its mean
-        # over the phase), inside the phase's segment, at the segment's height
+        # over the phase; a rolling foot's contact point moves as the plan's
+        # does), inside the phase's segment, at the segment's height
+        rolling = problem.robot.feet[i].rolling
         for run in stance_runs(S[i]):
             x = float(np.mean(pos[run, 0]))
             lo, hi = fh["x_min"][i, run[0]], fh["x_max"][i, run[0]]
-            r[i, run, 0] = x if problem.flat else min(max(x, lo), hi)
+            inside = x if problem.flat else min(max(x, lo), hi)
+            r[i, run, 0] = pos[run, 0] + (inside - x) if rolling else inside
         r[i, S[i], 1] = fh["z"][i, S[i]]
         ground, _ = problem.profile(r[i, :, 0])
         r[i, ~S[i], 1] = np.maximum(r[i, ~S[i], 1], ground[~S[i]] + problem.gait.clearance)
@@ -338,11 +341,15 @@ def guess_from_plan(problem, plan) -> np.ndarray:
 
 def _assemble(problem, h, q, v, com, comdot, H, r, f) -> np.ndarray:
     """The decision vector, with Hdot the torque of the forces f [m g] at
-    the feet r about the COM over each interval (eq. 12)."""
+    the feet r about the COM over each interval (eq. 12), the COM taken as
+    the NLP's integration does (see footfall.nlp.structure)."""
     mg = problem.mass * problem.g
     Hdot = np.zeros((len(h), 1))
+    lever = com[:-1]
+    if problem.options.integration == "trapezoidal":  # the COM's mean over the interval
+        lever = lever + h[:, None] * (comdot[:-1] / 3 + comdot[1:] / 6)
     for i in range(r.shape[0]):
-        arm = r[i, :-1] - com[:-1]
+        arm = r[i, :-1] - lever
         Hdot[:, 0] += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
     return problem.variable_vector(
         dict(h=h, q=q, v=v, com=com, comdot=comdot, H=H, Hdot=Hdot, r=r, f=f)

@@ -374,7 +374,9 @@ class GaitProblem:
 
     def _add_kinematics(self):
         self._rows("kinematics", 0.0, 0.0)
-        if "com_velocity" in self._segments:
+        if "com_velocity" in self._segments and self.gait.periodic:
+            # a task's knot 0 is at rest, which says this row already (a row of
+            # fixed variables only has no gradient, and IPOPT stalls on it)
             idx = self._segments["com_velocity"][0]
             self.lbg[idx], self.ubg[idx] = 0.0, 0.0
             self._family.rows.append(idx.ravel())
@@ -456,10 +458,17 @@ class GaitProblem:
         both = (S[:, :-1] & S[:, 1:]).T
         self._rows_where("no_slip", both, 0.0, 0.0)
         if "foot_velocity" in self._segments:
-            landing = np.repeat(self._touchdowns().T, self.structure.d, axis=1)
+            landing = self.touchdowns()
+            if not self.gait.periodic:
+                # at rest at knot 0, nothing moves; a foot landing at knot N-2
+                # stays put into the last knot, at rest, so q[N-1] - q[N-2] =
+                # h v[N-2] / 2 keeps it still already (to first order: asking it
+                # twice leaves IPOPT's multipliers unbounded, 3000 iterations)
+                landing[:, [0, self.N - 2]] = False
+            landing = np.repeat(landing.T, self.structure.d, axis=1)
             self._rows_where("foot_velocity", landing, 0.0, 0.0)
 
-    def _touchdowns(self) -> np.ndarray:
+    def touchdowns(self) -> np.ndarray:
         """[feet, N] the first knot of each stance phase (a periodic gait's
         knot 0 follows knot N-2; a task's first knot counts if in stance)."""
         S = self.stance
@@ -483,6 +492,13 @@ class GaitProblem:
         if idx.size:
             idx = idx if columns is None else idx[list(columns)]
             self.lbg[idx], self.ubg[idx] = -np.inf, np.inf
+
+    def bound_rows(self, segment: str, columns, lb: float, ub: float) -> None:
+        """Bound the rows of one segment at the given knots or intervals to
+        [lb, ub]; a segment the structure lacks is skipped."""
+        idx = self.segment_rows(segment)
+        if idx.size:
+            self.lbg[idx[list(columns)]], self.ubg[idx[list(columns)]] = lb, ub
 
     def set_tracking(self, q: np.ndarray, v: np.ndarray, weight) -> None:
         """Add sum_n sum_j w_j ((q[n, j] - q_ref[n, j])^2 + 0.01 s^2 (v[n, j] -

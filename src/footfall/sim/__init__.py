@@ -85,7 +85,7 @@ def simulate(
             QP with a phase clock, :mod:`footfall.sim.qp`), "pd"
             (inverse-dynamics feed-forward + joint PD, :mod:`footfall.sim.pd`)
             or "mpc" (joint PD on plans re-made from the measured state at
-            every knot, :mod:`footfall.sim.mpc`; periodic trapezoidal plans).
+            every knot, :mod:`footfall.sim.mpc`; NLP plans with trapezoidal integration).
         gains: the controller's gains: :class:`LqrGains`, :class:`QpGains`,
             :class:`PdGains` or :class:`MpcGains` (default: that class's
             defaults); gains of another controller are refused.

@@ -4,20 +4,22 @@ The joint PD of :mod:`footfall.sim.pd` follows one plan open loop: nothing
 acts on the unactuated base, and an error of the body's pitch or speed at a
 touchdown grows through the stance like an inverted pendulum's (lab/notebook.md,
 2026-12-21). This controller closes that loop with the planner itself. At every
-knot of the plan's cycle whose contacts equal the previous knot's, it solves
-the fixed-mode NLP again over one period from the measured state:
+knot of the plan whose contacts equal the previous knot's, it solves the
+fixed-mode NLP again from the measured state, over as many knots as the plan
+has: one period of a periodic gait, or the rest of a task (a crossing) with
+its last knot held at rest until the count is reached:
 
-* the schedule is the gait's, rolled to start at that knot; a foot planned
-  down but still in the air lands a knot later, one on the ground before its
-  planned touchdown stays down;
+* the schedule is the plan's from that knot on; a foot planned down but still
+  in the air lands a knot later, one on the ground before its planned
+  touchdown stays down; a task's stance feet stay on their terrain segments;
 * the first knot is the measured q and v (a stance foot's height free within
   :data:`FOOT_SLACK`, which compliant contact lets it sink);
-* the last knot is the periodic plan's at that phase (all but base x), so
-  each re-plan steers back onto the planned cycle within one period;
+* the last knot is the plan's at that phase (all but base x), so each re-plan
+  steers back onto the plan within one period, or ends where the task does;
 * the cost is the gait's, plus the squared distance of every knot to the
-  planned cycle at its time, base x included (weights :class:`MpcGains`),
-  which the gait's cost alone leaves flat in the swing; IPOPT starts from the
-  planned cycle shifted to the measured x, time steps fixed to the plan's.
+  plan at its time, base x included (weights :class:`MpcGains`), which the
+  gait's cost alone leaves flat in the swing; IPOPT starts from the plan
+  shifted to the measured x, time steps fixed to the plan's.
 
 The joint PD (in the plant, as for ``"pd"``) then follows the new plan, with
 its inverse-dynamics torques fed forward. A re-plan that does not converge
@@ -27,10 +29,10 @@ about 0.2 s with the derivatives compiled as C (:mod:`footfall.nlp.compiled`,
 used when the machine has a C compiler; built once per structure, some
 seconds), 0.45 s without, so a run takes 10-25 times its simulated time.
 
-Only periodic NLP plans with trapezoidal integration (``NlpOptions.integration``)
-can be followed so: under backward Euler a plan's flight falls about 1 cm
-faster than physics (g h t / 2), which no re-plan from the measured state can
-then reach.
+Only NLP plans with trapezoidal integration (``NlpOptions.integration``) can
+be followed so: under backward Euler a plan's flight falls about 1 cm faster
+than physics (g h t / 2), which no re-plan from the measured state can then
+reach.
 """
 
 from __future__ import annotations
@@ -98,11 +100,10 @@ class MpcStats:
 
 def require_followable(plan) -> None:
     """Refuse a plan this controller cannot follow, saying why."""
-    if plan.method != "nlp" or not plan.periodic:
+    if plan.method != "nlp":
         raise ParameterError(
-            "the mpc controller re-plans periodic gaits of the NLP (footfall plan); "
-            f"this plan is {'an MIQP plan' if plan.method != 'nlp' else 'not periodic'}: "
-            "simulate it with --controller pd"
+            "the mpc controller re-plans NLP plans (footfall plan, or footfall cross --refine); "
+            "this plan is an MIQP plan: simulate it with --controller pd"
         )
     if plan.integration != "trapezoidal":
         raise ParameterError(
@@ -113,7 +114,12 @@ def require_followable(plan) -> None:
 
 
 class Replanner:
-    """The plan's cycle as NLP values, and re-plans of it from measured states."""
+    """The plan as NLP values, and re-plans of it from measured states.
+
+    A re-plan always has the plan's knot count N. For a periodic gait it is
+    one period of the cycle started at the knot it re-plans from; for a task
+    (a crossing) it is the rest of the task, then the task's last knot held
+    at rest until N knots are reached (one structure serves every re-plan)."""
 
     def __init__(self, plan, gains: MpcGains):
         from footfall.nlp.guess import guess_from_plan
@@ -128,13 +134,17 @@ class Replanner:
         self.robot, self.gait, self.terrain = nominal.robot, nominal.gait, nominal.terrain
         self.values = nominal.values(guess_from_plan(nominal, plan))
         self.plan, self.gains = plan, gains
+        self.periodic = bool(plan.periodic)
         self.N = self.gait.knots
         self.ix = nominal.base_x_index
         S = self.gait.schedule
-        M = self.N - 1
-        #: cycle knots a re-plan may start at: a task's last two knots need the
-        #: same contacts, and the last two of a rolled cycle are knots k-1 and k
-        self.knots = [k for k in range(M) if (S[:, k] == S[:, (k - 1) % M]).all()]
+        N, M = self.N, self.N - 1
+        if self.periodic:
+            #: knots a re-plan may start at: a task's last two knots need the same
+            #: contacts, and the last two of a rolled cycle are knots k-1 and k
+            self.knots = [k for k in range(M) if (S[:, k] == S[:, (k - 1) % M]).all()]
+        else:  # the start is at rest, the last knots hold it: nothing to re-plan there
+            self.knots = [k for k in range(1, N - 2) if (S[:, k] == S[:, k - 1]).all()]
         if not self.knots:
             raise ParameterError(
                 "the mpc controller re-plans from knots whose contacts equal the previous "
@@ -143,61 +153,103 @@ class Replanner:
         self.stats = MpcStats()
         self.compiled = compiler() is not None  # derivatives as C: half the solve time
 
-    def next_knot(self, k: int) -> int:
-        """The first knot after k (of the cycle, 0..N-2) a re-plan may start
-        at, counted from k (1..N-1)."""
+    def next_knot(self, k: int) -> int | None:
+        """How many knots after knot k the next re-plan is due (a periodic
+        gait's knots counted around its cycle, 0..N-2), or None when a task
+        has no more."""
+        if not self.periodic:
+            later = [j for j in self.knots if j > k]
+            return later[0] - k if later else None
         M = self.N - 1
         for j in range(1, M + 1):
             if (k + j) % M in self.knots:
                 return j
         raise AssertionError("unreachable: __init__ refuses a schedule without start knots")
 
-    def _rolled(self, k: int, dx: float) -> dict:
-        """The plan's cycle started at its knot k (one period), x moved by dx [m]."""
-        N, M, ix = self.N, self.N - 1, self.ix
-        knots = [(k + n) % M for n in range(N)]
-        ints = [(k + n) % M for n in range(M)]
+    def _indices(self, k: int) -> tuple[list[int], list[int], np.ndarray]:
+        """A re-plan from knot k: the plan's knots and intervals at its N knots
+        and N-1 intervals, and how far each knot is moved forward [m] (whole
+        strides of a periodic gait)."""
+        N, M = self.N, self.N - 1
+        if self.periodic:
+            knots = [(k + n) % M for n in range(N)]
+            ints = [(k + n) % M for n in range(M)]
+            laps = np.array([(k + n) // M for n in range(N)]) * self.gait.stride
+            return knots, ints, laps
+        knots = [min(k + n, N - 1) for n in range(N)]
+        ints = [min(k + n, N - 2) for n in range(M)]
+        return knots, ints, np.zeros(N)
+
+    def _window(self, k: int, dx: float) -> dict:
+        """The plan's values over a re-plan from knot k, x moved by dx [m]."""
+        knots, ints, shift = self._indices(k)
         v = self.values
         out = {name: v[name][knots].copy() for name in ("q", "v", "com", "comdot", "H")}
         out["r"] = v["r"][:, knots].copy()
         out.update({name: v[name][ints].copy() for name in ("h", "Hdot")})
         out["f"] = v["f"][:, ints].copy()
-        shift = np.array([(k + n) // M for n in range(N)]) * self.gait.stride + dx
+        if not self.periodic:  # the task's end held: at rest, the feet carrying the weight
+            held = np.arange(self.N - 1) + k > self.N - 2
+            last = v["f"][:, -1].copy()
+            last[:, 0], last[:, 1] = 0.0, last[:, 1] / max(last[:, 1].sum(), 1e-9)
+            out["f"][:, held] = last[:, None, :]
+            out["Hdot"][held] = 0.0
+        shift = shift + dx
+        ix = self.ix
         out["q"][:, ix] += shift
         out["com"][:, 0] += shift
         out["r"][:, :, 0] += shift[None, :]
         return out
 
-    def replan(self, k: int, q: np.ndarray, v: np.ndarray, touching, lap_x: float):
-        """A plan over one period from the cycle's knot k at the measured
-        (q, v), or None if the solve fails. `touching`: per foot, on the
-        ground now; `lap_x`: the plan's x at knot k now, minus its x in the
-        first cycle [m]."""
+    def _task(self, k: int, touching, track: dict):
+        """The GaitProblem of a re-plan from knot k: the schedule (a foot
+        planned down but still in the air lands a knot later, one on the ground
+        early stays down), the footholds' terrain segments, the bounds centred
+        on the plan's x there."""
         from footfall.nlp.problem import GaitProblem
 
-        N, ix = self.N, self.ix
-        S = np.roll(self.gait.schedule[:, :-1], -k, axis=1)
-        S = np.concatenate([S, S[:, :1]], axis=1)
+        knots, _, _ = self._indices(k)
+        S = self.gait.schedule[:, knots].copy()
         for i, down in enumerate(touching):
             if S[i, 1] and S[i, 0] != down:  # late or early landing
                 S[i, 0] = down
-        guess = self._rolled(k, q[ix] - self.values["q"][k, ix])
-        track = self._rolled(k, lap_x)
-        task = replace(self.gait, schedule=S, periodic=False)
-        # the task's bounds are centred on start_x: the plan's x there now
-        p = GaitProblem(
+        stride = float(track["com"][-1, 0] - track["com"][0, 0])
+        # a task's stance feet stay on the plan's terrain segments
+        footholds = None if self.periodic else np.where(S, track["r"][:, :, 0], np.nan)
+        task = replace(
+            self.gait,
+            schedule=S,
+            periodic=False,
+            stride=stride,
+            speed=stride / float(np.sum(track["h"])),
+        )
+        problem = GaitProblem(
             task,
             robot=self.robot,
             options=self.options,
             terrain=self.terrain,
+            footholds=footholds,
             start_x=float(track["com"][0, 0]),
         )
+        return problem, S
+
+    def replan(self, k: int, q: np.ndarray, v: np.ndarray, touching, lap_x: float):
+        """A plan of N knots from the plan's knot k at the measured (q, v),
+        or None if the solve fails. `touching`: per foot, on the ground now;
+        `lap_x`: the plan's x at knot k now, minus its x in the first cycle
+        [m] (0 for a task)."""
+        N, ix = self.N, self.ix
+        guess = self._window(k, q[ix] - self.values["q"][k, ix])
+        track = self._window(k, lap_x)
+        p, S = self._task(k, touching, track)
         V, lo, hi = p.vars, p.lbx, p.ubx
         # the start is measured, the end is the plan's: undo the task's rest-to-rest bounds
         lo[V.com[:, 0]], hi[V.com[:, 0]] = -np.inf, np.inf
         lo[V.comdot], hi[V.comdot] = -np.inf, np.inf
         lo[V.q[0]], hi[V.q[0]] = q, q
         lo[V.v[0]], hi[V.v[0]] = v, v
+        # the measured COM velocity is the full model's (a task's start at rest leaves it out)
+        p.bound_rows("com_velocity", [0], 0.0, 0.0)
         for i in range(p.nf):
             if S[i, 0]:
                 z = p.footholds["z"][i, 0]
@@ -205,13 +257,21 @@ class Replanner:
             else:  # a swing foot starts where it is, clearance or not
                 lo[V.r[i, 0, 1]] = p.ground - FOOT_SLACK
         keep = [j for j in range(p.nq) if j != ix]
-        lo[V.q[N - 1, keep]] = hi[V.q[N - 1, keep]] = self.values["q"][k, keep]
-        lo[V.v[N - 1]] = hi[V.v[N - 1]] = self.values["v"][k]
+        lo[V.q[N - 1, keep]] = hi[V.q[N - 1, keep]] = track["q"][-1, keep]
+        lo[V.v[N - 1]] = hi[V.v[N - 1]] = track["v"][-1]
         # rows that the fixed first and last knots decide are not asked again
         # (a repeated equality stalls IPOPT)
         lo[V.r[:, N - 1, 1]], hi[V.r[:, N - 1, 1]] = -np.inf, np.inf
         for segment in ("corners", "legs_apart", "above_ground", "foot_velocity"):
             p.free_rows(segment, (0, N - 1))
+        if not self.periodic and k < N - 2:
+            # the task's last landing, followed by its rest: the rest keeps that
+            # foot still already (GaitProblem frees the same row of a task)
+            p.free_rows("foot_velocity", [N - 2 - k])
+        elif self.periodic:  # the end is moving: a landing at knot N-2 arrives at rest
+            rows = p.segment_rows("foot_velocity")[N - 2].reshape(p.nf, -1)
+            landing = rows[p.touchdowns()[:, N - 2]].ravel()
+            p.lbg[landing], p.ubg[landing] = 0.0, 0.0
         lo[V.h] = hi[V.h] = guess["h"]  # re-plans change the motion, not the timing
         p.free_rows("duration")
         w = np.full(p.nq, self.gains.track)
@@ -305,6 +365,9 @@ class Stepper:
         k, t_knot = 0, 0.0
         while context.get_time() < t_end - 1e-9 and not stopped():
             j = rp.next_knot(k)
+            if j is None:  # a task's last re-plan runs to its end
+                simulator.AdvanceTo(t_end)
+                return
             t_knot += float(sum(h[(k + n) % M] for n in range(j)))
             simulator.AdvanceTo(min(t_knot, t_end))
             if stopped() or context.get_time() >= t_end - 1e-9:

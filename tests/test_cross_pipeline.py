@@ -193,7 +193,11 @@ def test_bad_input_is_a_one_line_error_before_any_stage(tmp_path):
     assert r.returncode == 2 and "--integration only applies with --refine" in r.stderr
     r = _cli("--controller", "mpc", "--refine", "--out", str(tmp_path / "t"))
     assert r.returncode == 2 and "--controller only applies with --simulate" in r.stderr
-    for name in "yzwvut":
+    r = _cli("--simulate", "--controller", "mpc", "--out", str(tmp_path / "s"))
+    assert r.returncode == 2 and "--refine --integration trapezoidal" in r.stderr
+    r = _cli("--refine", "--simulate", "--controller", "mpc", "--out", str(tmp_path / "r"))
+    assert r.returncode == 2 and "--refine --integration trapezoidal" in r.stderr
+    for name in "yzwvutsr":
         assert not (tmp_path / name).exists()
     assert len(r.stderr.strip().splitlines()) == 1, "one line"
 

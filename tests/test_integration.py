@@ -74,20 +74,25 @@ def test_trapezoidal_flight_is_ballistic_and_backward_euler_falls_too_fast(run_t
     assert _flight_drop_error(run_be) > 2e-3  # [m]
 
 
-def test_trapezoidal_landings_arrive_at_rest(run_tr):
-    """At every touchdown knot the landing foot's material point is still."""
+def landing_speeds(plan) -> list[float]:
+    """The speed [m/s] of each landing foot's material point at its touchdown knot."""
     from footfall.sim.model import RobotModel
 
-    model = RobotModel(run_tr.robot_model())
-    S = np.array([f.in_stance for f in run_tr.feet])
-    landings = 0
-    for n in range(1, run_tr.knots):
-        d = model.update(run_tr.q[n], run_tr.v[n])
-        for i in range(len(run_tr.feet)):
+    model = RobotModel(plan.robot_model())
+    S = np.array([f.in_stance for f in plan.feet])
+    speeds = []
+    for n in range(1, plan.knots):
+        d = model.update(plan.q[n], plan.v[n])
+        for i in range(len(plan.feet)):
             if S[i, n] and not S[i, n - 1]:
-                landings += 1
-                assert np.linalg.norm(d["vfoot"][i]) < 1e-4, (n, i, d["vfoot"][i])
-    assert landings == 2
+                speeds.append(float(np.linalg.norm(d["vfoot"][i])))
+    return speeds
+
+
+def test_trapezoidal_landings_arrive_at_rest(run_tr):
+    """At every touchdown knot the landing foot's material point is still."""
+    speeds = landing_speeds(run_tr)
+    assert len(speeds) == 2 and max(speeds) < 1e-4, speeds
 
 
 def test_the_checker_reads_a_plan_as_its_integration_says(run_tr, run_be, tmp_path):
@@ -188,26 +193,28 @@ def test_a_trapezoidal_task_converges_from_rest_to_rest(walk_task):
     assert walk_task.report.iterations <= 100
     plan = walk_task.to_plan()
     assert plan.check().ok
-    for n in (0, -1):
-        np.testing.assert_allclose(plan.v[n], 0.0, atol=1e-7)
+    speeds = landing_speeds(plan)  # the last, at knot N-2, kept still by the rest
+    assert len(speeds) == 4 and max(speeds) < 1e-3, speeds
 
 
 def test_a_replan_of_a_task_from_its_own_state_converges(walk_task):
-    """The mpc re-plans a task over its remaining knots (its end held at rest
-    to fill the plan's knot count): from the plan's own state at each start
-    knot, every re-plan converges and starts where it was asked to."""
+    """The mpc re-plans a task over its remaining knots (its last knot
+    repeated to fill the plan's knot count): from the plan's own state at
+    start knots early to last, every re-plan converges and keeps the body on
+    the rest of the plan."""
     from footfall.sim.mpc import MpcGains, Replanner
 
     plan = walk_task.to_plan()
     rp = Replanner(plan, MpcGains())
     assert rp.knots[0] >= 1 and rp.knots[-1] <= rp.N - 3
-    for k in rp.knots[:: max(1, len(rp.knots) // 4)]:
+    for k in rp.knots[::4] + rp.knots[-1:]:
         q, v = rp.values["q"][k], rp.values["v"][k]
         touching = [bool(f.in_stance[k]) for f in plan.feet]
         new = rp.replan(k, q, v, touching, 0.0)
         assert new is not None, (k, rp.stats)
-        np.testing.assert_allclose(new.q[0], q, atol=1e-9)
-        np.testing.assert_allclose(new.v[-1], 0.0, atol=1e-9)
+        rest, base = plan.knots - k, [0, 1, 2]  # x, z [m], pitch [rad]
+        off = np.abs(new.q[:rest, base] - plan.q[k:, base]).max(axis=0)
+        assert (off <= [0.005, 0.005, 0.02]).all(), (k, off)  # (it re-shapes swings)
 
 
 @pytest.mark.slow

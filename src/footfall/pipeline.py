@@ -566,6 +566,14 @@ def cross_pipeline(
     _refuse_unused(refine, nlp_args, simulate, sim_options)
     settings = dict(miqp_settings or {})
     refinement = _refinement(get_robot(settings.get("robot", "planar_littledog")), **nlp_args)
+    if (sim_options or {}).get("controller") == "mpc" and not (
+        refine and refinement.options.integration == "trapezoidal"
+    ):
+        # the plan exists only after two stages: say it before they run
+        raise ParameterError(
+            "the mpc controller follows NLP plans with trapezoidal integration; refine the "
+            "crossing with it (footfall cross --refine --integration trapezoidal)"
+        )
     time_limit, node_limit = resolve_limits(time_limit, node_limit, gap, miqp_params)
     task, crossing = _crossing(ground, settings)
     solve = {

@@ -72,6 +72,19 @@ VERSION = 1
 #: v[n+1]) / 2), lever arms from the COM's mean over the interval,
 #: com[n] + h (com_velocity[n] / 3 + com_velocity[n+1] / 6).
 INTEGRATIONS = ("backward_euler", "trapezoidal")
+
+
+def lever_origin(integration: str, com0, comdot0, comdot1, h):
+    """The point about which an interval's contact torques act [m], as
+    :data:`INTEGRATIONS` says: com0 (backward Euler) or the COM's mean over
+    the interval, com0 + h (comdot0 / 3 + comdot1 / 6) (trapezoidal). Takes an
+    interval's values [m, m/s, s], numpy arrays of intervals (h shaped to
+    broadcast) or CasADi expressions."""
+    if integration == "trapezoidal":
+        return com0 + h * (comdot0 / 3 + comdot1 / 6)
+    return com0
+
+
 #: The ground of a plan that names none: flat at z = 0 over x in [-100, 100] m.
 FLAT_TERRAIN = Terrain("flat", (Region(-100.0, 100.0, 0.0),))
 

@@ -253,7 +253,7 @@ def _sim_arguments(s) -> None:
         "--controller",
         choices=list(CONTROLLERS),
         help="tracking controller (default: the robot's, see `footfall robots`); mpc "
-        "re-plans from the measured state and needs --integration trapezoidal",
+        "re-plans from the measured state and needs --refine --integration trapezoidal",
     )
 
 

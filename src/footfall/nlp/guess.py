@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from footfall.gaits import stance_runs
+from footfall.plan import lever_origin
 
 
 def _runs(S: np.ndarray, periodic: bool = True) -> list[tuple[int, int]]:
@@ -345,9 +346,7 @@ def _assemble(problem, h, q, v, com, comdot, H, r, f) -> np.ndarray:
     the NLP's integration does (see footfall.nlp.structure)."""
     mg = problem.mass * problem.g
     Hdot = np.zeros((len(h), 1))
-    lever = com[:-1]
-    if problem.options.integration == "trapezoidal":  # the COM's mean over the interval
-        lever = lever + h[:, None] * (comdot[:-1] / 3 + comdot[1:] / 6)
+    lever = lever_origin(problem.options.integration, com[:-1], comdot[:-1], comdot[1:], h[:, None])
     for i in range(r.shape[0]):
         arm = r[i, :-1] - lever
         Hdot[:, 0] += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])

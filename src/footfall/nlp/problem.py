@@ -33,7 +33,8 @@ measured family by family without solving:
   COM's mean over the interval).
 * ``kinematics`` -- eq. (11) on the full multibody model: com[n] = f_com(q[n]),
   H[n] = f_H(q[n], v[n]), r_i[n] = FK_i(q[n]); and the lower corners of the body
-  box above the ground; trapezoidal: also comdot[0] = J_com(q[0]) v[0].
+  box above the ground; trapezoidal: also comdot[0] = J_com(q[0]) v[0] (a
+  periodic gait's; a task's knot 0 is at rest, which says it already).
 * ``leg_clearance`` -- not in the paper: the legs' collision spheres (from the
   URDF's collision geometry) stay apart from each other, so that the legs
   cannot cross, and a shank stays off the ground.
@@ -45,7 +46,8 @@ measured family by family without solving:
   within the URDF effort limits (times ``NlpOptions.effort_fraction``).
 * ``stance`` -- eqs. (13)-(14): stance feet on their terrain segment, not
   slipping; swing feet at least epsilon above the ground; trapezoidal: a
-  landing foot at rest at its touchdown knot.
+  landing foot at rest at its touchdown knot (a task's landing at knot N-2 is
+  kept still by its rest at N-1 already).
 * ``touchdown`` -- optional: a landing foot arrives slowly.
 * ``task`` -- eq. (15); a non-periodic task also starts and ends at rest.
 * ``periodicity`` -- eq. (16), and comdot[N-1] = comdot[0].
@@ -457,16 +459,26 @@ class GaitProblem:
         # height is fixed already)
         both = (S[:, :-1] & S[:, 1:]).T
         self._rows_where("no_slip", both, 0.0, 0.0)
-        if "foot_velocity" in self._segments:
-            landing = self.touchdowns()
-            if not self.gait.periodic:
-                # at rest at knot 0, nothing moves; a foot landing at knot N-2
-                # stays put into the last knot, at rest, so q[N-1] - q[N-2] =
-                # h v[N-2] / 2 keeps it still already (to first order: asking it
-                # twice leaves IPOPT's multipliers unbounded, 3000 iterations)
-                landing[:, [0, self.N - 2]] = False
-            landing = np.repeat(landing.T, self.structure.d, axis=1)
-            self._rows_where("foot_velocity", landing, 0.0, 0.0)
+        knots = range(self.N)
+        if not self.gait.periodic:
+            # at rest at knot 0, nothing moves; a foot landing at knot N-2
+            # stays put into the last knot, at rest, so q[N-1] - q[N-2] =
+            # h v[N-2] / 2 keeps it still already (to first order: asking it
+            # twice leaves IPOPT's multipliers unbounded, 3000 iterations)
+            knots = [n for n in knots if n not in (0, self.N - 2)]
+        self.bound_landings(knots)
+
+    def bound_landings(self, knots) -> None:
+        """A foot landing at one of these knots arrives there at rest: the
+        ``foot_velocity`` rows of trapezoidal integration (backward Euler has
+        none, and this does nothing)."""
+        if "foot_velocity" not in self._segments:
+            return
+        landing = np.zeros_like(self.stance)
+        landing[:, list(knots)] = self.touchdowns()[:, list(knots)]
+        idx = self._segments["foot_velocity"][np.repeat(landing.T, self.structure.d, axis=1)]
+        self.lbg[idx], self.ubg[idx] = 0.0, 0.0
+        self.families["stance"].rows.append(idx.ravel())  # the family that asks it
 
     def touchdowns(self) -> np.ndarray:
         """[feet, N] the first knot of each stance phase (a periodic gait's

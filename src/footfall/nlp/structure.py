@@ -27,6 +27,7 @@ import numpy as np
 
 from footfall.nlp.costs import WEIGHT_NAMES, interval_cost, knot_cost
 from footfall.nlp.model import RobotFunctions
+from footfall.plan import lever_origin
 
 H_SCALE = 0.01  # [kg m^2/s] unit of the angular-momentum variables
 TRACK_RATE_WEIGHT = 0.01  # [s^2] the velocities' share of the tracking cost (set_tracking)
@@ -477,9 +478,9 @@ class Structure:
             # constant acceleration over the interval: exact for the COM under
             # the interval's constant force
             qm, vm, vc = 0.5 * (q0 + q1), 0.5 * (v0 + v1), 0.5 * (cd0 + cd1)
-            arm_com = com0 + h * (cd0 / 3 + cd1 / 6)  # the COM's mean over the interval
         else:  # the paper's eq. (6): backward Euler, the interval's end values
-            qm, vm, vc, arm_com = q1, v1, cd1, com0
+            qm, vm, vc = q1, v1, cd1
+        arm_com = lever_origin(spec.integration, com0, cd0, cd1, h)
         rows = [q1 - q0 - h * vm]
         cols.add("velocity", "velocity_consistency", self.nq)
         gravity = ca.DM(np.asarray(m.gravity)[list(AXES)] / g)

@@ -6,8 +6,9 @@ touchdown grows through the stance like an inverted pendulum's (lab/notebook.md,
 2026-12-21). This controller closes that loop with the planner itself. At every
 knot of the plan whose contacts equal the previous knot's, it solves the
 fixed-mode NLP again from the measured state, over as many knots as the plan
-has: one period of a periodic gait, or the rest of a task (a crossing) with
-its last knot held at rest until the count is reached:
+has: one period of a periodic gait, or the rest of a task (a crossing), its
+last knot repeated until the count is reached (at rest in the guess and the
+tracking reference, and fixed so at the re-plan's end):
 
 * the schedule is the plan's from that knot on; a foot planned down but still
   in the air lands a knot later, one on the ground before its planned
@@ -61,7 +62,7 @@ class MpcGains(Gains):
     Attributes:
         kp: the joint PD's stiffness [N m/rad].
         kd: its damping [N m s/rad].
-        track: weight of each re-plan's distance to the planned cycle, per
+        track: weight of each re-plan's distance to the plan in time, per
             knot and coordinate [1/m^2, 1/rad^2] (velocities weighted 0.01 s^2
             of that).
         track_x: the same for the base's forward position [1/m^2], which the
@@ -116,10 +117,12 @@ def require_followable(plan) -> None:
 class Replanner:
     """The plan as NLP values, and re-plans of it from measured states.
 
-    A re-plan always has the plan's knot count N. For a periodic gait it is
-    one period of the cycle started at the knot it re-plans from; for a task
-    (a crossing) it is the rest of the task, then the task's last knot held
-    at rest until N knots are reached (one structure serves every re-plan)."""
+    A re-plan always has the plan's knot count N, so that one structure
+    serves every re-plan. For a periodic gait it is one period of the cycle
+    started at the knot it re-plans from; for a task (a crossing) it is the
+    rest of the task, then the task's last knot again until N knots are
+    reached: its guess and tracking reference stand there, its last knot is
+    fixed at rest, and the knots between may move a little."""
 
     def __init__(self, plan, gains: MpcGains):
         from footfall.nlp.guess import guess_from_plan
@@ -188,7 +191,7 @@ class Replanner:
         out["r"] = v["r"][:, knots].copy()
         out.update({name: v[name][ints].copy() for name in ("h", "Hdot")})
         out["f"] = v["f"][:, ints].copy()
-        if not self.periodic:  # the task's end held: at rest, the feet carrying the weight
+        if not self.periodic:  # the task's last knot repeated: a guess with no acceleration
             held = np.arange(self.N - 1) + k > self.N - 2
             last = v["f"][:, -1].copy()
             last[:, 0], last[:, 1] = 0.0, last[:, 1] / max(last[:, 1].sum(), 1e-9)
@@ -213,7 +216,8 @@ class Replanner:
         for i, down in enumerate(touching):
             if S[i, 1] and S[i, 0] != down:  # late or early landing
                 S[i, 0] = down
-        stride = float(track["com"][-1, 0] - track["com"][0, 0])
+        # the COM's travel left (at least 1 mm: a gait must move forward)
+        stride = max(float(track["com"][-1, 0] - track["com"][0, 0]), 1e-3)
         # a task's stance feet stay on the plan's terrain segments
         footholds = None if self.periodic else np.where(S, track["r"][:, :, 0], np.nan)
         task = replace(
@@ -269,9 +273,7 @@ class Replanner:
             # foot still already (GaitProblem frees the same row of a task)
             p.free_rows("foot_velocity", [N - 2 - k])
         elif self.periodic:  # the end is moving: a landing at knot N-2 arrives at rest
-            rows = p.segment_rows("foot_velocity")[N - 2].reshape(p.nf, -1)
-            landing = rows[p.touchdowns()[:, N - 2]].ravel()
-            p.lbg[landing], p.ubg[landing] = 0.0, 0.0
+            p.bound_landings([N - 2])
         lo[V.h] = hi[V.h] = guess["h"]  # re-plans change the motion, not the timing
         p.free_rows("duration")
         w = np.full(p.nq, self.gains.track)

@@ -55,7 +55,6 @@ from typing import Any
 import numpy as np
 
 from footfall.errors import ParameterError, PlanFileError, UnknownNameError
-from footfall.plan import lever_origin
 
 # Default tolerances, chosen for solver output (SNOPT/SCIP feasibility ~1e-6).
 DEFAULT_TOLERANCES: dict[str, float] = {
@@ -507,7 +506,10 @@ def _lever_origin(com: np.ndarray, com_velocity: np.ndarray, h: np.ndarray, plan
     """[N-1, 3] the point about which each interval's contact torques act:
     com[n] (backward Euler), or the COM's mean over the interval under a
     constant force (trapezoidal)."""
-    return lever_origin(plan.integration, com[:-1], com_velocity[:-1], com_velocity[1:], h[:, None])
+    # written here again, not imported: the checker is the planners' independent check
+    if not _trapezoidal(plan):
+        return com[:-1]
+    return com[:-1] + h[:, None] * (com_velocity[:-1] / 3 + com_velocity[1:] / 6)
 
 
 def _foot_frames(plan, plant) -> list:

@@ -13,9 +13,9 @@ double-support sway (no stepping) is included as a reference row set.
         [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd|mpc]
         [--no-sway] [--knots N] [--integration backward_euler|trapezoidal]
 
-The controller is the robot's (``Robot.controller``) unless given. Not yet
-in the table: an actuation delay and sensor noise (the simulation has
-neither).
+The controller is the robot's (``Robot.controller``) unless given. With
+``--controller mpc`` two more rows: a 5 ms actuation delay and sensor noise
+(:class:`footfall.sim.SensorNoise`); the other controllers take neither.
 
 Gaits: any name of the gait registry (walk, run, rigid-walk, rigid-run,
 bound, pronk, amble, shuffle), or ds-walk-0.1 / ds-walk-0.2: walks with
@@ -42,9 +42,10 @@ from footfall.plan import INTEGRATIONS
 PUSHES = (0.25, 0.5, 1.0, -0.25, -0.5, -1.0)  # [N s]
 FRICTIONS = (0.5, 0.75, 1.25, 1.5)  # x the plan's mu
 MASS_ERRORS = (-0.1, 0.1)
+DELAY = 0.005  # [s]
 
 
-def perturbations(period: float):
+def perturbations(period: float, controller: str | None):
     t_push = 1.5 * period if period > 0 else 0.5
     yield "none", {}
     for j in PUSHES:
@@ -53,6 +54,9 @@ def perturbations(period: float):
         yield f"friction x{f:.2f}", {"friction_scale": f}
     for e in MASS_ERRORS:
         yield f"mass {e:+.0%}", {"mass_error": e}
+    if controller == "mpc":  # the others take neither (footfall.sim.simulate)
+        yield f"actuation delay {1000 * DELAY:.0f} ms", {"actuation_delay": DELAY}
+        yield "sensor noise", {"sensor_noise": fs.SensorNoise()}
 
 
 def main() -> None:
@@ -106,7 +110,7 @@ def main() -> None:
     summary = {}
     for name, plan in plans:
         base_fell = None
-        for label, opts in perturbations(plan.duration):
+        for label, opts in perturbations(plan.duration, args.controller):
             t0 = time.perf_counter()
             r = fs.simulate(
                 plan,

@@ -229,6 +229,46 @@ def test_mpc_follows_a_task_to_its_end(walk_task):
     assert m.distance >= 0.8 * m.planned_distance
 
 
+def test_delay_and_noise_need_the_mpc(run_tr, tmp_path, capsys):
+    """An actuation delay and sensor noise act on the re-plans; the other
+    controllers take neither, and say so (no output left)."""
+    with pytest.raises(ParameterError, match="mpc controller's re-plans only"):
+        fs.simulate(run_tr, controller="pd", actuation_delay=0.005)
+    with pytest.raises(ParameterError, match="mpc controller's re-plans only"):
+        fs.simulate(run_tr, controller="lqr", sensor_noise=fs.SensorNoise())
+    with pytest.raises(ParameterError, match="actuation delay"):
+        fs.simulate(run_tr, controller="mpc", actuation_delay=-0.001)
+    with pytest.raises(ParameterError, match="base_angle"):
+        fs.SensorNoise(base_angle=float("nan"))
+    path = run_tr.save(tmp_path / "plan.json")
+    out = tmp_path / "sim"
+    args = ["simulate", str(path), "--controller", "pd", "--sensor-noise", "--out", str(out)]
+    assert main(args) == 2
+    assert "re-plans only" in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_delay_and_noise_change_the_run_and_noise_repeats_by_seed(run_tr):
+    """A stride of the run under the mpc: a 5 ms delay and sensor noise each
+    change what the robot does; the same noise seed gives the same run."""
+
+    def base_path(**kw):
+        r = fs.simulate(run_tr, strides=1, controller="mpc", **kw)
+        return r.log.q[:, :3], r.info
+
+    plain, _ = base_path()
+    delayed, info = base_path(actuation_delay=0.005)
+    assert info.actuation_delay == 0.005
+    noisy, info = base_path(sensor_noise=fs.SensorNoise(seed=1))
+    again, _ = base_path(sensor_noise=fs.SensorNoise(seed=1))
+    assert info.sensor_noise["seed"] == 1
+    n = min(len(plain), len(delayed), len(noisy))
+    assert np.abs(delayed[:n] - plain[:n]).max() > 1e-4
+    assert np.abs(noisy[:n] - plain[:n]).max() > 1e-4
+    np.testing.assert_array_equal(noisy, again)
+
+
 def test_mpc_refuses_plans_it_cannot_follow(run_be, tmp_path, capsys):
     with pytest.raises(ParameterError, match="trapezoidal"):
         fs.simulate(run_be, controller="mpc")

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from footfall.commands import DefaultsHelpFormatter, number_in, writable_folder
 from footfall.errors import ParameterError
-from footfall.sim.run import CONTROLLERS
+from footfall.sim.run import CONTROLLERS, SensorNoise
 
 MAX_STRIDES = 100  # simulated gait cycles: past this a run takes hours
 MAX_PUSH = 100.0  # [N s]
@@ -108,6 +108,21 @@ def register(sub) -> None:
         + " (units: footfall.sim.LqrGains, QpGains, PdGains, MpcGains)",
     )
     p.add_argument(
+        "--delay",
+        type=number_in(0.0, 0.05, "s"),
+        default=0.0,
+        metavar="S",
+        help="actuation delay [s], at most 0.05: each re-plan reaches the actuators S after "
+        "the state it starts from was measured (--controller mpc only)",
+    )
+    p.add_argument(
+        "--sensor-noise",
+        action="store_true",
+        help="Gaussian noise on the state each re-plan starts from (footfall.sim.SensorNoise: "
+        "1 mm and 0.01 rad on the body, 0.002 rad on joints, 0.02 m/s and 0.1 rad/s on "
+        "rates; --controller mpc only)",
+    )
+    p.add_argument(
         "--settle",
         type=number_in(0.0, 60.0, "s"),
         default=0.0,
@@ -158,5 +173,7 @@ def run(args) -> int:
         controller=controller,
         gains=gains,
         settle=args.settle,
+        actuation_delay=args.delay,
+        sensor_noise=SensorNoise() if args.sensor_noise else None,
     )
     return 1 if (args.strict and result.fell) else 0

@@ -32,7 +32,7 @@ from footfall.sim.plant import CONTACT_MODELS
 from footfall.sim.qp import QpGains
 from footfall.sim.reference import Reference, make_reference, standing_plan
 from footfall.sim.result import SimResult
-from footfall.sim.run import CONTROLLERS, FallCriteria, Push
+from footfall.sim.run import CONTROLLERS, FallCriteria, Push, SensorNoise
 
 __all__ = [
     "CONTACT_MODELS",
@@ -44,6 +44,7 @@ __all__ = [
     "Push",
     "QpGains",
     "Reference",
+    "SensorNoise",
     "SimMetrics",
     "SimResult",
     "make_reference",
@@ -97,6 +98,11 @@ def simulate(
         stop_on_fall: stop the run when the robot falls.
         control_period: the QP's / LQR's update period [s] (the torque is
             held in between).
+        actuation_delay: "mpc" only: each re-plan reaches the actuators this
+            long after the state it starts from was measured [s] (the last
+            one's commands run on meanwhile).
+        sensor_noise: "mpc" only: a :class:`SensorNoise` on the state each
+            re-plan starts from.
 
     Returns:
         :class:`SimResult` with ``metrics`` (:class:`SimMetrics`) and the per-step ``log``.

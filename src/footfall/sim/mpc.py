@@ -349,11 +349,24 @@ class Stepper:
     """Runs the simulator from re-plan to re-plan (``Built.stepper``)."""
 
     def __init__(
-        self, replanner: Replanner, following: Following, model: RobotModel, terrain, strides: int
+        self,
+        replanner: Replanner,
+        following: Following,
+        model: RobotModel,
+        terrain,
+        strides: int,
+        delay: float = 0.0,
+        noise=None,
     ):
         self.replanner, self.following = replanner, following
         self.model, self.terrain = model, terrain
         self.strides = strides  # of the plan, when it is followed again after failed re-plans
+        self.delay = delay  # [s] a re-plan reaches the actuators this long after its measurement
+        #: (rng, position sigmas, velocity sigmas) of the measurement noise, or None
+        self.noise = None
+        if noise is not None:
+            sq, sv = noise.sigmas(model.robot)
+            self.noise = (np.random.default_rng(noise.seed), sq, sv)
 
     def advance(self, simulator, plant, instance, t_end: float, stopped) -> None:
         """Advance to t_end [s], re-planning at each start knot on the way;
@@ -376,11 +389,18 @@ class Stepper:
                 return
             q = plant.GetPositions(pctx, instance)
             v = plant.GetVelocities(pctx, instance)
+            if self.noise is not None:
+                rng, sq, sv = self.noise
+                q, v = q + rng.normal(0.0, sq), v + rng.normal(0.0, sv)
             feet = self.model.update(q, v)["p"]
             touching = [p[2] - self.terrain.height(p[0]) < TOUCH_HEIGHT for p in feet]
             k = (k + j) % M
             laps = round((t_knot - float(rp.plan.t[k])) / T)
             new = rp.replan(k, q, v, touching, laps * rp.gait.stride)
+            if self.delay > 0:  # the old commands run on until the new ones arrive
+                simulator.AdvanceTo(min(t_knot + self.delay, t_end))
+                if stopped():
+                    return
             if new is not None:
                 self.following.set(new, t_knot)
             elif self.following.end() < t_knot + float(h[k]) + 1e-9:

@@ -6,7 +6,7 @@ robot falls or the reference ends (:class:`Recorder`)."""
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -48,6 +48,52 @@ class FallCriteria:
     min_height: float = 0.03
     max_pitch: float = 0.8
     body_contact: bool = True
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Gaussian noise on the state a controller measures, as standard
+    deviations, drawn anew at each measurement (footfall's choice, of the
+    order of a motion-capture body pose, joint encoders and differentiated
+    rates).
+
+    Attributes:
+        base_position: base x and z [m].
+        base_angle: base pitch [rad].
+        joint_angle: each joint [rad].
+        base_velocity: base x and z rates [m/s].
+        base_rate: pitch rate [rad/s].
+        joint_rate: each joint's rate [rad/s].
+        seed: of the random draws (the same run twice gives the same noise).
+    """
+
+    base_position: float = 0.001
+    base_angle: float = 0.01
+    joint_angle: float = 0.002
+    base_velocity: float = 0.02
+    base_rate: float = 0.1
+    joint_rate: float = 0.1
+    seed: int = 0
+
+    def __post_init__(self):
+        for f in fields(self)[:-1]:
+            value = getattr(self, f.name)
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+                raise ParameterError(f"SensorNoise.{f.name} must be a number >= 0, got {value!r}")
+
+    def sigmas(self, robot) -> tuple[np.ndarray, np.ndarray]:
+        """(per position, per velocity) standard deviations for `robot`."""
+        names = robot.position_names
+        base = {"base_x": 0, "base_y": 0, "base_qz": 1}
+        q = [
+            (self.base_position, self.base_angle)[base[n]] if n in base else self.joint_angle
+            for n in names
+        ]
+        v = [
+            (self.base_velocity, self.base_rate)[base[n]] if n in base else self.joint_rate
+            for n in names
+        ]
+        return np.array(q), np.array(v)
 
 
 @dataclass
@@ -102,6 +148,8 @@ class RunInfo:
     friction: float
     mass_error: float
     push: dict | None
+    actuation_delay: float  # [s] the controller's commands reach the actuators this late
+    sensor_noise: dict | None  # SensorNoise's fields, or None
     fell: bool
     fall_reason: str
     fall_time: float | None
@@ -132,6 +180,8 @@ def run(
     settle: float = 0.0,
     stop_on_fall: bool = True,
     control_period: float = 2e-3,
+    actuation_delay: float = 0.0,
+    sensor_noise: SensorNoise | None = None,
 ) -> tuple[Reference, Log, RunInfo]:
     """Simulate; see :func:`footfall.sim.simulate` for the arguments.
 
@@ -159,6 +209,16 @@ def run(
         )
     if not np.isfinite(settle) or settle < 0:
         raise ParameterError(f"settle time must be >= 0 s, got {settle}")
+    if not np.isfinite(actuation_delay) or not 0 <= actuation_delay <= 0.05:
+        raise ParameterError(f"actuation delay must be within [0, 0.05] s, got {actuation_delay}")
+    if sensor_noise is not None and not isinstance(sensor_noise, SensorNoise):
+        raise ParameterError(f"sensor_noise must be a SensorNoise, got {sensor_noise!r}")
+    if (actuation_delay > 0 or sensor_noise is not None) and controller != "mpc":
+        # the pd controller's only loop is the joint servos', which run in the actuators
+        raise ParameterError(
+            "an actuation delay and sensor noise act on the mpc controller's re-plans only; "
+            f"controller {controller!r} takes neither (pd's servos run in the actuators)"
+        )
     fall = fall or FallCriteria()
     robot = plan.robot_model()
     if (
@@ -184,6 +244,8 @@ def run(
         control_period=control_period,
         push=push,
         end_time=ref.duration + settle,
+        actuation_delay=actuation_delay,
+        sensor_noise=sensor_noise,
     )
     with quiet_drake():
         simulator = Simulator(built.diagram)
@@ -222,6 +284,8 @@ def run(
         friction=built.world.friction,
         mass_error=float(mass_error),
         push=None if push is None else asdict(push),
+        actuation_delay=float(actuation_delay),
+        sensor_noise=None if sensor_noise is None else asdict(sensor_noise),
         fell=recorder.fell,
         fall_reason=recorder.fall_reason,
         fall_time=recorder.fall_time,
@@ -308,6 +372,8 @@ def build_diagram(
     control_period: float,
     push: Push | None,
     end_time: float,
+    actuation_delay: float = 0.0,
+    sensor_noise: SensorNoise | None = None,
 ) -> Built:
     """The world of :func:`~footfall.sim.plant.build_world` on the plan's
     terrain (Coulomb ``friction`` [-]), the controller wired to the robot,
@@ -348,7 +414,15 @@ def build_diagram(
         following = Following(model)
         following.set(plan, 0.0, strides=ref.strides)
         add_mpc_source(builder, plant, inst, following)
-        stepper = Stepper(Replanner(plan, gains), following, model, plan.terrain, ref.strides)
+        stepper = Stepper(
+            Replanner(plan, gains),
+            following,
+            model,
+            plan.terrain,
+            ref.strides,
+            delay=actuation_delay,
+            noise=sensor_noise,
+        )
     else:
         if controller == "lqr":
             system = make_lqr_controller(model, ref, gains, control_period, time_step, plan.terrain)

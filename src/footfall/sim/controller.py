@@ -35,13 +35,9 @@ class Gains:
     def _number(self, name: str, *, positive: bool = False, signed: bool = False) -> None:
         """Field ``name`` is a finite number >= 0 (> 0 if ``positive``, of
         either sign if ``signed``)."""
-        value = getattr(self, name)
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-            raise ParameterError(f"{self._where(name)} must be a number, got {value!r}")
-        value = float(value)
-        if not math.isfinite(value) or (not signed and value < 0) or (positive and value == 0):
-            want = "finite" if signed else "> 0" if positive else ">= 0"
-            raise ParameterError(f"{self._where(name)} must be {want}, got {value}")
+        value = checked_number(
+            self._where(name), getattr(self, name), positive=positive, signed=signed
+        )
         object.__setattr__(self, name, value)
 
     def _numbers(self, name: str, length: int | None = None, *, positive: bool = False) -> None:
@@ -97,6 +93,18 @@ class Gains:
             if not isinstance(getattr(defaults, name), tuple) and len(parts) != 1:
                 raise ParameterError(f"gain {item!r}: {name} takes one number")
         return cls(**values)
+
+
+def checked_number(where: str, value, *, positive: bool = False, signed: bool = False) -> float:
+    """`value` as a float if it is a finite number >= 0 (> 0 if ``positive``,
+    of either sign if ``signed``), else a ParameterError naming `where`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise ParameterError(f"{where} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or (not signed and value < 0) or (positive and value == 0):
+        want = "finite" if signed else "> 0" if positive else ">= 0"
+        raise ParameterError(f"{where} must be {want}, got {value}")
+    return value
 
 
 def _text(value) -> str:

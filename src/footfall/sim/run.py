@@ -13,7 +13,7 @@ import numpy as np
 
 from footfall.errors import ParameterError
 from footfall.plan import Plan
-from footfall.sim.controller import Gains
+from footfall.sim.controller import Gains, checked_number
 from footfall.sim.lqr import LqrGains, make_lqr_controller
 from footfall.sim.model import RobotModel, feedforward_table
 from footfall.sim.mpc import Following, MpcGains, Replanner, Stepper, add_mpc_source
@@ -76,10 +76,11 @@ class SensorNoise:
     seed: int = 0
 
     def __post_init__(self):
-        for f in fields(self)[:-1]:
-            value = getattr(self, f.name)
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
-                raise ParameterError(f"SensorNoise.{f.name} must be a number >= 0, got {value!r}")
+        for f in fields(self):
+            if f.name != "seed":
+                checked_number(f"SensorNoise.{f.name}", getattr(self, f.name))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError(f"SensorNoise.seed must be an integer >= 0, got {self.seed!r}")
 
     def sigmas(self, robot) -> tuple[np.ndarray, np.ndarray]:
         """(per position, per velocity) standard deviations for `robot`."""

@@ -138,9 +138,11 @@ def main() -> None:
                 flush=True,
             )
 
-    print("\nthe walk on denser grids")
+    walk_suits = get_gait("walk").suits(args.robot)
+    if walk_suits:
+        print("\nthe walk on denser grids")
     first = {}
-    for knots in args.knots:
+    for knots in args.knots if walk_suits else []:
         for label, solver, compiled in variants:
             if solver != "ipopt":
                 continue

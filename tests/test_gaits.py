@@ -12,8 +12,9 @@ def test_shipped_schedules():
     assert (~run.schedule.any(axis=0)).sum() >= 3  # flight knots
     both = walk.schedule.all(axis=0)
     assert both.sum() == 2 and both[0] and both[-1]  # double support only at the wrap
-    for g in GAITS.values():
-        assert np.array_equal(g.schedule[:, 0], g.schedule[:, -1])
+    for g in GAITS.values():  # knot N-1 is knot 0 (mirrored left to right for a trot)
+        first = g.schedule[g.mirror_pairs(), 0] if g.mirrored else g.schedule[:, 0]
+        assert np.array_equal(first, g.schedule[:, -1])
 
 
 def test_parse_forms(tmp_path):

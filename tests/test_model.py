@@ -24,16 +24,24 @@ def drake_state(robot, q, v):
     return plant, ctx
 
 
-@pytest.mark.parametrize("name", ["planar_littledog"])
+def random_state(robot, m, rng):
+    """A random q (a unit quaternion for a free body) and v."""
+    lim = robot.limits()
+    q = rng.uniform(np.maximum(lim["q_lower"], -1.0), np.minimum(lim["q_upper"], 1.0))
+    if hasattr(m.base, "quaternion"):
+        k = m.base.quaternion
+        q[k] /= np.linalg.norm(q[k])
+    return q, rng.uniform(-3.0, 3.0, m.nv)
+
+
+@pytest.mark.parametrize("name", ["planar_littledog", "littledog"])
 def test_model_matches_drake(name, rng):
     """COM, momentum about the COM, foot points, mass matrix and bias forces
     at random states agree with Drake's MultibodyPlant to rounding."""
     robot = get_robot(name)
     m = robot_functions(robot)
-    lim = robot.limits()
     for _ in range(5):
-        q = rng.uniform(np.maximum(lim["q_lower"], -1.0), np.minimum(lim["q_upper"], 1.0))
-        v = rng.uniform(-3.0, 3.0, m.nv)
+        q, v = random_state(robot, m, rng)
         plant, ctx = drake_state(robot, q, v)
         com = plant.CalcCenterOfMassPositionInWorld(ctx)
         h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, com)
@@ -51,6 +59,79 @@ def test_model_matches_drake(name, rng):
         )
         bias = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
         np.testing.assert_allclose(np.asarray(m.bias(q, v)).ravel(), bias, atol=1e-10)
+
+
+def test_free_body_kinematics_match_drake(rng):
+    """The 3D robot's q̇(q, v) is Drake's MapVelocityToQDot; its velocity rows
+    (the Cayley rule on the quaternion) vanish on an exact rotation by h w to
+    third order in h |w| and keep the quaternion unit; rates_between recovers v."""
+    import casadi as ca
+
+    robot = get_robot("littledog")
+    m = robot_functions(robot)
+    qs, vs = ca.SX.sym("q", m.nq), ca.SX.sym("v", m.nv)
+    qdot = ca.Function("qdot", [qs, vs], [m.base.qdot(qs, vs)])
+    hs = ca.SX.sym("h")
+    q1s = ca.SX.sym("q1", m.nq)
+    step = ca.Function("step", [qs, q1s, hs, vs], [m.base.step(qs, q1s, hs, vs)])
+    a, b = m.base.q_start, m.base.v_start
+    for _ in range(5):
+        q, v = random_state(robot, m, rng)
+        plant, ctx = drake_state(robot, q, v)
+        np.testing.assert_allclose(
+            np.asarray(qdot(q, v)).ravel(), plant.MapVelocityToQDot(ctx, v), atol=1e-12
+        )
+        h = 1e-2
+        w = v[b : b + 3]
+        angle = np.linalg.norm(w) * h
+        turn = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * w / np.linalg.norm(w)])
+        w0, u0 = turn[0], turn[1:]
+        w1, u1 = q[a], q[a + 1 : a + 4]
+        q1 = q + h * plant.MapVelocityToQDot(ctx, v)  # then the quaternion exactly
+        q1[a] = w0 * w1 - u0 @ u1
+        q1[a + 1 : a + 4] = w0 * u1 + w1 * u0 + np.cross(u0, u1)
+        np.testing.assert_allclose(np.linalg.norm(q1[a : a + 4]), 1.0, atol=1e-12)
+        rows = np.asarray(step(q, q1, h, v)).ravel()
+        assert rows.shape == (m.nv,)
+        assert np.abs(rows).max() < angle**3
+        np.testing.assert_allclose(
+            m.base.rates_between(q[None], (q + 1e-6 * plant.MapVelocityToQDot(ctx, v))[None], 1e-6)[
+                0
+            ],
+            v,
+            atol=1e-5,
+        )
+
+
+def test_mirror_reflects_the_robot(rng):
+    """The 3D robot mirrored left to right (Robot.mirror): every foot lands on
+    its mirror foot's reflection, momentum reflects (the angular as a
+    pseudovector), the standing pose is its own mirror image; a planar robot
+    has no mirror."""
+    robot = get_robot("littledog")
+    m = robot_functions(robot)
+    Mq, Mv, pairs = robot.mirror()
+    assert [robot.feet[j].name for j in pairs] == [
+        "front_right",
+        "front_left",
+        "back_right",
+        "back_left",
+    ]
+    np.testing.assert_allclose(Mq @ robot.nominal_q(), robot.nominal_q(), atol=1e-15)
+    S = np.diag([1.0, -1.0, 1.0])
+    for _ in range(3):
+        q, v = random_state(robot, m, rng)
+        for foot, j in zip(robot.feet, pairs):
+            other = robot.feet[j]
+            p = np.asarray(m.point(foot.frame, foot.point)(q)).ravel()
+            p_mirror = np.asarray(m.point(other.frame, other.point)(Mq @ q)).ravel()
+            np.testing.assert_allclose(S @ p, p_mirror, atol=1e-12)
+        lin, ang = (np.asarray(x).ravel() for x in m.momentum(q, v))
+        lin_m, ang_m = (np.asarray(x).ravel() for x in m.momentum(Mq @ q, Mv @ v))
+        np.testing.assert_allclose(S @ lin, lin_m, atol=1e-12)
+        np.testing.assert_allclose(-S @ ang, ang_m, atol=1e-12)
+    with pytest.raises(footfall.FootfallError, match="no free body"):
+        get_robot("planar_littledog").mirror()
 
 
 def test_unknown_link_is_a_clear_error():

@@ -243,6 +243,8 @@ class _Model:
     spheres: dict[str, list[tuple[np.ndarray, float]]]  # body name -> (centre in body, radius)
     # (body, [K, 3] points of a capsule's side-view outline in the body frame)
     capsules: list[tuple[Any, np.ndarray]] = field(default_factory=list)
+    # (position, velocity) index of each free body's quaternion and angular velocity
+    quaternions: list[tuple[int, int]] = field(default_factory=list)
 
 
 @lru_cache(maxsize=4)
@@ -250,7 +252,7 @@ def _load_model(urdf_path: str) -> _Model:
     from pydrake.geometry import Box, Capsule, SceneGraph, Sphere
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import MultibodyPlant
-    from pydrake.multibody.tree import BodyIndex
+    from pydrake.multibody.tree import BodyIndex, QuaternionFloatingJoint
 
     plant = MultibodyPlant(0.0)
     scene_graph = SceneGraph()
@@ -297,6 +299,11 @@ def _load_model(urdf_path: str) -> _Model:
         boxes=boxes,
         spheres=spheres,
         capsules=capsules,
+        quaternions=[
+            (j.position_start(), j.velocity_start())
+            for j in (plant.get_joint(i) for i in plant.GetJointIndices())
+            if isinstance(j, QuaternionFloatingJoint)
+        ],
     )
 
 
@@ -965,12 +972,23 @@ def check_angular_momentum(d: _Data) -> Check:
 
 def check_position_integration(d: _Data) -> Check:
     """q[n+1] - q[n] = h[n] qdot(q[n+1], v[n+1]) (backward Euler), or h[n]
-    times the mean of both knots' qdot (trapezoidal) [m or rad]."""
+    times the mean of both knots' qdot (trapezoidal) [m or rad]; a free body's
+    quaternion turns by the rotation h[n] w of that angular velocity, as
+    quat[n+1] (x) conj(quat[n]) parallel to (1, h w / 2) (its rows: the
+    vector part minus h w / 2 times the scalar part) [-]."""
     q = np.asarray(d.plan.q)
     if d.n < 2:
         return _skip("position_integration", "one knot", d.tol["position_tol"], "m, rad")
     rate = _rate_over_interval(d.qdot, d.plan)
     res = q[1:] - q[:-1] - d.h[:, None] * rate
+    v = _rate_over_interval(np.asarray(d.plan.v), d.plan)
+    for a, b in d.model.quaternions:
+        w0, u0 = q[:-1, a], q[:-1, a + 1 : a + 4]
+        w1, u1 = q[1:, a], q[1:, a + 1 : a + 4]
+        vec = w0[:, None] * u1 - w1[:, None] * u0 - np.cross(u1, u0)
+        scalar = w1 * w0 + np.sum(u1 * u0, axis=1)
+        res[:, a] = 0.0
+        res[:, a + 1 : a + 4] = vec - 0.5 * (d.h * scalar)[:, None] * v[:, b : b + 3]
     value, k = _worst(_inf(res))
     j = int(np.argmax(np.abs(res[k])))
     detail = (
@@ -1085,17 +1103,26 @@ def check_com_velocity_kinematic(d: _Data) -> Check:
 def check_periodicity(d: _Data) -> Check:
     """For a periodic plan: q[N-1] = q[0] except base_x, which advances by the COM
     travel; v, com_velocity, angular momentum and stance equal at the first and
-    last knot. One tolerance for all (``position_tol`` for q, ``velocity_tol``
-    for v and com_velocity, ``angular_momentum_tol`` for H); a stance mismatch
-    counts as a residual of 1."""
+    last knot; for a mirrored plan, knot N-1 equals knot 0 reflected left to
+    right (:meth:`footfall.robot.Robot.mirror`). One tolerance for all
+    (``position_tol`` for q, ``velocity_tol`` for v and com_velocity,
+    ``angular_momentum_tol`` for H); a stance mismatch counts as a residual of 1."""
     plan = d.plan
     if not plan.periodic:
         return _skip("periodicity", "plan is not periodic")
     q, v = np.asarray(plan.q), np.asarray(plan.v)
-    items: list[tuple[float, float, str]] = []  # (residual, tol, description)
-    dq = q[-1] - q[0]
     names = list(plan.position_names)
-    x_idx = names.index("base_x") if "base_x" in names else None
+    # a mirrored plan's knot N-1 is knot 0 reflected left to right (y -> -y):
+    # every foot as its mirror foot, momentum a pseudovector
+    Mq, Mv, pairs = np.eye(len(names)), np.eye(v.shape[1]), list(range(len(plan.feet)))
+    S = np.eye(3)
+    if plan.mirrored:
+        Mq, Mv, pairs = plan.robot_model().mirror()
+        S = np.diag([1.0, -1.0, 1.0])
+    items: list[tuple[float, float, str]] = []  # (residual, tol, description)
+    dq = q[-1] - Mq @ q[0]
+    base_x = f"{plan.robot_spec.get('base_joint', 'base')}_x"  # Drake's name of the base's x
+    x_idx = names.index(base_x) if base_x in names else None
     for j, name in enumerate(names):
         if j == x_idx:
             for source, com in (("stored", np.asarray(plan.com)), ("Drake", d.com)):
@@ -1111,10 +1138,10 @@ def check_periodicity(d: _Data) -> Check:
             items.append(
                 (abs(dq[j]), d.tol["position_tol"], f"{name}: q[N-1] - q[0] = {dq[j]:.4g}")
             )
-    dv = v[-1] - v[0]
+    dv = v[-1] - Mv @ v[0]
     for j, name in enumerate(plan.velocity_names):
         items.append((abs(dv[j]), d.tol["velocity_tol"], f"{name}: v[N-1] - v[0] = {dv[j]:.4g}"))
-    dcv = np.asarray(plan.com_velocity[-1]) - np.asarray(plan.com_velocity[0])
+    dcv = np.asarray(plan.com_velocity[-1]) - S @ np.asarray(plan.com_velocity[0])
     items.append(
         (
             float(_inf(dcv)),
@@ -1122,12 +1149,14 @@ def check_periodicity(d: _Data) -> Check:
             f"com_velocity[N-1] - com_velocity[0] = {_vec(dcv)} m/s",
         )
     )
-    dH = np.asarray(plan.angular_momentum[-1]) - np.asarray(plan.angular_momentum[0])
+    dH = np.asarray(plan.angular_momentum[-1]) - np.linalg.det(S) * S @ np.asarray(
+        plan.angular_momentum[0]
+    )
     items.append(
         (float(_inf(dH)), d.tol["angular_momentum_tol"], f"H[N-1] - H[0] = {_vec(dH)} kg m^2/s")
     )
-    for foot in plan.feet:
-        if bool(foot.in_stance[0]) != bool(foot.in_stance[-1]):
+    for foot, pair in zip(plan.feet, pairs, strict=True):
+        if bool(plan.feet[pair].in_stance[0]) != bool(foot.in_stance[-1]):
             items.append((1.0, 0.0, f"{foot.name} foot stance differs at knots 0 and N-1"))
     ratio = [r / t if t > 0 else (math.inf if r > 0 else 0.0) for r, t, _ in items]
     j = int(np.argmax(ratio))
@@ -1144,7 +1173,8 @@ def check_periodicity(d: _Data) -> Check:
         value,
         tol,
         "mixed",
-        f"knot {d.n - 1} repeats knot 0 shifted {shift:.4g} m along x",
+        f"knot {d.n - 1} repeats knot 0{' mirrored' if plan.mirrored else ''} shifted "
+        f"{shift:.4g} m along x",
         ok=True,
     )
 

@@ -53,6 +53,8 @@ import numpy as np
 
 from footfall.errors import ParameterError, ScheduleError, UnknownNameError
 
+#: The robot a gait made for any robot is planned for unless one is named.
+DEFAULT_ROBOT = "planar_littledog"
 #: Coulomb friction coefficient mu [-] of a gait or a crossing task unless set.
 DEFAULT_FRICTION = 1.0
 #: Swing-foot clearance epsilon above the ground [m] of a gait or a crossing task.
@@ -75,6 +77,10 @@ class Gait:
         friction: Coulomb friction coefficient mu [-].
         clearance: swing-foot clearance epsilon above the ground [m].
         periodic: repeat the cycle (knot N-1 = knot 0 shifted by one stride).
+        mirrored: the cycle is half a stride of a laterally symmetric gait
+            (a trot): knot N-1 is knot 0 mirrored left to right (every foot
+            as its mirror foot was, see :func:`footfall.robot.mirror_name`)
+            and shifted by `stride`, so the whole stride is two cycles.
         description: one line for ``footfall gaits``.
         nlp_options: defaults for :class:`footfall.nlp.NlpOptions` fields that
             this gait needs (the rigid-contact gaits set ``force_gating`` and
@@ -90,14 +96,27 @@ class Gait:
     friction: float = DEFAULT_FRICTION
     clearance: float = DEFAULT_CLEARANCE
     periodic: bool = True
+    mirrored: bool = False
     description: str = ""
     extra: dict = field(default_factory=dict, compare=False)
     nlp_options: dict = field(default_factory=dict, compare=False)
     robots: tuple[str, ...] = ()
 
+    @property
+    def robot(self) -> str:
+        """The robot this gait is planned for unless one is named: the first
+        it is made for, else the paper's."""
+        return self.robots[0] if self.robots else DEFAULT_ROBOT
+
     def suits(self, robot: str) -> bool:
-        """Whether this gait is made for the robot named `robot`."""
-        return not self.robots or robot in self.robots
+        """Whether this gait is made for the robot named `robot`: one it
+        names, or any robot with its feet when it names none."""
+        if self.robots:
+            return robot in self.robots
+        from footfall.robot import ROBOTS
+
+        known = ROBOTS.get(robot)
+        return known is None or tuple(known.foot_names) == tuple(self.feet)
 
     def __post_init__(self):
         sched = np.asarray(self.schedule)
@@ -137,7 +156,17 @@ class Gait:
             )
         if s.shape[1] < 5:
             raise ScheduleError(f"schedule has {s.shape[1]} knots; use at least 5")
-        if self.periodic and not np.array_equal(s[:, 0], s[:, -1]):
+        if self.mirrored:
+            if not self.periodic:
+                raise ScheduleError("a mirrored gait is half of a periodic one: give periodic=True")
+            pairs = self.mirror_pairs()
+            if not np.array_equal(s[pairs, 0], s[:, -1]):
+                raise ScheduleError(
+                    "a mirrored schedule must end as it starts with left and right swapped "
+                    f"(knot N-1 is knot 0 mirrored); first column {_col(s[:, 0])} mirrored "
+                    f"is {_col(s[pairs, 0])}, last {_col(s[:, -1])}"
+                )
+        elif self.periodic and not np.array_equal(s[:, 0], s[:, -1]):
             raise ScheduleError(
                 "a periodic schedule must end as it starts (knot N-1 is knot 0 of the "
                 f"next cycle); first column {_col(s[:, 0])}, last {_col(s[:, -1])}"
@@ -149,6 +178,30 @@ class Gait:
             raise ParameterError(f"friction mu must be positive, got {self.friction}")
         if not np.isfinite(self.clearance) or self.clearance < 0:
             raise ParameterError(f"clearance must be >= 0 m, got {self.clearance}")
+
+    def mirror_pairs(self) -> list[int]:
+        """Per foot, the row of its mirror foot ("left" and "right" swapped in
+        its name); a foot without one raises ScheduleError."""
+        from footfall.robot import mirror_name
+
+        out = []
+        for f in self.feet:
+            if mirror_name(f) not in self.feet:
+                raise ScheduleError(
+                    f"a mirrored gait pairs left and right feet by name; foot {f!r} has no "
+                    f"mirror foot {mirror_name(f)!r} among {list(self.feet)}"
+                )
+            out.append(self.feet.index(mirror_name(f)))
+        return out
+
+    def whole_stride(self) -> tuple[np.ndarray, float]:
+        """The schedule [feet, M] and the travel [m] of one whole repeat: the
+        cycle itself, or for a mirrored gait the cycle followed by its mirror
+        image (2N - 1 knots, twice the stride)."""
+        if not self.mirrored:
+            return self.schedule, self.stride
+        mirror = self.schedule[self.mirror_pairs()]
+        return np.concatenate([self.schedule, mirror[:, 1:]], axis=1), 2 * self.stride
 
     def schedule_string(self) -> str:
         return ";".join(
@@ -166,6 +219,7 @@ class Gait:
             "friction": self.friction,
             "clearance": self.clearance,
             "periodic": self.periodic,
+            **({"mirrored": True} if self.mirrored else {}),
             "feet": list(self.feet),
             "schedule": self.schedule_string(),
             **({"nlp_options": dict(self.nlp_options)} if self.nlp_options else {}),
@@ -297,7 +351,24 @@ def _parse_row(row, foot: str) -> list[bool]:
 
 
 def _gait(name, rows, description, **params) -> Gait:
-    return Gait(name=name, schedule=parse_schedule(rows), description=description, **params)
+    feet = params.get("feet", ("front", "back"))
+    return Gait(name=name, schedule=parse_schedule(rows, feet), description=description, **params)
+
+
+#: the 3D LittleDog's feet, in its schedules' order
+QUADRUPED_FEET = ("front_left", "front_right", "back_left", "back_right")
+
+
+def _runs(knots: int, **stances) -> str:
+    """A schedule string from each foot's stance knots [start, end), end
+    exclusive (the Underactuated course's notation)."""
+    rows = []
+    for foot in QUADRUPED_FEET:
+        row = ["."] * knots
+        for start, end in stances.get(foot, ()):
+            row[start:end] = "#" * (end - start)
+        rows.append(f"{foot}={''.join(row)}")
+    return ";".join(rows)
 
 
 #: NLP settings of the rigid-contact gaits: a foot pushes only over intervals
@@ -384,6 +455,64 @@ GAITS: dict[str, Gait] = {
             "pronk: both feet together, then a flight phase",
             speed=0.3,
             stride=0.12,
+        ),
+        # the 3D LittleDog's gaits, with the Underactuated course's numbers
+        # (LITTLEDOG.md); the trots plan half a stride and mirror it
+        _gait(
+            "walking-trot",
+            _runs(
+                21,
+                front_left=[(0, 11)],
+                front_right=[(8, 21)],
+                back_left=[(8, 21)],
+                back_right=[(0, 11)],
+            ),
+            "walking trot: diagonal pairs, with four feet down at each hand-over",
+            feet=QUADRUPED_FEET,
+            speed=0.4,
+            stride=0.25,
+            mirrored=True,
+            robots=("littledog",),
+        ),
+        _gait(
+            "running-trot",
+            _runs(21, front_right=[(3, 17)], back_left=[(3, 17)]),
+            "running trot: one diagonal pair down, then a flight",
+            feet=QUADRUPED_FEET,
+            speed=0.9,
+            stride=0.55,
+            mirrored=True,
+            robots=("littledog",),
+        ),
+        _gait(
+            "rotary-gallop",
+            _runs(
+                41,
+                front_left=[(7, 19)],
+                front_right=[(3, 15)],
+                back_left=[(24, 35)],
+                back_right=[(26, 38)],
+            ),
+            "rotary gallop: the feet land one after another around the body",
+            feet=QUADRUPED_FEET,
+            speed=1.0,
+            stride=0.65,
+            robots=("littledog",),
+        ),
+        _gait(
+            "quadruped-bound",
+            _runs(
+                41,
+                front_left=[(6, 18)],
+                front_right=[(6, 18)],
+                back_left=[(21, 32)],
+                back_right=[(21, 32)],
+            ),
+            "bound on four legs: the front pair, then the back pair, flights between",
+            feet=QUADRUPED_FEET,
+            speed=1.2,
+            stride=0.55,
+            robots=("littledog",),
         ),
     )
 }

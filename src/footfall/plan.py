@@ -223,6 +223,63 @@ class Plan:
         return self.v[:, self.velocity_names.index(name)]
 
     @property
+    def mirrored(self) -> bool:
+        """True if knot N-1 is knot 0 mirrored left to right and one stride on
+        (half the stride of a laterally symmetric gait, e.g. a trot)."""
+        return bool(self.gait.get("mirrored", False))
+
+    @property
+    def base_x_index(self) -> int | None:
+        """Where the base's world x is in q (Drake names it after the base
+        joint: ``base_x``, a free body's ``body_x``), or None."""
+        name = f"{self.robot_spec.get('base_joint', 'base')}_x"
+        return self.position_names.index(name) if name in self.position_names else None
+
+    def whole_stride(self) -> Plan:
+        """The plan of one whole repeat: this plan, or a mirrored plan followed
+        by its mirror image one stride on (2N - 1 knots, twice the stride; every
+        foot takes its mirror foot's part, y -> -y, angular momentum as a
+        pseudovector), periodic without mirroring."""
+        if not self.mirrored:
+            return self
+        from dataclasses import replace
+
+        Mq, Mv, pairs = self.robot_model().mirror()
+        S = np.diag([1.0, -1.0, 1.0])
+        shift = np.array([self.stride, 0.0, 0.0])
+        ix = self.base_x_index
+
+        def joined(first, second):
+            return np.concatenate([first, second], axis=0)
+
+        q2 = self.q[1:] @ Mq.T
+        if ix is not None:
+            q2[:, ix] += self.stride
+        feet = []
+        for foot, j in zip(self.feet, pairs, strict=True):
+            other = self.feet[j]  # this foot does in the second half what `other` did
+            feet.append(
+                replace(
+                    foot,
+                    in_stance=joined(foot.in_stance, other.in_stance[1:]),
+                    position=joined(foot.position, other.position[1:] @ S + shift),
+                    force=joined(foot.force, other.force @ S),
+                )
+            )
+        gait = {k: v for k, v in self.gait.items() if k != "mirrored"}
+        return replace(
+            self,
+            t=joined(self.t, self.t[1:] + self.duration),
+            q=joined(self.q, q2),
+            v=joined(self.v, self.v[1:] @ Mv.T),
+            feet=feet,
+            com=joined(self.com, self.com[1:] @ S + shift),
+            com_velocity=joined(self.com_velocity, self.com_velocity[1:] @ S),
+            angular_momentum=joined(self.angular_momentum, -self.angular_momentum[1:] @ S),
+            gait=gait,
+        )
+
+    @property
     def succeeded(self) -> bool:
         return bool(self.solver.get("success", False))
 

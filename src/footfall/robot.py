@@ -22,6 +22,11 @@ GRAVITY = np.array([0.0, 0.0, -9.81])  # [m/s^2], world frame
 CONTROLLERS = ("lqr", "qp", "pd", "mpc")
 
 
+def mirror_name(name: str) -> str:
+    """The name of a part's mirror image: "left" and "right" swapped."""
+    return name.replace("left", "\0").replace("right", "left").replace("\0", "right")
+
+
 @dataclass(frozen=True)
 class Foot:
     """A foot: a sphere at the end of a leg, and how it touches the ground.
@@ -337,6 +342,10 @@ class Robot:
         home = self._home(list(plant.GetPositionNames(add_model_instance_prefix=False)))
         for foot in self.feet:
             for joint in self.leg_joints(plant, foot)[1:]:
+                # a joint down the leg (a knee) sits below its parent's origin;
+                # a hip's second axis (pitch after roll) does not
+                if joint.frame_on_parent().GetFixedPoseInBodyFrame().translation()[2] > -1e-6:
+                    continue
                 i = joint.position_start()
                 if home[i] > 0:
                     bent_lower[i] = max(bent_lower[i], 0.0)
@@ -401,11 +410,68 @@ class Robot:
     def index(self, position_name: str) -> int:
         return self.position_names.index(position_name)
 
+    def mirror(self) -> tuple[np.ndarray, np.ndarray, list[int]]:
+        """The robot reflected left to right (world y -> -y): signed
+        permutations Mq [nq, nq] and Mv [nv, nv], with Mq q and Mv v the
+        mirrored state, and per foot the index of its mirror foot. A spatial
+        robot's left and right parts are paired by name (:func:`mirror_name`);
+        a planar robot, or parts that are not mirror images, raise FootfallError."""
+        Mq, Mv, pairs = self._mirror
+        return Mq.copy(), Mv.copy(), list(pairs)
+
+    @cached_property
+    def _mirror(self):
+        from pydrake.multibody.tree import QuaternionFloatingJoint, RevoluteJoint
+
+        plant = self.make_plant()
+        base = plant.GetJointByName(self.base_joint)
+        if self.planar or not isinstance(base, QuaternionFloatingJoint):
+            raise FootfallError(
+                f"robot {self.name!r} has no free body with a left and right to mirror"
+            )
+        Mq = np.zeros((plant.num_positions(), plant.num_positions()))
+        Mv = np.zeros((plant.num_velocities(), plant.num_velocities()))
+        a, b = base.position_start(), base.velocity_start()
+        # the base: y -> -y; a reflection turns roll and yaw around, not pitch
+        for k, sign in enumerate((1, -1, 1, -1, 1, -1, 1)):  # quaternion (w, x, y, z), x, y, z
+            Mq[a + k, a + k] = sign
+        for k, sign in enumerate((-1, 1, -1, 1, -1, 1)):  # angular, linear velocity
+            Mv[b + k, b + k] = sign
+        S = np.diag([1.0, -1.0, 1.0])
+        for index in plant.GetJointIndices(self.model_instance(plant)):
+            joint = plant.get_joint(index)
+            if joint.index() == base.index() or joint.num_positions() == 0:
+                continue
+            other_name = mirror_name(joint.name())
+            if not isinstance(joint, RevoluteJoint) or not plant.HasJointNamed(other_name):
+                raise FootfallError(
+                    f"robot {self.name!r}: joint {joint.name()!r} has no revolute mirror joint "
+                    f"{other_name!r}; mirroring pairs left and right joints by name"
+                )
+            other = plant.GetJointByName(other_name)
+            # reflecting a turn by t about the axis a gives a turn by t about -S a
+            dot = float(np.asarray(other.revolute_axis()) @ S @ np.asarray(joint.revolute_axis()))
+            if abs(abs(dot) - 1.0) > 1e-9:
+                raise FootfallError(
+                    f"robot {self.name!r}: joints {joint.name()!r} and {other_name!r} are not "
+                    "mirror images (their axes do not reflect onto each other)"
+                )
+            Mq[other.position_start(), joint.position_start()] = -dot
+            Mv[other.velocity_start(), joint.velocity_start()] = -dot
+        names = self.foot_names
+        missing = [f for f in names if mirror_name(f) not in names]
+        if missing:
+            raise FootfallError(f"robot {self.name!r}: feet {missing} have no mirror feet")
+        return Mq, Mv, [names.index(mirror_name(f)) for f in names]
+
     def body_corners(self) -> list[tuple[float, float, float]]:
         """The lower corners of the body's collision box in the body frame [m]
-        (front, back), which the planners keep above the ground."""
-        bx, _, bz = self.body_box
-        return [(bx, 0.0, -bz), (-bx, 0.0, -bz)]
+        (front, back; a spatial robot's left and right of each), which the
+        planners keep above the ground."""
+        bx, by, bz = self.body_box
+        if self.planar:
+            return [(bx, 0.0, -bz), (-bx, 0.0, -bz)]
+        return [(x, y, -bz) for x in (bx, -bx) for y in (by, -by)]
 
 
 PLANAR_LITTLEDOG = Robot(
@@ -467,7 +533,42 @@ SAGITTAL_LITTLEDOG = Robot(
     controller="pd",
 )
 
-ROBOTS: dict[str, Robot] = {r.name: r for r in (PLANAR_LITTLEDOG, SAGITTAL_LITTLEDOG)}
+
+_LEGS = ("front_left", "front_right", "back_left", "back_right")
+
+
+def _littledog_foot(leg: str) -> Foot:
+    """A 3D LittleDog foot: the bottom of its sphere, a point foot."""
+    x = -0.0265 if leg.startswith("front") else 0.0265
+    return Foot(leg, f"{leg}_lower_leg", (x, 0.0, -0.1088), f"{leg}_hip_roll", 0.177, 0.0103)
+
+
+LITTLEDOG = Robot(
+    name="littledog",
+    description=(
+        "LittleDog in 3D: 2.75 kg, hip roll, hip pitch and knee per leg (12 actuated "
+        "joints), point feet at the bottom of its 10.3 mm foot spheres"
+    ),
+    urdf="models/littledog.urdf",
+    body="body",
+    base_joint="body",  # Drake's name for a free body's floating joint
+    feet=tuple(_littledog_foot(leg) for leg in _LEGS),
+    body_box=(0.165, 0.055, 0.025),
+    # LittleDog's home pose (LITTLEDOG.md): feet on the ground
+    nominal={
+        "body_qw": 1.0,
+        "body_z": 0.1457,
+        **{f"{leg}_hip_roll_q": 0.1 if "left" in leg else -0.1 for leg in _LEGS},
+        **{f"{leg}_hip_pitch_q": 1.0 if "front" in leg else -1.0 for leg in _LEGS},
+        **{f"{leg}_knee_q": -1.55 if "front" in leg else 1.55 for leg in _LEGS},
+    },
+    planar=False,
+    # rigid contact (no push on a foot over the interval in which it lifts
+    # off), and the COM at least 0.11 m up, as on the sagittal LittleDog
+    nlp_options={"force_gating": "both", "min_com_height": 0.11},
+)
+
+ROBOTS: dict[str, Robot] = {r.name: r for r in (PLANAR_LITTLEDOG, SAGITTAL_LITTLEDOG, LITTLEDOG)}
 
 
 def get_robot(name: str | Robot) -> Robot:

@@ -450,7 +450,7 @@ def sweep(
     speeds,
     strides,
     *,
-    robot: Robot | str = "planar_littledog",
+    robot: Robot | str | None = None,
     simulate: bool = False,
     out: str | os.PathLike | None = None,
     scheduler: str | None = None,
@@ -467,7 +467,9 @@ def sweep(
         speeds: mean forward speeds [m/s]; strides: travel per cycle [m]
             (positive; each the grid's axis, duplicates dropped; at most
             :data:`MAX_AXIS_POINTS` each and :data:`MAX_GRID_POINTS` in all).
-        robot: a robot, a registered robot name or a robot file (`footfall.robot.load_robot`).
+        robot: a robot, a registered robot name or a robot file
+            (`footfall.robot.load_robot`); default: the gait's
+            (:attr:`footfall.gaits.Gait.robot`).
         simulate: also run each converged plan in Drake (5 strides).
         out: the sweep folder: rows go to ``out/sweep.parquet`` as they
             finish, and points already there are not run again (None: keep
@@ -495,7 +497,13 @@ def sweep(
             ``out``; raised before anything is written.
     """
     require_sweep_packages()
-    g, r = get_gait(gait), get_robot(robot)
+    g = get_gait(gait)
+    r = get_robot(g.robot if robot is None else robot)
+    if simulate and not r.planar:
+        raise ParameterError(
+            f"robot {r.name!r} is spatial; footfall's simulation takes planar robots, so sweep "
+            "it without --simulate"
+        )
     _check_pair(g, r)
     speeds, strides = _grid_values(speeds, "speed", "m/s"), _grid_values(strides, "stride", "m")
     check_grid_size(len(speeds), len(strides))

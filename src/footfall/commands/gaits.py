@@ -31,6 +31,8 @@ def run(args) -> int:
         for foot, row in zip(g.feet, g.schedule):
             print(f"{'':>12}{foot:>6}: " + "".join("#" if s else "." for s in row))
         print(f"{'':>12}robots: {', '.join(g.robots) if g.robots else 'any'}")
+        if g.mirrored:
+            print(f"{'':>12}half a stride: the other half is its mirror image (left and right)")
         if g.nlp_options:
             opts = ", ".join(f"{k}={v}" for k, v in g.nlp_options.items())
             print(f"{'':>12}options: {opts}")

@@ -65,9 +65,9 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--robot",
-        default="planar_littledog",
         help="robot to plan for: a name (see `footfall robots`) or a robot file "
-        "(.json; `footfall robots --json NAME` prints one to start from)",
+        "(.json; `footfall robots --json NAME` prints one to start from); default: the "
+        "robot the gait is made for, else planar_littledog",
     )
     p.add_argument(
         "--period-slack",
@@ -193,7 +193,7 @@ def run(args) -> int:
         kwargs["period_slack"] = args.period_slack
     if args.integration is not None:
         kwargs["integration"] = args.integration
-    robot = footfall.get_robot(args.robot)
+    robot = footfall.get_robot(gait.robot if args.robot is None else args.robot)
     options = NlpOptions.for_gait(gait, robot, cost=args.cost, **kwargs)
     try:
         plan = footfall.plan(

@@ -44,5 +44,8 @@ def run(args) -> int:
         print(f"    joints: {', '.join(joints)}")
         print(f"    feet: {feet}")
         print(f"    gaits: {gaits}")
-        print(f"    simulated with: the {robot.controller} controller (`footfall simulate`)")
+        if robot.planar:
+            print(f"    simulated with: the {robot.controller} controller (`footfall simulate`)")
+        else:
+            print("    simulated: not yet (footfall's simulation takes planar robots)")
     return 0

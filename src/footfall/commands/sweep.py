@@ -72,8 +72,8 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--robot",
-        default="planar_littledog",
-        help=f"robot to plan for: a name ({', '.join(sorted(ROBOTS))}) or a robot file (.json)",
+        help=f"robot to plan for: a name ({', '.join(sorted(ROBOTS))}) or a robot file (.json); "
+        "default: the robot the gait is made for, else planar_littledog",
     )
     p.add_argument(
         "--simulate",

@@ -19,7 +19,7 @@ __all__ = ["FAMILIES", "GaitProblem", "NlpOptions", "SOLVERS", "SolveResult", "p
 def plan_gait(
     gait: Gait | str = "walk",
     *,
-    robot: str = "planar_littledog",
+    robot: str | None = None,
     speed: float | None = None,
     stride: float | None = None,
     knots: int | None = None,
@@ -37,6 +37,8 @@ def plan_gait(
 
     Args:
         gait: a registered gait name (see ``footfall gaits``) or a Gait.
+        robot: a robot name or :class:`footfall.robot.Robot` (default: the
+            one the gait is made for, :attr:`footfall.gaits.Gait.robot`).
         speed: mean forward speed [m/s]; stride: travel per cycle [m];
         knots: number of knots N; friction: mu [-]; clearance: epsilon [m].
         schedule: a custom contact schedule (compact string, file path or
@@ -83,6 +85,7 @@ def plan_gait(
         changes["knots"] = knots
     if changes:
         g = g.with_(**changes)
+    robot = g.robot if robot is None else robot
     costs = {} if cost is None else {"cost": cost}
     opts = options or NlpOptions.for_gait(g, get_robot(robot), **costs)
     problem = GaitProblem(g, robot=robot, options=opts)

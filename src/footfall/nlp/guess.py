@@ -100,47 +100,52 @@ def foot_guess(S, hip_x, clearance, stride, height=0.0, lift=0.02, periodic=True
 
 
 def hip_offsets(problem) -> list[np.ndarray]:
-    """(x, z) of each hip relative to the base origin, at the nominal pose with
-    the base at the origin and level [m]."""
+    """Each hip relative to the base origin in the plan's axes (planar: x, z),
+    at the nominal pose with the base at the origin and level [m]."""
     q = _at_origin(problem)
-    return [np.asarray(problem.model.hip_point(f)(q)).ravel()[[0, 2]] for f in problem.robot.feet]
+    axes = list(problem.structure.axes)
+    return [np.asarray(problem.model.hip_point(f)(q)).ravel()[axes] for f in problem.robot.feet]
 
 
 def _at_origin(problem) -> np.ndarray:
+    """The nominal pose with the base at the origin and level."""
     q = problem.robot.nominal_q()
-    q[[problem.base_x_index, problem.base_z_index, problem.pitch_index]] = 0.0
+    q[[problem.base_x_index, problem.base_z_index, *problem.orientation_index]] = 0.0
     return q
 
 
 def _angular_momentum(problem, q, v) -> np.ndarray:
-    """[N, 1] world-y angular momentum about the COM [kg m^2/s] at each knot."""
+    """[N, a] angular momentum about the COM [kg m^2/s] at each knot, in the
+    plan's axes (planar: world y)."""
+    axes = list(problem.structure.rot_axes)
     return np.array(
-        [np.asarray(problem.model.momentum(qn, vn)[1]).ravel()[[1]] for qn, vn in zip(q, v)]
+        [np.asarray(problem.model.momentum(qn, vn)[1]).ravel()[axes] for qn, vn in zip(q, v)]
     )
 
 
-def _ik(problem, base_x, feet_x, feet_z, stance, iterations: int = 30) -> np.ndarray:
+def _ik(problem, base_x, feet, stance, iterations: int = 30) -> np.ndarray:
     """Positions q [N, nq] with the base at base_x, level, whose stance feet
-    reach (feet_x, feet_z) [feet, N] and whose swing feet come close, staying
-    near the nominal pose: damped least squares on the body height and the
-    joint angles, all knots at once."""
+    reach `feet` [feet, N, d] (the plan's axes) and whose swing feet come
+    close, staying near the nominal pose: damped least squares on the body
+    height and the joint angles, all knots at once."""
     import casadi as ca
 
     fn = _ik_function(problem)
     N, nq = problem.N, problem.nq
-    q = np.tile(problem.robot.nominal_q(), (N, 1))
+    d = feet.shape[-1]
+    q = np.tile(_at_origin(problem), (N, 1))
     q[:, problem.base_x_index] = base_x
-    q[:, problem.pitch_index] = 0.0
+    q[:, problem.base_z_index] = problem.robot.nominal_q()[problem.base_z_index]
     free = [problem.base_z_index] + problem.model.joint_index.tolist()
-    target = np.stack([feet_x, feet_z], axis=-1).transpose(1, 0, 2).reshape(N, -1)  # [N, 2F]
-    weight = np.repeat(np.where(stance.T, 1.0, 0.3), 2, axis=1)  # swing feet: softly
+    target = feet.transpose(1, 0, 2).reshape(N, -1)  # [N, d F]
+    weight = np.repeat(np.where(stance.T, 1.0, 0.3), d, axis=1)  # swing feet: softly
     q_nom = problem.robot.nominal_q()[free]
     reg = 0.03
     lam = 1e-3
     for _ in range(iterations):
         p, J = fn(ca.DM(q.T))
-        p = np.asarray(p).T  # [N, 2F]
-        J = np.asarray(J).T.reshape(N, -1, nq)[:, :, free]  # [N, 2F, k]
+        p = np.asarray(p).T  # [N, d F]
+        J = np.asarray(J).T.reshape(N, -1, nq)[:, :, free]  # [N, d F, k]
         r = np.concatenate([weight * (p - target), reg * (q[:, free] - q_nom)], axis=1)
         A = np.concatenate(
             [
@@ -161,14 +166,16 @@ _IK_FUNCTIONS: dict = {}
 
 
 def _ik_function(problem):
-    """q [nq x N] -> (feet (x, z) [2F x N], their Jacobians [2F nq x N]), mapped over knots."""
+    """q [nq x N] -> (feet in the plan's axes [d F x N], their Jacobians
+    [d F nq x N]), mapped over knots."""
     import casadi as ca
 
     key = (problem.robot.name, str(problem.robot.urdf_path), problem.N)
     if key not in _IK_FUNCTIONS:
         m = problem.model
         q = ca.SX.sym("q", problem.nq)
-        feet = ca.vertcat(*[m.point(f.frame, f.point)(q)[[0, 2]] for f in problem.robot.feet])
+        axes = list(problem.structure.axes)
+        feet = ca.vertcat(*[m.point(f.frame, f.point)(q)[axes] for f in problem.robot.feet])
         J = ca.jacobian(feet, q)
         fn = ca.Function("ik", [q], [feet, ca.vec(J.T)])
         _IK_FUNCTIONS[key] = fn.map(problem.N)
@@ -185,76 +192,110 @@ def initial_guess(problem) -> np.ndarray:
     h = np.full(N - 1, T / (N - 1))
     base_x = problem.start_x + np.linspace(0.0, stride, N)
     offsets = hip_offsets(problem)
-    # foot x: footholds in stance, linear between them in swing
-    feet_x, feet_z = np.zeros((nf, N)), np.zeros((nf, N))
+    axes, up = list(problem.structure.axes), problem.up
+    d = len(axes)
+    model = problem.model
+    # a spatial robot's feet keep their nominal side offset
+    home = _at_origin(problem)
+    side = [float(np.asarray(model.point(f.frame, f.point)(home)).ravel()[1]) for f in robot.feet]
+    # foot x: footholds in stance, linear between them in swing (over the
+    # whole stride: a mirrored gait's feet swing on as their mirror feet)
+    feet = np.zeros((nf, N, d))
+    whole, travel = gait.whole_stride()
+    M = whole.shape[1] - 1
     for i in range(nf):
         fx, _ = foot_guess(
-            S[i],
+            whole[i],
             lambda n, i=i: problem.start_x + stride * n / (N - 1) + offsets[i][0],
             gait.clearance,
-            stride,
+            travel,
             periodic=gait.periodic,
         )
-        x = np.where(S[i], fh["x"][i], np.nan)
-        known = np.flatnonzero(S[i])
-        swing = np.flatnonzero(~S[i])
+        x = np.full(M + 1, np.nan)
+        x[:N] = np.where(S[i], fh["x"][i], np.nan)
+        if gait.mirrored:  # the second half: the mirror foot's footholds, a stride on
+            j = gait.mirror_pairs()[i]
+            x[N - 1 :] = np.where(S[j], fh["x"][j] + stride, np.nan)
+        known = np.flatnonzero(np.isfinite(x))
+        swing = np.flatnonzero(~np.isfinite(x))
         if known.size and swing.size:
             if gait.periodic:
-                ks = np.concatenate([known - (N - 1), known, known + (N - 1)])
-                xs = np.concatenate([x[known] - stride, x[known], x[known] + stride])
+                ks = np.concatenate([known - M, known, known + M])
+                xs = np.concatenate([x[known] - travel, x[known], x[known] + travel])
             else:
                 ks, xs = known, x[known]
             x[swing] = np.interp(swing, ks, xs, left=fx[swing[0]], right=fx[swing[-1]])
         elif not known.size:
             x = fx
+        x = x[:N]
         # swing height: clear the terrain under the foot, on an arc
         ground, _ = problem.profile(x)
-        feet_x[i] = x
-        feet_z[i] = np.where(S[i], fh["z"][i], ground + gait.clearance + 0.02)
-    q = _ik(problem, base_x, feet_x, feet_z, S)
-    model = problem.model
-    com = np.array([np.asarray(model.com(qn)).ravel()[[0, 2]] for qn in q])
+        feet[i, :, 0] = x
+        feet[i, :, up] = np.where(S[i], fh["z"][i], ground + gait.clearance + 0.02)
+        if d == 3:
+            feet[i, :, 1] = side[i]
+    q = _ik(problem, base_x, feet, S)
+    com = np.array([np.asarray(model.com(qn)).ravel()[axes] for qn in q])
     shift = com[0, 0] - problem.start_x
     q[:, problem.base_x_index] -= shift
     com[:, 0] -= shift
     com[-1, 0] = problem.start_x + stride  # exact task value
-    com[:, 1] = np.maximum(com[:, 1], problem.ground + problem.options.min_com_height)
+    if d == 3:
+        q[:, model.base.y_index] -= com[0, 1]
+        com[:, 1] -= com[0, 1]
+    if gait.mirrored:  # the last pose is the first one's mirror image, exactly
+        q[-1] = problem.robot.mirror()[0] @ q[0]
+        q[-1, problem.base_x_index] = q[0, problem.base_x_index] + stride
+        com[-1] = com[0] * [1.0, -1.0, 1.0] + [stride, 0.0, 0.0]
+    com[:, up] = np.maximum(com[:, up], problem.ground + problem.options.min_com_height)
     v = np.zeros((N, problem.nv))
-    v[1:] = np.diff(q, axis=0) / h[:, None]
-    v[0] = v[-1] if gait.periodic else 0.0
-    comdot = np.zeros((N, 2))
+    v[1:] = model.base.rates_between(q[:-1], q[1:], h[:, None])
+    lim = robot.limits()  # a leg's IK may jump between knots faster than its motors turn
+    v = np.clip(v, lim["v_lower"], lim["v_upper"])
+    # knot 0 of a periodic gait is knot N-1 again (mirrored for a mirrored gait)
+    Mv, Mc = np.eye(problem.nv), np.eye(d)
+    if gait.mirrored:
+        Mv = problem.robot.mirror()[1]
+        Mc = np.diag([1.0, -1.0, 1.0])
+    v[0] = Mv.T @ v[-1] if gait.periodic else 0.0
+    comdot = np.zeros((N, d))
     comdot[1:] = np.diff(com, axis=0) / h[:, None]
-    comdot[0] = comdot[-1] if gait.periodic else 0.0
+    comdot[0] = Mc.T @ comdot[-1] if gait.periodic else 0.0
     comdot[:, 0] = np.maximum(comdot[:, 0], 0.0)
-    comdot[0, 1] = 0.0
+    comdot[0, up] = 0.0
     if gait.periodic:
-        comdot[-1] = comdot[0]
+        comdot[-1] = Mc @ comdot[0]
     else:
         v[-1] = 0.0
         comdot[-1] = 0.0
     H = _angular_momentum(problem, q, v)
     # stance feet at their footholds (linear constraints hold); swing feet
     # where the legs put them (kinematics hold), lifted to the clearance
-    r = np.zeros((nf, N, 2))
+    r = np.zeros((nf, N, d))
     for i, f in enumerate(robot.feet):
         point = model.point(f.frame, f.point)
-        r[i] = np.array([np.asarray(point(qn)).ravel()[[0, 2]] for qn in q])
+        r[i] = np.array([np.asarray(point(qn)).ravel()[axes] for qn in q])
         r[i, S[i], 0] = fh["x"][i, S[i]]
-        r[i, S[i], 1] = fh["z"][i, S[i]]
-        r[i, ~S[i], 1] = np.maximum(r[i, ~S[i], 1], problem.ground + gait.clearance)
+        r[i, S[i], up] = fh["z"][i, S[i]]
+        if d == 3:  # where the IK aimed, so no stance foot slides sideways
+            r[i, S[i], 1] = side[i]
+        r[i, ~S[i], up] = np.maximum(r[i, ~S[i], up], problem.ground + gait.clearance)
     # forces: what the guessed COM motion needs, shared by the loaded feet and
     # kept inside the friction cone (in units of m g)
     g = problem.g
-    need = np.diff(comdot, axis=0) / h[:, None] / g + np.array([0.0, 1.0])
+    need = np.diff(comdot, axis=0) / h[:, None] / g
+    need[:, up] += 1.0
     loaded = problem.loaded
     down = loaded.sum(axis=0)
-    f = np.zeros((nf, N - 1, 2))
-    fz = np.clip(need[:, 1], 0.0, problem.options.max_force)
+    f = np.zeros((nf, N - 1, d))
+    fz = np.clip(need[:, up], 0.0, problem.options.max_force)
     mu = gait.friction
     for i in range(nf):
         share = np.where(loaded[i], 1.0 / np.maximum(down, 1), 0.0)
-        f[i, :, 1] = share * fz
-        f[i, :, 0] = np.clip(share * need[:, 0], -mu * f[i, :, 1], mu * f[i, :, 1])
+        f[i, :, up] = share * fz
+        for k in range(d):
+            if k != up:
+                f[i, :, k] = np.clip(share * need[:, k], -mu * f[i, :, up], mu * f[i, :, up])
     return _assemble(problem, h, q, v, com, comdot, H, r, f)
 
 
@@ -290,13 +331,15 @@ def guess_from_plan(problem, plan) -> np.ndarray:
             return np.interp(t, plan.t, a)
         return np.stack([np.interp(t, plan.t, a[:, j]) for j in range(a.shape[1])], axis=1)
 
+    axes, up = list(problem.structure.axes), problem.up
+    d = len(axes)
     q = lerp(plan.q)
-    com = lerp(plan.com)[:, [0, 2]]
-    comdot = lerp(plan.com_velocity)[:, [0, 2]]
+    com = lerp(plan.com)[:, axes]
+    comdot = lerp(plan.com_velocity)[:, axes]
     same = plan.knots == N
-    v = lerp(plan.v) if same else np.zeros_like(q)
+    v = lerp(plan.v) if same else np.zeros((N, problem.nv))
     if not same:  # finite differences, a start that either integration corrects
-        v[1:] = np.diff(q, axis=0) / h[:, None]
+        v[1:] = problem.model.base.rates_between(q[:-1], q[1:], h[:, None])
         comdot[1:] = np.diff(com, axis=0) / h[:, None]
     if not problem.gait.periodic:
         v[0] = v[-1] = 0.0
@@ -307,15 +350,15 @@ def guess_from_plan(problem, plan) -> np.ndarray:
 
     S, fh = problem.stance, problem.footholds
     names = [f.name for f in problem.robot.feet]
-    r = np.zeros((nf, N, 2))
-    f = np.zeros((nf, N - 1, 2))
+    r = np.zeros((nf, N, d))
+    f = np.zeros((nf, N - 1, d))
     mg = problem.mass * problem.g
     tm = 0.5 * (t[:-1] + t[1:])  # interval midpoints
     loaded = problem.loaded
     for i, name in enumerate(names):
         foot = plan.foot(name)
         pos = lerp(foot.position)
-        r[i, :, 0], r[i, :, 1] = pos[:, 0], pos[:, 2]
+        r[i] = pos[:, axes]
         # each stance phase stands where the plan has the foot then (its mean
         # over the phase; a rolling foot's contact point moves as the plan's
         # does), inside the phase's segment, at the segment's height
@@ -325,18 +368,19 @@ def guess_from_plan(problem, plan) -> np.ndarray:
             lo, hi = fh["x_min"][i, run[0]], fh["x_max"][i, run[0]]
             inside = x if problem.flat else min(max(x, lo), hi)
             r[i, run, 0] = pos[run, 0] + (inside - x) if rolling else inside
-        r[i, S[i], 1] = fh["z"][i, S[i]]
+        r[i, S[i], up] = fh["z"][i, S[i]]
         ground, _ = problem.profile(r[i, :, 0])
-        r[i, ~S[i], 1] = np.maximum(r[i, ~S[i], 1], ground[~S[i]] + problem.gait.clearance)
+        r[i, ~S[i], up] = np.maximum(r[i, ~S[i], up], ground[~S[i]] + problem.gait.clearance)
         # the force is constant over each interval of the plan: take the one
         # holding each interval's midpoint
         k = np.clip(np.searchsorted(plan.t, tm) - 1, 0, plan.knots - 2)
-        f[i, :, 0] = foot.force[k, 0] / mg
-        f[i, :, 1] = foot.force[k, 2] / mg
+        f[i] = foot.force[k][:, axes] / mg
         f[i, ~loaded[i]] = 0.0
-        f[i, :, 1] = np.clip(f[i, :, 1], 0.0, problem.options.max_force)
+        f[i, :, up] = np.clip(f[i, :, up], 0.0, problem.options.max_force)
         mu = problem.gait.friction
-        f[i, :, 0] = np.clip(f[i, :, 0], -mu * f[i, :, 1], mu * f[i, :, 1])
+        for j in range(d):
+            if j != up:
+                f[i, :, j] = np.clip(f[i, :, j], -mu * f[i, :, up], mu * f[i, :, up])
     return _assemble(problem, h, q, v, com, comdot, H, r, f)
 
 
@@ -345,11 +389,14 @@ def _assemble(problem, h, q, v, com, comdot, H, r, f) -> np.ndarray:
     the feet r about the COM over each interval (eq. 12), the COM taken as
     the NLP's integration does (see footfall.nlp.structure)."""
     mg = problem.mass * problem.g
-    Hdot = np.zeros((len(h), 1))
+    Hdot = np.zeros((len(h), len(problem.structure.rot_axes)))
     lever = lever_origin(problem.options.integration, com[:-1], comdot[:-1], comdot[1:], h[:, None])
     for i in range(r.shape[0]):
         arm = r[i, :-1] - lever
-        Hdot[:, 0] += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
+        if Hdot.shape[1] == 1:  # planar (x, z): the torque about world y
+            Hdot[:, 0] += mg * (arm[:, 1] * f[i, :, 0] - arm[:, 0] * f[i, :, 1])
+        else:
+            Hdot += mg * np.cross(arm, f[i])
     return problem.variable_vector(
         dict(h=h, q=q, v=v, com=com, comdot=comdot, H=H, Hdot=Hdot, r=r, f=f)
     )

@@ -37,6 +37,10 @@ from footfall.robot import GRAVITY, Robot
 class PlanarBase:
     """The pose of a body on a Drake PlanarJoint, written for ADAM.
 
+    A planar robot's plan lives in the world's x-z plane: its points are
+    (x, z) (:attr:`axes`), its angular momentum is the world-y component
+    (:attr:`rot_axes`), and v = q̇.
+
     Attributes:
         R: rotation of the joint frame F in the world (F's z is the plane normal).
         p: origin of F in the world [m].
@@ -46,6 +50,32 @@ class PlanarBase:
     R: np.ndarray
     p: np.ndarray
     index: tuple[int, int, int]
+
+    axes = (0, 2)  # the world axes of the plan's points: x, z
+    rot_axes = (1,)  # the world axes of its angular momentum: y
+    up = 1  # where world z is in `axes`
+
+    @property
+    def x_index(self) -> int:
+        """Position in q of the base's world x."""
+        ix, iy, _ = self.index
+        return ix if abs(self.R[0, 0]) > 0.5 else iy
+
+    @property
+    def z_index(self) -> int:
+        """Position in q of the base's world z."""
+        ix, iy, _ = self.index
+        return iy if abs(self.R[0, 0]) > 0.5 else ix
+
+    @property
+    def orientation(self) -> tuple[int, ...]:
+        """Positions in q of the base's orientation: its pitch."""
+        return (self.index[2],)
+
+    @property
+    def rates(self) -> tuple[int, ...]:
+        """Positions in v of the base's rates."""
+        return self.index
 
     def transform(self, q):
         """4x4 world pose of the body as a CasADi expression of q."""
@@ -65,6 +95,139 @@ class PlanarBase:
         P[:3, ix], P[:3, iy] = self.R[:, 0], self.R[:, 1]
         P[3:, ia] = self.R[:, 2]
         return P
+
+    def qdot(self, q, v):
+        """q̇ as an expression of q and v: v itself."""
+        return v
+
+    def step(self, q0, q1, h, v):
+        """Rows that vanish when the pose moves from q0 to q1 in h [s] at the
+        velocity v (the interval's end or mean): q1 - q0 - h v [nq rows]."""
+        return q1 - q0 - h * v
+
+    def rates_between(self, q0: np.ndarray, q1: np.ndarray, h) -> np.ndarray:
+        """The velocities v [.., nv] that move q0 to q1 [.., nq] in h [s]
+        (what backward Euler reads off two knots)."""
+        return (np.asarray(q1) - np.asarray(q0)) / h
+
+
+@dataclass(frozen=True)
+class FloatingBase:
+    """The pose of a free body (Drake's quaternion floating joint), written for ADAM.
+
+    A spatial robot's points are world (x, y, z), its angular momentum has all
+    three components. Drake's q holds the unit quaternion (w, x, y, z) of the
+    body in the world and then the body origin's world position; v holds the
+    body's angular velocity and then its origin's velocity, both in world
+    axes, so q̇ ≠ v for the quaternion.
+
+    Attributes:
+        q_start: position of the quaternion's w in q (x, y, z follow, then the
+            origin's position).
+        v_start: position of the angular velocity's x in v (the linear
+            velocity follows).
+    """
+
+    q_start: int
+    v_start: int
+
+    axes = (0, 1, 2)
+    rot_axes = (0, 1, 2)
+    up = 2
+
+    @property
+    def quaternion(self) -> list[int]:
+        return list(range(self.q_start, self.q_start + 4))
+
+    @property
+    def x_index(self) -> int:
+        return self.q_start + 4
+
+    @property
+    def y_index(self) -> int:
+        return self.q_start + 5
+
+    @property
+    def z_index(self) -> int:
+        return self.q_start + 6
+
+    @property
+    def orientation(self) -> tuple[int, ...]:
+        """Positions in q of the quaternion's vector part (x, y, z): about half
+        the body's roll, pitch and yaw near level [-]."""
+        return tuple(self.quaternion[1:])
+
+    @property
+    def rates(self) -> tuple[int, ...]:
+        return tuple(range(self.v_start, self.v_start + 6))
+
+    def transform(self, q):
+        import casadi as ca
+
+        w, x, y, z = (q[k] for k in self.quaternion)
+        R = ca.vertcat(
+            ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            ca.horzcat(2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            ca.horzcat(2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+        )
+        pos = q[self.q_start + 4 : self.q_start + 7]
+        return ca.vertcat(ca.horzcat(R, pos), ca.DM([[0, 0, 0, 1]]))
+
+    def velocity_map(self, nv: int) -> np.ndarray:
+        P = np.zeros((6, nv))
+        P[:3, self.v_start + 3 : self.v_start + 6] = np.eye(3)
+        P[3:, self.v_start : self.v_start + 3] = np.eye(3)
+        return P
+
+    def qdot(self, q, v):
+        """q̇ as an expression of q and v: the quaternion turns by ½ (0, ω) ⊗ quat
+        for the world angular velocity ω; every other coordinate's rate is in v."""
+        import casadi as ca
+
+        a, b = self.q_start, self.v_start
+        w, qv = q[a], q[a + 1 : a + 4]
+        omega = v[b : b + 3]
+        quat_dot = ca.vertcat(-0.5 * ca.dot(omega, qv), 0.5 * (w * omega + ca.cross(omega, qv)))
+        rest = [k for k in range(v.shape[0]) if not b <= k < b + 3]
+        parts = [v[k] for k in rest]
+        out = parts[:a] + list(ca.vertsplit(quat_dot)) + parts[a:]
+        return ca.vertcat(*out)
+
+    def step(self, q0, q1, h, v):
+        """Rows that vanish when the pose moves from q0 to q1 in h [s] at the
+        velocity v [nv rows]: q1 - q0 - h v for every coordinate but the
+        quaternion, and for it the Cayley rule, quat1 ⊗ conj(quat0) parallel
+        to (1, h ω / 2) (three rows). With a unit-norm row on each knot's
+        quaternion this keeps both unit; q1 = q0 + h q̇ (four rows) cannot,
+        since an Euler step off the unit sphere leaves it."""
+        import casadi as ca
+
+        a, b = self.q_start, self.v_start
+        w0, u0 = q0[a], q0[a + 1 : a + 4]
+        w1, u1 = q1[a], q1[a + 1 : a + 4]
+        # the vector and scalar parts of quat1 ⊗ conj(quat0)
+        vec = w0 * u1 - w1 * u0 - ca.cross(u1, u0)
+        scalar = w1 * w0 + ca.dot(u1, u0)
+        turn = vec - 0.5 * h * scalar * v[b : b + 3]
+        rest_q = [k for k in range(q0.shape[0]) if not a <= k < a + 4]
+        rest_v = [k for k in range(v.shape[0]) if not b <= k < b + 3]
+        move = q1[rest_q] - q0[rest_q] - h * v[rest_v]
+        return ca.vertcat(move[:a], turn, move[a:])
+
+    def rates_between(self, q0: np.ndarray, q1: np.ndarray, h) -> np.ndarray:
+        q0, q1 = np.atleast_2d(q0), np.atleast_2d(q1)
+        h = np.broadcast_to(np.asarray(h, dtype=float).reshape(-1, 1), (len(q0), 1))
+        a, b = self.q_start, self.v_start
+        rest = [k for k in range(q0.shape[1]) if not a <= k < a + 4]
+        nv = q0.shape[1] - 1
+        v = np.zeros((len(q0), nv))
+        others = [k for k in range(nv) if not b <= k < b + 3]
+        v[:, others] = (q1[:, rest] - q0[:, rest]) / h
+        # ω = 2 (dquat/dt ⊗ conj(quat)) in world axes, at the interval's end
+        dq = (q1[:, a : a + 4] - q0[:, a : a + 4]) / h
+        w, qv = q1[:, a], q1[:, a + 1 : a + 4]
+        v[:, b : b + 3] = 2 * (-dq[:, :1] * qv + w[:, None] * dq[:, 1:] - np.cross(dq[:, 1:], qv))
+        return v
 
 
 def floating_base_urdf(robot: Robot) -> str:
@@ -114,27 +277,40 @@ class RobotFunctions:
     """
 
     def __init__(self, robot: Robot):
-        from pydrake.multibody.tree import PlanarJoint
+        from pydrake.multibody.tree import PlanarJoint, QuaternionFloatingJoint
 
         self.robot = robot
         plant = robot.make_plant()
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        if not plant.HasJointNamed(robot.base_joint):
+            raise FootfallError(f"robot {robot.name!r}: the URDF has no joint {robot.base_joint!r}")
         base = plant.GetJointByName(robot.base_joint)
-        if not isinstance(base, PlanarJoint):
+        if isinstance(base, PlanarJoint):
+            X_PF = base.frame_on_parent().GetFixedPoseInBodyFrame()
+            X_CM = base.frame_on_child().GetFixedPoseInBodyFrame()
+            if not np.allclose(X_CM.translation(), 0.0, atol=1e-12):
+                raise FootfallError(
+                    f"robot {robot.name!r}: the base joint must sit at the body origin"
+                )
+            i0 = base.position_start()
+            self.base = PlanarBase(
+                R=X_PF.rotation().matrix().copy(),
+                p=X_PF.translation().copy(),
+                index=(i0, i0 + 1, i0 + 2),
+            )
+        elif isinstance(base, QuaternionFloatingJoint):
+            self.base = FloatingBase(q_start=base.position_start(), v_start=base.velocity_start())
+        else:
             raise FootfallError(
-                f"robot {robot.name!r}: the NLP plans planar robots (a URDF planar base joint); "
+                f"robot {robot.name!r}: the NLP plans a robot on a planar base joint or a free "
+                f"body (a quaternion floating joint); {robot.base_joint!r} is a "
+                f"{base.type_name()}"
+            )
+        if robot.planar != isinstance(self.base, PlanarBase):
+            raise FootfallError(
+                f"robot {robot.name!r} says planar={robot.planar}, but its base joint "
                 f"{robot.base_joint!r} is a {base.type_name()}"
             )
-        X_PF = base.frame_on_parent().GetFixedPoseInBodyFrame()
-        X_CM = base.frame_on_child().GetFixedPoseInBodyFrame()
-        if not np.allclose(X_CM.translation(), 0.0, atol=1e-12):
-            raise FootfallError(f"robot {robot.name!r}: the base joint must sit at the body origin")
-        i0 = base.position_start()
-        self.base = PlanarBase(
-            R=X_PF.rotation().matrix().copy(),
-            p=X_PF.translation().copy(),
-            index=(i0, i0 + 1, i0 + 2),
-        )
         # The other joints, in the order of their coordinates in q.
         joints = []
         for index in plant.GetJointIndices(robot.model_instance(plant)):
@@ -144,16 +320,19 @@ class RobotFunctions:
             if joint.num_positions() != 1 or joint.num_velocities() != 1:
                 raise FootfallError(
                     f"robot {robot.name!r}: joint {joint.name()!r} ({joint.type_name()}) is not "
-                    "1-DoF; the NLP takes a planar base and 1-DoF joints"
+                    "1-DoF; the NLP takes a planar or free base and 1-DoF joints"
                 )
-            joints.append((joint.position_start(), joint.name()))
-        self.joint_index = np.array([k for k, _ in sorted(joints)], dtype=int)
-        self.joint_names = [n for _, n in sorted(joints)]
+            joints.append((joint.position_start(), joint.velocity_start(), joint.name()))
+        joints.sort()
+        #: positions in q, and in v, of the joints (not the base), in the order of q
+        self.joint_index = np.array([k for k, _, _ in joints], dtype=int)
+        self.joint_v_index = np.array([k for _, k, _ in joints], dtype=int)
+        self.joint_names = [n for _, _, n in joints]
         self.mass = robot.mass
         self.gravity = np.asarray(GRAVITY, dtype=float)
         P = np.zeros((6 + len(self.joint_names), self.nv))
         P[:6] = self.base.velocity_map(self.nv)
-        for row, k in enumerate(self.joint_index):
+        for row, k in enumerate(self.joint_v_index):
             P[6 + row, k] = 1.0
         self.P = P  # ADAM's velocity (mixed base twist, joint rates) = P v
         self._tree_facts(plant)
@@ -302,6 +481,12 @@ class RobotFunctions:
 
     def _adam_angle(self, frame: str):
         import casadi as ca
+
+        if not isinstance(self.base, PlanarBase):
+            raise FootfallError(
+                f"robot {self.robot.name!r}: rolling feet are planned on planar robots only; "
+                "give its feet rolling=false"
+            )
 
         kd, q, _, H, s, _ = self._adam
         R = kd.forward_kinematics(frame, H, s)[:3, :3]

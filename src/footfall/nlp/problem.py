@@ -76,7 +76,7 @@ from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.nlp.structure import H_SCALE, Spec, Structure
 from footfall.robot import GRAVITY, Robot, get_robot
 
-PITCH_LIMIT = np.pi / 3  # [rad]; keeps the box's lower corners its lowest points
+PITCH_LIMIT = np.pi / 3  # [rad] per body axis; keeps the box's lower corners its lowest points
 LEG_GAP = 0.005  # [m] between the collision spheres of two legs, and of a shank and the ground
 STEP_BOUNDS = (0.5, 2.0)  # each time step within these multiples of T/(N-1) (eq. 2)
 
@@ -135,12 +135,12 @@ class Variables:
     h: np.ndarray  # [N-1]
     q: np.ndarray  # [N, nq]
     v: np.ndarray  # [N, nv]
-    com: np.ndarray  # [N, 2]
-    comdot: np.ndarray  # [N, 2]
-    H: np.ndarray  # [N, 1]
-    Hdot: np.ndarray  # [N-1, 1]
-    r: np.ndarray  # [feet, N, 2]
-    f: np.ndarray  # [feet, N-1, 2]
+    com: np.ndarray  # [N, d]: d = 2 (x, z) for a planar robot, 3 for a spatial one
+    comdot: np.ndarray  # [N, d]
+    H: np.ndarray  # [N, a]: a = 1 (about y) for a planar robot, 3 for a spatial one
+    Hdot: np.ndarray  # [N-1, a]
+    r: np.ndarray  # [feet, N, d]
+    f: np.ndarray  # [feet, N-1, d]
 
 
 def _col(c) -> str:
@@ -153,7 +153,8 @@ class GaitProblem:
     Args:
         gait: a :class:`Gait` or a registered gait name. A periodic gait repeats;
             a non-periodic one is a task that starts and ends at rest.
-        robot: a :class:`Robot` or a registered robot name.
+        robot: a :class:`Robot` or a registered robot name (default: the
+            gait's, :attr:`footfall.gaits.Gait.robot`).
         options: formulation settings (default: the gait's ``nlp_options``).
         terrain: a :class:`footfall.terrain.Terrain`, a registered terrain name,
             or the plan-file dict. Stance feet stand on the segment chosen for
@@ -168,7 +169,7 @@ class GaitProblem:
     def __init__(
         self,
         gait: Gait | str = "walk",
-        robot: Robot | str = "planar_littledog",
+        robot: Robot | str | None = None,
         options: NlpOptions | None = None,
         terrain=None,
         footholds: np.ndarray | None = None,
@@ -180,7 +181,7 @@ class GaitProblem:
 
         t0 = time.perf_counter()
         self.gait = get_gait(gait)
-        self.robot = get_robot(robot)
+        self.robot = get_robot(self.gait.robot if robot is None else robot)
         self.options = options or NlpOptions.for_gait(self.gait, self.robot)
         if foothold_mode not in FOOTHOLD_MODES:
             raise ParameterError(
@@ -239,10 +240,15 @@ class GaitProblem:
             touchdown=o.touchdown_speed is not None,
             hdot_scale=self.scale["Hdot"],
             integration=o.integration,
+            mirrored=self.gait.mirrored,
         )
         self.structure, self.cached = structure_for(self.robot, spec)
         s = self.structure
-        self.base_x_index, self.base_z_index, self.pitch_index = s.base_indices()
+        base = self.model.base
+        self.base_x_index, self.base_z_index = base.x_index, base.z_index
+        #: positions in q of the body's orientation (planar: its pitch)
+        self.orientation_index = list(base.orientation)
+        self.up = s.up  # where world z is in the plan's axes
         self.n = s.n
         self.vars = Variables(**{k: s.index(k) for k in Variables.__dataclass_fields__})
         self.footholds = self._plan_footholds()
@@ -339,18 +345,23 @@ class GaitProblem:
         L, stride, g0 = self.gait.stride + 1.0, self.gait.stride, self.ground
         x_lo, x_hi = self.start_x - L, self.start_x + L + stride
         vmax, hmax, fmax = 10.0, 1.0, self.options.max_force
+        up = self.up
         self._bound(V.com[:, 0], x_lo, x_hi)
-        self._bound(V.com[:, 1], g0 - 0.5, g0 + 1.0)
+        self._bound(V.com[:, up], g0 - 0.5, g0 + 1.0)
         self._bound(V.comdot, -vmax, vmax)
         self._bound(V.H, -hmax / self.scale["H"], hmax / self.scale["H"])
         self._bound(V.Hdot, -100.0 / self.scale["Hdot"], 100.0 / self.scale["Hdot"])
         self._bound(V.r[:, :, 0], x_lo, x_hi)
-        self._bound(V.r[:, :, 1], g0 - 0.5, g0 + 1.0)
+        self._bound(V.r[:, :, up], g0 - 0.5, g0 + 1.0)
         self._bound(V.f, -fmax, fmax)
         self._bound(V.q[:, self.base_x_index], x_lo, x_hi)
         self._bound(V.q[:, self.base_z_index], g0 - 0.5, g0 + 1.0)
-        base = [self.base_x_index, self.base_z_index, self.pitch_index]
-        self._bound(V.v[:, base], -vmax, vmax)
+        base = self.model.base
+        if up == 2:  # a spatial robot's sideways coordinates
+            self._bound(V.com[:, 1], -L, L)
+            self._bound(V.r[:, :, 1], -L, L)
+            self._bound(V.q[:, base.y_index], -L, L)
+        self._bound(V.v[:, list(base.rates)], -vmax, vmax)
 
     def _add_time_steps(self):
         T, N, o = self.T, self.N, self.options
@@ -361,7 +372,13 @@ class GaitProblem:
     def _add_joint_limits(self):
         lim = self.robot.limits()
         qlo, qhi = self.robot.bend_limits()
-        qlo[self.pitch_index], qhi[self.pitch_index] = -PITCH_LIMIT, PITCH_LIMIT
+        tilt = self.orientation_index
+        if len(tilt) == 1:  # planar: the pitch
+            qlo[tilt], qhi[tilt] = -PITCH_LIMIT, PITCH_LIMIT
+        else:  # a quaternion's vector part is sin(angle / 2) times the axis
+            qlo[tilt], qhi[tilt] = -np.sin(PITCH_LIMIT / 2), np.sin(PITCH_LIMIT / 2)
+            w = self.model.base.quaternion[0]
+            qlo[w], qhi[w] = 0.0, 1.0  # the hemisphere of the level pose
         self._bound(self.vars.q, qlo, qhi)
         self._bound(self.vars.v, lim["v_lower"], lim["v_upper"])
 
@@ -382,6 +399,8 @@ class GaitProblem:
             idx = self._segments["com_velocity"][0]
             self.lbg[idx], self.ubg[idx] = 0.0, 0.0
             self._family.rows.append(idx.ravel())
+        if "unit_quaternion" in self._segments:  # a free body's orientation
+            self._rows("unit_quaternion", 0.0, 0.0)
         self._rows("corners", self.ground + self.options.body_clearance, np.inf)
 
     def _add_leg_clearance(self):
@@ -396,11 +415,12 @@ class GaitProblem:
 
     def _add_contact_forces(self):
         V, loaded = self.vars, self.loaded
-        self._bound(V.f[:, :, 1][loaded], 0.0, self.options.max_force)
+        self._bound(V.f[:, :, self.up][loaded], 0.0, self.options.max_force)
         self._bound(V.f[~loaded], 0.0, 0.0)  # no force in swing
         # |f_x| <= mu f_z where a foot may push; elsewhere f = 0 makes the rows
         # constant, and a constant row held at its bound stalls IPOPT
-        self._rows_where("friction", np.repeat(loaded.T, 2, axis=1), -np.inf, 0.0)
+        per_foot = 2 * (self.structure.d - 1)
+        self._rows_where("friction", np.repeat(loaded.T, per_foot, axis=1), -np.inf, 0.0)
 
     def _add_torque_limits(self):
         """Each actuated joint's torque by inverse dynamics at the interval's
@@ -417,14 +437,16 @@ class GaitProblem:
         offsets = hip_offsets(self)
         margin = self.robot.foot_radius
         out = {k: np.full((nf, N), np.nan) for k in ("x", "z", "x_min", "x_max")}
+        whole, travel = self.gait.whole_stride()
         for i in range(nf):
             fx, _ = foot_guess(
-                S[i],
+                whole[i],
                 lambda n, i=i: self.start_x + self.gait.stride * n / (N - 1) + offsets[i][0],
                 self.gait.clearance,
-                self.gait.stride,
+                travel,
                 periodic=self.gait.periodic,
             )
+            fx = fx[:N]
             for run in stance_runs(S[i]):
                 want = fx[run].mean()
                 if self.targets is not None and np.isfinite(self.targets[i, run]).any():
@@ -450,15 +472,16 @@ class GaitProblem:
         S = self.stance
         for i in range(self.nf):
             stand = np.flatnonzero(S[i])
-            self._bound(V.r[i, stand, 1], fh["z"][i, stand], fh["z"][i, stand])
+            self._bound(V.r[i, stand, self.up], fh["z"][i, stand], fh["z"][i, stand])
             if not self.flat:
                 self._bound(V.r[i, stand, 0], fh["x_min"][i, stand], fh["x_max"][i, stand])
             swing = np.flatnonzero(~S[i])
-            self._bound(V.r[i, swing, 1], self.ground + eps, np.inf)
-        # no slip over intervals with the foot down at both ends (x only: the
-        # height is fixed already)
+            self._bound(V.r[i, swing, self.up], self.ground + eps, np.inf)
+        # no slip over intervals with the foot down at both ends (along the
+        # ground: the height is fixed already)
         both = (S[:, :-1] & S[:, 1:]).T
-        self._rows_where("no_slip", both, 0.0, 0.0)
+        rows = self.segment_rows("no_slip").shape[1] // self.nf  # per foot
+        self._rows_where("no_slip", np.repeat(both, rows, axis=1), 0.0, 0.0)
         knots = range(self.N)
         if not self.gait.periodic:
             # at rest at knot 0, nothing moves; a foot landing at knot N-2
@@ -485,7 +508,9 @@ class GaitProblem:
         knot 0 follows knot N-2; a task's first knot counts if in stance)."""
         S = self.stance
         before = np.roll(S, 1, axis=1)
-        if self.gait.periodic:
+        if self.gait.mirrored:  # knot 0 follows knot N-2 of the mirror image
+            before[:, 0] = S[self.gait.mirror_pairs(), -2]
+        elif self.gait.periodic:
             before[:, 0] = S[:, -2]
         else:
             before[:, 0] = False
@@ -540,7 +565,7 @@ class GaitProblem:
         lb = np.concatenate(
             [
                 np.where(self.stance.T, -np.inf, self.gait.clearance),
-                np.full((self.N, 2), self.options.body_clearance),
+                np.full((self.N, len(self.robot.body_corners())), self.options.body_clearance),
             ],
             axis=1,
         )
@@ -554,15 +579,17 @@ class GaitProblem:
             return
         S = self.stance
         land = (~S[:, :-1] & S[:, 1:]).T  # [intervals, feet]
-        self._rows_where("touchdown", np.repeat(land, 2 * 2, axis=1), -np.inf, 0.0)
+        self._rows_where("touchdown", np.repeat(land, 2 * self.structure.d, axis=1), -np.inf, 0.0)
 
     def _add_task(self):
         V, N, o = self.vars, self.N, self.options
         x0, x1 = self.start_x, self.start_x + self.gait.stride
         self._bound(V.com[0, 0], x0, x0)
-        self._bound(V.comdot[0, 1], 0.0, 0.0)
+        if self.up == 2:  # a spatial robot starts on the x axis (nothing else fixes its y)
+            self._bound(V.com[0, 1], 0.0, 0.0)
+        self._bound(V.comdot[0, self.up], 0.0, 0.0)
         self._bound(V.com[N - 1, 0], x1, x1)
-        self._bound(V.com[:, 1], self.ground + o.min_com_height, np.inf)
+        self._bound(V.com[:, self.up], self.ground + o.min_com_height, np.inf)
         self._bound(V.comdot[:, 0], 0.0, np.inf)
         if not self.gait.periodic:  # a task starts and ends at rest
             for n in (0, N - 1):
@@ -579,10 +606,16 @@ class GaitProblem:
         self._rows("periodicity", 0.0, 0.0)
         V, last = self.vars, self.N - 1
         tied = [V.q[last, k] for k in range(self.nq) if k != self.base_x_index]
-        tied += [V.v[last], V.comdot[last], V.com[last, 1], V.H[last], V.r[:, last, 1]]
+        tied += [V.v[last], V.comdot[last], V.com[last, self.up], V.H[last], V.r[:, last, self.up]]
         for idx in tied:
             self.lbx[idx], self.ubx[idx] = -np.inf, np.inf
-        for segment in ("corners", "legs_apart", "above_ground", "foot_velocity"):
+        for segment in (
+            "corners",
+            "legs_apart",
+            "above_ground",
+            "foot_velocity",
+            "unit_quaternion",
+        ):
             self.free_rows(segment, [last])
 
     # ------------------------------------------------------------ solution

@@ -323,10 +323,13 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
     N, robot = problem.N, problem.robot
     mg = problem.mass * problem.g
 
+    axes = list(problem.structure.axes)
+
     def xz3(a):
+        """World 3-vectors from the plan's axes (a planar robot's x, z)."""
         a = np.asarray(a)
         out = np.zeros(a.shape[:-1] + (3,))
-        out[..., 0], out[..., 2] = a[..., 0], a[..., 1]
+        out[..., axes] = a
         return out
 
     t = np.concatenate([[0.0], np.cumsum(val["h"])])
@@ -344,7 +347,7 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
         for i, f in enumerate(robot.feet)
     ]
     H = np.zeros((N, 3))
-    H[:, 1] = val["H"][:, 0]
+    H[:, list(problem.structure.rot_axes)] = val["H"]
     o = problem.options
     gait = problem.gait.to_dict()
     gait["options"] = {

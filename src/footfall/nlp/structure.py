@@ -31,7 +31,6 @@ from footfall.plan import lever_origin
 
 H_SCALE = 0.01  # [kg m^2/s] unit of the angular-momentum variables
 TRACK_RATE_WEIGHT = 0.01  # [s^2] the velocities' share of the tracking cost (set_tracking)
-AXES, ROT_AXES, UP = (0, 2), (1,), 1  # planar: world (x, z), momentum about y; UP indexes AXES
 
 
 @dataclass(frozen=True)
@@ -47,6 +46,8 @@ class Spec:
         hdot_scale: unit of Hdot [N m].
         integration: "backward_euler" or "trapezoidal" (see
             :data:`footfall.nlp.options.INTEGRATIONS`).
+        mirrored: the periodicity rows tie knot N-1 to knot 0 mirrored left
+            to right (:meth:`footfall.nlp.model.RobotFunctions.mirror`).
     """
 
     N: int
@@ -55,6 +56,7 @@ class Spec:
     touchdown: bool
     hdot_scale: float
     integration: str = "backward_euler"
+    mirrored: bool = False
 
 
 class _Columns:
@@ -84,7 +86,11 @@ class Structure:
 
         self.model, self.robot, self.spec = model, robot, spec
         N, nq, nv, nf = spec.N, model.nq, model.nv, len(robot.feet)
-        d, a = len(AXES), len(ROT_AXES)
+        base = model.base
+        #: the world axes of the plan's points, of its angular momentum, and
+        #: where world z is in `axes` (a planar robot's: (x, z), y, 1)
+        self.axes, self.rot_axes, self.up = base.axes, base.rot_axes, base.up
+        d, a = len(self.axes), len(self.rot_axes)
         self.nq, self.nv, self.nf, self.d, self.a = nq, nv, nf, d, a
         # knot column: q, v, com, comdot, H, r; interval column: h, Hdot, f
         self.knot_layout = _offsets(
@@ -328,14 +334,17 @@ class Structure:
         corners = [m.point(robot.body, c)(q) for c in robot.body_corners()]
         _, ang = m.momentum(q, v)
         cols = self.knot_rows
-        rows = [_axes(m.com(q)) - com, ang[list(ROT_AXES)] / H_SCALE - H]
+        rows = [self._axes(m.com(q)) - com, ang[list(self.rot_axes)] / H_SCALE - H]
         rows += [p - ri for p, ri in zip(feet, r)]
         cols.add("kinematics", "kinematics", self.d + self.a + self.nf * self.d)
+        if hasattr(m.base, "quaternion"):  # a free body's orientation is a unit quaternion
+            rows += [ca.sumsqr(q[m.base.quaternion]) - 1.0]
+            cols.add("unit_quaternion", "kinematics", 1)
         if spec.integration == "trapezoidal":
             # the knots' velocities are instantaneous, so the COM velocity is
             # the full model's (backward Euler ties them only over an interval)
             lin, _ = m.momentum(q, v)
-            rows += [_axes(lin) / m.mass - comdot]
+            rows += [self._axes(lin) / m.mass - comdot]
             cols.add("com_velocity", "kinematics", self.d)
             # a landing foot arrives at rest (bounded at touchdown knots only:
             # the trapezoid then keeps the stance foot at rest, and bounding
@@ -350,7 +359,7 @@ class Structure:
         rows += self._above_ground(shins)
         cols.add("above_ground", "leg_clearance", len(shins))
         if spec.profile is not None:
-            rows += [ri[UP] - _profile(spec.profile, ri[0]) for ri in r]
+            rows += [ri[self.up] - _profile(spec.profile, ri[0]) for ri in r]
             rows += [c[2] - _profile(spec.profile, c[0]) for c in corners]
             cols.add("terrain", "terrain_clearance", self.nf + len(corners))
         # posture cost: (q - q0)' C1 (q - q0) + v' C2 v, and footholds against targets
@@ -362,29 +371,52 @@ class Structure:
         L = self.knot_param_layout
         e_q, e_v = q - pk[L["track_q"]], v - pk[L["track_v"]]
         w_t = pk[L["track_weight"]]  # per position (and its rate)
-        cost += ca.dot(w_t, e_q * e_q) + TRACK_RATE_WEIGHT * ca.dot(w_t, e_v * e_v)
+        w_v = ca.mtimes(ca.DM(self._rate_of()), w_t)
+        cost += ca.dot(w_t, e_q * e_q) + TRACK_RATE_WEIGHT * ca.dot(w_v, e_v * e_v)
         return ca.Function(
             "knot", [z, pc, pk], [ca.vertcat(*rows), cost], ["z", "pc", "pk"], ["rows", "cost"]
         )
 
+    def _rate_of(self) -> np.ndarray:
+        """[nv, nq]: 1 where a velocity is the rate of a position (a planar
+        robot's identity; a free body's angular velocity pairs with its
+        quaternion's vector part)."""
+        base = self.model.base
+        M = np.zeros((self.nv, self.nq))
+        if self.nv == self.nq:
+            return np.eye(self.nq)
+        a, b = base.q_start, base.v_start
+        for k in range(3):
+            M[b + k, a + 1 + k] = 1.0  # angular velocity ~ 2 d(quaternion vector)/dt
+            M[b + 3 + k, a + 4 + k] = 1.0
+        for j, k in zip(self.model.joint_index, self.model.joint_v_index):
+            M[k, j] = 1.0
+        return M
+
     def _posture_weights(self, w):
         import casadi as ca
 
-        m, nq = self.model, self.nq
-        ix, iz, ia = self.base_indices()
-        c1, c2 = [ca.SX(0)] * nq, [ca.SX(0)] * nq
-        c1[iz], c2[iz] = w["z"], w["vz"]
-        c1[ia], c2[ia] = w["pitch"], w["pitch_rate"]
-        for j in m.joint_index:
-            c1[j], c2[j] = w["joint"], w["joint_rate"]
+        m, base = self.model, self.model.base
+        c1, c2 = [ca.SX(0)] * self.nq, [ca.SX(0)] * self.nv
+        rates = base.rates
+        if len(base.orientation) == 1:  # planar: v = q̇
+            c1[base.z_index], c2[base.z_index] = w["z"], w["vz"]
+            c1[base.orientation[0]], c2[base.orientation[0]] = w["pitch"], w["pitch_rate"]
+        else:  # a quaternion's vector part is about half of each body angle
+            c1[base.z_index], c2[rates[5]] = w["z"], w["vz"]
+            for k in range(3):
+                c1[base.orientation[k]], c2[rates[k]] = 4 * w["pitch"], w["pitch_rate"]
+        for j, k in zip(m.joint_index, m.joint_v_index):
+            c1[j], c2[k] = w["joint"], w["joint_rate"]
         return ca.vertcat(*c1), ca.vertcat(*c2)
 
     def _leg_clearance(self, q):
         """The legs' collision spheres: for each pair of legs next to each other
-        along the body (by their hips), the gaps between their spheres along
-        the body's x (x_a - x_b - r_a - r_b, to stay >= LEG_GAP); and in the
-        world, the spheres that are not a foot (centre, radius), to stay above
-        the ground."""
+        along the body (by their hips; a spatial robot's on the same side), the
+        gaps between their spheres (planar: along the body's x, x_a - x_b -
+        r_a - r_b; spatial: |p_a - p_b| - r_a - r_b; to stay >= LEG_GAP); and
+        in the world, the spheres that are not a foot (centre, radius), to stay
+        above the ground."""
         import casadi as ca
 
         m, robot = self.model, self.robot
@@ -398,23 +430,36 @@ class Structure:
             f.name: [(in_body(link, c), r) for link, c, r in m.leg_spheres[f.name]]
             for f in robot.feet
         }
+
+        def gap(a, b):
+            # a planar robot's legs swing in one plane, so one may not pass the
+            # other along the body; a spatial robot's may pass beside each other
+            if self.d == 2:
+                return a[0] - b[0]
+            return ca.sqrt(ca.sumsqr(a - b) + 1e-12)
+
         shins = [
             (m.point(link, c)(q), r)
             for f in robot.feet
             for link, c, r in m.leg_spheres[f.name]
             if not (link == f.frame and np.allclose(c, f.centre, atol=1e-9))
         ]
-        hip_x = {
-            f.name: float(np.asarray(m.hip_point(f)(robot.nominal_q() * 0)).ravel()[0])
-            for f in robot.feet
-        }
-        order = sorted(spheres, key=lambda name: -hip_x[name])  # front first
-        apart = [
-            pa[0] - pb[0] - ra - rb
-            for ahead, behind in zip(order, order[1:])
-            for pa, ra in spheres[ahead]
-            for pb, rb in spheres[behind]
-        ]
+        origin = robot.nominal_q()
+        origin[[m.base.x_index, m.base.z_index]] = 0.0
+        hips = {f.name: np.asarray(m.hip_point(f)(origin)).ravel() for f in robot.feet}
+        apart = []
+        for side in sorted({np.sign(round(float(p[1]), 6)) for p in hips.values()}):
+            # the legs of one side (all of a planar robot's), front first
+            order = sorted(
+                (n for n, p in hips.items() if np.sign(round(float(p[1]), 6)) == side),
+                key=lambda n: -hips[n][0],
+            )
+            apart += [
+                gap(pa, pb) - ra - rb
+                for ahead, behind in zip(order, order[1:])
+                for pa, ra in spheres[ahead]
+                for pb, rb in spheres[behind]
+            ]
         return apart, shins
 
     def _above_ground(self, shins) -> list:
@@ -427,11 +472,11 @@ class Structure:
     def _contact(self, foot, q):
         """Where `foot` touches the ground, in the plane [m], and for a rolling
         foot its sphere's angle in the side view [rad] (None for a point foot)."""
-        point = _axes(self.model.point(foot.frame, foot.point)(q))
+        point = self._axes(self.model.point(foot.frame, foot.point)(q))
         if not foot.rolling:
             return point, None
-        down = [0.0] * len(AXES)
-        down[UP] = foot.radius
+        down = [0.0] * self.d
+        down[self.up] = foot.radius
         return point - down, self.model.angle(foot.frame)(q)
 
     def _contact_jacobian(self, foot, q):
@@ -445,13 +490,24 @@ class Structure:
         J = ca.jacobian(contact, qs)
         if angle is not None:
             J[0, :] += foot.radius * ca.jacobian(angle, qs)
+        if self.nv != self.nq:  # q̇ = N(q) v, so d/dv = d/dq N(q)
+            vs = ca.SX.sym("v", self.nv)
+            J = ca.mtimes(J, ca.jacobian(self.model.base.qdot(qs, vs), vs))
         return ca.substitute(J, qs, q)
 
-    def base_indices(self) -> tuple[int, int, int]:
-        """Positions of the base's world x, world z and pitch in q."""
-        ix, iy, ia = self.model.base.index
-        R = self.model.base.R
-        return (ix, iy, ia) if abs(R[0, 0]) > 0.5 else (iy, ix, ia)
+    def _axes(self, p3):
+        """The plan's components (:attr:`axes`) of a world 3-vector."""
+        return p3[list(self.axes)]
+
+    def _moment(self, arm, force):
+        """The world torque (its :attr:`rot_axes` components) of `force` at
+        `arm`, both in the plan's axes: planar (x, z) x (fx, fz) about world
+        y, z fx - x fz."""
+        import casadi as ca
+
+        if self.d == 2:
+            return arm[1] * force[0] - arm[0] * force[1]
+        return ca.cross(arm, force)
 
     def _interval_function(self):
         """Rows and cost of one interval (knots n, n+1): velocity consistency
@@ -481,21 +537,22 @@ class Structure:
         else:  # the paper's eq. (6): backward Euler, the interval's end values
             qm, vm, vc = q1, v1, cd1
         arm_com = lever_origin(spec.integration, com0, cd0, cd1, h)
-        rows = [q1 - q0 - h * vm]
-        cols.add("velocity", "velocity_consistency", self.nq)
-        gravity = ca.DM(np.asarray(m.gravity)[list(AXES)] / g)
+        rows = [m.base.step(q0, q1, h, vm)]
+        cols.add("velocity", "velocity_consistency", self.nv)
+        gravity = ca.DM(np.asarray(m.gravity)[list(self.axes)] / g)
         rows += [com1 - com0 - h * vc, cd1 - cd0 - g * h * (sum(f, ca.SX.zeros(self.d)) + gravity)]
         cols.add("com", "com_dynamics", 2 * self.d)
         torque = sum(
-            (mass * g / spec.hdot_scale * _moment(ri - arm_com, fi) for ri, fi in zip(r0, f)),
+            (mass * g / spec.hdot_scale * self._moment(ri - arm_com, fi) for ri, fi in zip(r0, f)),
             ca.SX.zeros(self.a),
         )
         rows += [H1 - H0 - (spec.hdot_scale / H_SCALE) * h * Hd, Hd - torque]
         cols.add("angular", "angular_momentum", 2 * self.a)
         mu = P["friction"]
-        for fi in f:
-            rows += [fi[0] - mu * fi[UP], -fi[0] - mu * fi[UP]]  # |f_x| <= mu f_z
-        cols.add("friction", "contact_forces", 2 * self.nf)
+        flat = [k for k in range(self.d) if k != self.up]  # the ground's axes
+        for fi in f:  # |f_x| <= mu f_z (and |f_y|): a friction pyramid in 3D
+            rows += [s * fi[k] - mu * fi[self.up] for k in flat for s in (1, -1)]
+        cols.add("friction", "contact_forces", 2 * len(flat) * self.nf)
         # joint torques by inverse dynamics at the interval's end (backward
         # Euler) or its middle (trapezoidal), q and v there:
         # M(q) (v1 - v0) / h + bias(q, v) - sum_i J_i(q)' F_i
@@ -509,10 +566,10 @@ class Structure:
         for foot, a, b in zip(robot.feet, r0, r1):
             _, angle0 = self._contact(foot, q0)
             if angle0 is None:  # a point foot stays put
-                rows.append(b[0] - a[0])
-            else:  # a rolling sphere's contact moves by -r d(theta)
+                rows += [b[k] - a[k] for k in flat]
+            else:  # a rolling sphere's contact moves by -r d(theta) (planar)
                 rows.append(b[0] - a[0] + foot.radius * (self._contact(foot, q1)[1] - angle0))
-        cols.add("no_slip", "stance", self.nf)
+        cols.add("no_slip", "stance", len(flat) * self.nf)
         if spec.profile is not None:
             # over rough terrain the shanks also stay off the ground half way
             # through each interval, where backward Euler moves q linearly
@@ -547,17 +604,25 @@ class Structure:
         rows[0][h] = 1.0
         self.cycle_rows.add("duration", "time_steps", 1)
         if self.spec.periodic:
+            # knot N-1 = M knot 0, M the identity or the left-right mirror
             L = self.knot_layout
-            ix = self.base_indices()[0]
-            keep = [L["q"].start + i for i in range(self.nq) if i != ix]
-            keep += list(range(L["v"].start, L["v"].stop)) + list(
-                range(L["comdot"].start, L["comdot"].stop)
-            )
-            for k in keep:
-                row = np.zeros(self.n)
-                row[(N - 1) * nz + k], row[k] = 1.0, -1.0
-                rows.append(row)
-            self.cycle_rows.add("periodicity", "periodicity", len(keep))
+            ix = self.model.base.x_index
+            Mq, Mv = np.eye(self.nq), np.eye(self.nv)
+            Mc = np.eye(self.d)
+            if self.spec.mirrored:
+                Mq, Mv, _ = self.robot.mirror()
+                Mc = np.diag([1.0, -1.0, 1.0])
+            blocks = [(L["q"], Mq, [i for i in range(self.nq) if i != ix])]
+            blocks += [(L["v"], Mv, range(self.nv)), (L["comdot"], Mc, range(self.d))]
+            count = 0
+            for sl, M, which in blocks:
+                for i in which:
+                    row = np.zeros(self.n)
+                    row[(N - 1) * nz + sl.start + i] = 1.0
+                    row[sl.start : sl.stop] -= M[i]
+                    rows.append(row)
+                    count += 1
+            self.cycle_rows.add("periodicity", "periodicity", count)
         f = self.index("f")  # [feet, N-1, d]
         diff = []
         for n in range(N - 2):
@@ -592,16 +657,6 @@ def _offsets(items) -> dict[str, slice]:
         out[name] = slice(k, k + size)
         k += size
     return out
-
-
-def _axes(p3):
-    """The planar components (world x, z) of a world 3-vector."""
-    return p3[list(AXES)]
-
-
-def _moment(arm, force):
-    """World y of (x, 0, z) x (fx, 0, fz) = z fx - x fz, for planar (x, z) vectors."""
-    return arm[1] * force[0] - arm[0] * force[1]
 
 
 def _profile(profile, x):

@@ -190,7 +190,9 @@ def make_reference(plan: Plan, strides: int = 1) -> Reference:
         )
     if "base_x" not in plan.position_names:
         raise ParameterError(
-            f"plan positions {plan.position_names} have no base_x; footfall simulates planar plans"
+            f"the plan is of robot {plan.robot!r}, whose base has no planar joint (no base_x "
+            "position); footfall's simulation takes plans of planar robots (see `footfall "
+            "robots`)"
         )
     if plan.knots < 2 or np.any(np.diff(plan.t) <= 0):
         raise ParameterError("plan knot times must be strictly increasing (at least 2 knots)")

@@ -69,7 +69,7 @@ def replay(plan: Plan, strides: int = 3, fps: float = 30.0):
     T, n = plan.duration, plan.knots
     if T <= 0:
         raise ParameterError(f"the plan lasts {T} s; it needs increasing knot times to play")
-    ix = plan.position_names.index("base_x") if "base_x" in plan.position_names else None
+    ix = plan.base_x_index
     t_k, q_k, com_k = [], [], []
     for c in range(cycles):
         first = 0 if c == 0 else 1  # knot 0 of cycle c repeats knot N-1 of cycle c-1
@@ -147,10 +147,10 @@ def write_html(
         plant_context = plant.GetMyMutableContextFromRoot(context)
 
         # The scene: terrain boxes (top face at each segment's height), the COM path.
-        names = kin.plan.position_names
-        x_body = qs[:, names.index("base_x")] if "base_x" in names else scene.com_path[:, 0]
-        if scene.ghost is not None and "base_x" in names:
-            x_body = np.concatenate([x_body, scene.ghost[:, names.index("base_x")]])
+        ix = kin.plan.base_x_index
+        x_body = qs[:, ix] if ix is not None else scene.com_path[:, 0]
+        if scene.ghost is not None and ix is not None:
+            x_body = np.concatenate([x_body, scene.ghost[:, ix]])
         x_lo, x_hi = float(x_body.min()) - 0.35, float(x_body.max()) + 0.35
         thickness = 0.05
         for k, r in enumerate(terrain.regions):
@@ -287,7 +287,9 @@ def save_animation(
         plan: the plan to replay.
         path: the ``.html`` file to write (atomically).
         strides: cycles to play for a periodic plan, each shifted forward by
-            ``plan.stride`` [m]; ignored for a non-periodic plan.
+            ``plan.stride`` [m] (a mirrored plan's cycle is its whole stride,
+            :meth:`footfall.plan.Plan.whole_stride`); ignored for a
+            non-periodic plan.
         show_forces: draw contact forces as arrows at the feet,
             ``FORCE_SCALE`` = 0.1 m per body weight m*g.
         fps: frame rate of the recording [1/s].
@@ -300,6 +302,7 @@ def save_animation(
     Returns the path written. The page loops the motion in real time; Meshcat's
     "Animations" panel can pause, scrub and slow it down.
     """
+    plan = plan.whole_stride()  # a mirrored half stride plays as the whole
     kin = check_drawable(plan)
     ts, qs, forces, com = replay(plan, strides, fps)
     reach = reach_errors(plan, kin) if show_reach else None

@@ -29,6 +29,7 @@ from footfall.terrain import Terrain
 
 # Colours of the URDF materials, so figures and the 3D view agree.
 FOOT_COLORS = {"front": "#e6731a", "back": "#2673d9"}
+RIGHT_COLORS = {"front": "#f2b27a", "back": "#8bb6ee"}  # a 3D robot's right feet
 BODY_COLOR = "#59616b"
 GROUND_COLOR = "#b9ad9c"
 GROUND_EDGE = "#6b5f50"
@@ -42,8 +43,18 @@ DPI = 150
 
 
 def foot_color(name: str, index: int = 0) -> str:
-    """The colour of one foot in every figure (front orange, back blue)."""
-    return FOOT_COLORS.get(name, _FALLBACK[index % len(_FALLBACK)])
+    """The colour of one foot in every figure (front orange, back blue; a
+    right foot a lighter shade of its left one)."""
+    end, _, side = name.partition("_")
+    if end in FOOT_COLORS:
+        return FOOT_COLORS[end] if side != "right" else RIGHT_COLORS[end]
+    return _FALLBACK[index % len(_FALLBACK)]
+
+
+def _short(name: str) -> str:
+    """A foot's name for a crowded title: "front_left" -> "FL", "front" stays."""
+    parts = name.split("_")
+    return "".join(p[0].upper() for p in parts) if len(parts) > 1 else name
 
 
 # --------------------------------------------------------------------- terrain
@@ -774,7 +785,7 @@ def plot_snapshot(
         _draw_ground(ax, terrain, x_lo, x_hi, depth=ground - z_lo + 0.01, ruler=0.05)
         ax.plot(plan.com[:, 0], plan.com[:, 2], ":", color="#444444", linewidth=1.0, zorder=2)
         _draw_robot(ax, poses[k], plan, k, force_scale, forces=forces, radius=kin.robot.foot_radius)
-        stance = [f.name for f in plan.feet if f.in_stance[k]]
+        stance = [_short(f.name) for f in plan.feet if f.in_stance[k]]
         ax.set_title(
             f"t = {plan.t[k]:.3f} s (knot {k})\n"
             + ("stance: " + " + ".join(stance) if stance else "flight"),

@@ -14,7 +14,8 @@ cached: built before), the solve time, iterations, cost and convergence, for
 solved by SNOPT, was measured against this one on 2026-12-20 and then
 removed; the numbers are in the README and lab/notebook.md.)
 
-Then the walk on denser grids (21, 41, 81 knots) with IPOPT, and with
+Then the walk on denser grids (21, 41, 81 knots) with IPOPT (for a robot
+the walk suits), and with
 --startup the wall time of ``footfall plan walk`` in a fresh process and
 what its imports cost.
 
@@ -119,8 +120,9 @@ def main() -> None:
         variants.append(("snopt", "snopt", False))
 
     print(f"robot {args.robot}; ipopt-c: IPOPT with the derivatives as compiled C")
+    w = max(len(g) for g in gaits) + 1
     print(
-        f"{'gait':<11}{'solver':<8}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"
+        f"{'gait':<{w}}{'solver':<8}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"
         f"{'cost':>9}{'ok':>6}{'snopt/this':>12}  compiled library"
     )
     for gait in gaits:
@@ -133,7 +135,7 @@ def main() -> None:
             if name != "snopt" and "snopt" in rows:
                 ratio = f"{rows['snopt']['solve'] / r['solve']:.1f}x"
             print(
-                f"{gait:<11}{name:<8}{r['cold']:11.3f}{r['cached']:8.3f}{r['solve']:8.3f}"
+                f"{gait:<{w}}{name:<8}{r['cold']:11.3f}{r['cached']:8.3f}{r['solve']:8.3f}"
                 f"{r['iterations']:6.0f}{r['cost']:9.1f}{r['ok']:>6}{ratio:>12}  {r['library']}",
                 flush=True,
             )

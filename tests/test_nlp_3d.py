@@ -121,3 +121,33 @@ def test_3d_gait_on_a_planar_robot_and_3d_simulation_are_refused(tmp_path, capsy
     code = main(["sweep", "walking-trot", "--simulate", "--out", str(tmp_path / "b")])
     err = capsys.readouterr().err
     assert code == 2 and "planar robots" in err and "Traceback" not in err
+
+
+def test_checker_sees_a_quaternion_off_the_unit_sphere_and_a_force_off_the_cone(trot):
+    from dataclasses import replace
+
+    q = trot.q.copy()
+    q[5, :4] *= 1.05
+    bad = replace(trot, q=q).check()
+    assert not bad.ok and "position_integration" in [c.name for c in bad.checks if not c.ok]
+    # the NLP's pyramid sits inside the Coulomb cone: no force leaves it
+    for foot in trot.feet:
+        F = foot.force
+        assert np.all(np.hypot(F[:, 0], F[:, 1]) <= trot.friction * F[:, 2] + 1e-6)
+
+
+def test_mirroring_pairs_feet_by_name(trot):
+    """A plan file may list its feet in any order: the whole stride and the
+    periodicity check pair them by name."""
+    from dataclasses import replace
+
+    shuffled = replace(trot, feet=[trot.feet[k] for k in (0, 2, 1, 3)])
+    assert shuffled.check().ok
+    assert shuffled.whole_stride().check().ok
+
+
+def test_a_mirrored_plan_refines_as_a_mirrored_problem(trot):
+    from footfall.nlp.refine import problem_from_plan
+
+    problem = problem_from_plan(trot)
+    assert problem.gait.mirrored and problem.structure.spec.mirrored

@@ -866,8 +866,9 @@ def check_swing_clearance(d: _Data) -> Check:
 
 
 def check_friction_cone(d: _Data) -> Check:
-    """Over interval n: F_z >= 0 and |F_x|, |F_y| <= mu F_z for a foot in stance at
-    knot n; zero force for a foot not in stance at knot n [N]."""
+    """Over interval n: F_z >= 0 and |(F_x, F_y)| <= mu F_z (the Coulomb cone)
+    for a foot in stance at knot n; zero force for a foot not in stance at
+    knot n [N]."""
     mu = float(d.plan.friction)
     worst, where, knot = 0.0, "", None
     intervals = d.n - 1
@@ -879,8 +880,7 @@ def check_friction_cone(d: _Data) -> Check:
         cone = np.stack(
             [
                 -F[:, 2],
-                np.abs(F[:, 0]) - mu * F[:, 2],
-                np.abs(F[:, 1]) - mu * F[:, 2],
+                np.hypot(F[:, 0], F[:, 1]) - mu * F[:, 2],
                 np.zeros(len(F)),
             ],
             axis=1,
@@ -975,7 +975,8 @@ def check_position_integration(d: _Data) -> Check:
     times the mean of both knots' qdot (trapezoidal) [m or rad]; a free body's
     quaternion turns by the rotation h[n] w of that angular velocity, as
     quat[n+1] (x) conj(quat[n]) parallel to (1, h w / 2) (its rows: the
-    vector part minus h w / 2 times the scalar part) [-]."""
+    vector part minus h w / 2 times the scalar part), and stays of unit
+    length [-]."""
     q = np.asarray(d.plan.q)
     if d.n < 2:
         return _skip("position_integration", "one knot", d.tol["position_tol"], "m, rad")
@@ -987,7 +988,11 @@ def check_position_integration(d: _Data) -> Check:
         w1, u1 = q[1:, a], q[1:, a + 1 : a + 4]
         vec = w0[:, None] * u1 - w1[:, None] * u0 - np.cross(u1, u0)
         scalar = w1 * w0 + np.sum(u1 * u0, axis=1)
-        res[:, a] = 0.0
+        # and both knots' quaternions are unit ones
+        res[:, a] = np.maximum(
+            np.abs(np.linalg.norm(q[1:, a : a + 4], axis=1) - 1.0),
+            np.abs(np.linalg.norm(q[:-1, a : a + 4], axis=1) - 1.0),
+        )
         res[:, a + 1 : a + 4] = vec - 0.5 * (d.h * scalar)[:, None] * v[:, b : b + 3]
     value, k = _worst(_inf(res))
     j = int(np.argmax(np.abs(res[k])))
@@ -1117,7 +1122,7 @@ def check_periodicity(d: _Data) -> Check:
     Mq, Mv, pairs = np.eye(len(names)), np.eye(v.shape[1]), list(range(len(plan.feet)))
     S = np.eye(3)
     if plan.mirrored:
-        Mq, Mv, pairs = plan.robot_model().mirror()
+        Mq, Mv, pairs = plan.mirror_maps()
         S = np.diag([1.0, -1.0, 1.0])
     items: list[tuple[float, float, str]] = []  # (residual, tol, description)
     dq = q[-1] - Mq @ q[0]

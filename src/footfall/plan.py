@@ -235,6 +235,28 @@ class Plan:
         name = f"{self.robot_spec.get('base_joint', 'base')}_x"
         return self.position_names.index(name) if name in self.position_names else None
 
+    def mirror_maps(self) -> tuple[np.ndarray, np.ndarray, list[int]]:
+        """The plan's robot mirrored left to right (:meth:`footfall.robot.Robot.mirror`)
+        in the plan's own terms: Mq and Mv on its q and v columns, and per foot
+        of ``feet`` the index of its mirror foot there. A plan whose columns or
+        feet are not its robot's raises PlanFileError."""
+        from footfall.robot import mirror_name
+
+        robot = self.robot_model()
+        if self.position_names != robot.position_names or (
+            self.velocity_names != robot.velocity_names
+        ):
+            raise PlanFileError(
+                f"the plan's positions and velocities are not those of robot {robot.name!r} "
+                "in Drake's order; re-plan it with this footfall to mirror it"
+            )
+        Mq, Mv, _ = robot.mirror()
+        names = [f.name for f in self.feet]
+        missing = [n for n in names if mirror_name(n) not in names]
+        if missing:
+            raise PlanFileError(f"the plan's feet {missing} have no mirror feet in the plan")
+        return Mq, Mv, [names.index(mirror_name(n)) for n in names]
+
     def whole_stride(self) -> Plan:
         """The plan of one whole repeat: this plan, or a mirrored plan followed
         by its mirror image one stride on (2N - 1 knots, twice the stride; every
@@ -244,7 +266,7 @@ class Plan:
             return self
         from dataclasses import replace
 
-        Mq, Mv, pairs = self.robot_model().mirror()
+        Mq, Mv, pairs = self.mirror_maps()
         S = np.diag([1.0, -1.0, 1.0])
         shift = np.array([self.stride, 0.0, 0.0])
         ix = self.base_x_index
@@ -266,7 +288,8 @@ class Plan:
                     force=joined(foot.force, other.force @ S),
                 )
             )
-        gait = {k: v for k, v in self.gait.items() if k != "mirrored"}
+        gait = {k: v for k, v in self.gait.items() if k not in ("mirrored", "schedule")}
+        gait.update(knots=2 * self.knots - 1, stride=2 * self.stride, period=2 * self.duration)
         return replace(
             self,
             t=joined(self.t, self.t[1:] + self.duration),
@@ -423,6 +446,10 @@ class Plan:
             raise PlanFileError(f"{source}: malformed plan ({e})") from None
         if not plan.robot.strip():
             raise PlanFileError(f"{source}: the plan names no robot")
+        if not isinstance(plan.gait.get("mirrored", False), bool):
+            raise PlanFileError(
+                f"{source}: gait.mirrored must be true or false, got {plan.gait['mirrored']!r}"
+            )
         spec_name = plan.robot_spec.get("name") if plan.robot_spec else plan.robot
         if spec_name != plan.robot:
             raise PlanFileError(

@@ -342,9 +342,10 @@ class Robot:
         home = self._home(list(plant.GetPositionNames(add_model_instance_prefix=False)))
         for foot in self.feet:
             for joint in self.leg_joints(plant, foot)[1:]:
-                # a joint down the leg (a knee) sits below its parent's origin;
-                # a hip's second axis (pitch after roll) does not
-                if joint.frame_on_parent().GetFixedPoseInBodyFrame().translation()[2] > -1e-6:
+                # a joint down the leg (a knee) sits along its parent link; a
+                # hip's second axis (pitch after roll) only beside it
+                offset = joint.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+                if np.hypot(offset[0], offset[2]) < 1e-6:
                     continue
                 i = joint.position_start()
                 if home[i] > 0:

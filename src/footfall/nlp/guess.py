@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from footfall.gaits import stance_runs
+from footfall.nlp.structure import axis_friction
 from footfall.plan import lever_origin
 
 
@@ -289,7 +290,7 @@ def initial_guess(problem) -> np.ndarray:
     down = loaded.sum(axis=0)
     f = np.zeros((nf, N - 1, d))
     fz = np.clip(need[:, up], 0.0, problem.options.max_force)
-    mu = gait.friction
+    mu = axis_friction(gait.friction, d)
     for i in range(nf):
         share = np.where(loaded[i], 1.0 / np.maximum(down, 1), 0.0)
         f[i, :, up] = share * fz
@@ -377,7 +378,7 @@ def guess_from_plan(problem, plan) -> np.ndarray:
         f[i] = foot.force[k][:, axes] / mg
         f[i, ~loaded[i]] = 0.0
         f[i, :, up] = np.clip(f[i, :, up], 0.0, problem.options.max_force)
-        mu = problem.gait.friction
+        mu = axis_friction(problem.gait.friction, d)
         for j in range(d):
             if j != up:
                 f[i, :, j] = np.clip(f[i, :, j], -mu * f[i, :, up], mu * f[i, :, up])

@@ -165,10 +165,13 @@ class FloatingBase:
         import casadi as ca
 
         w, x, y, z = (q[k] for k in self.quaternion)
+        # the rotation of the unit quaternion q / |q| (as Drake reads q): an
+        # interval's mean quaternion (trapezoidal rows) is a little shorter
+        s = 2 / (w * w + x * x + y * y + z * z)
         R = ca.vertcat(
-            ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
-            ca.horzcat(2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
-            ca.horzcat(2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+            ca.horzcat(1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)),
+            ca.horzcat(s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)),
+            ca.horzcat(s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)),
         )
         pos = q[self.q_start + 4 : self.q_start + 7]
         return ca.vertcat(ca.horzcat(R, pos), ca.DM([[0, 0, 0, 1]]))
@@ -215,6 +218,8 @@ class FloatingBase:
         return ca.vertcat(move[:a], turn, move[a:])
 
     def rates_between(self, q0: np.ndarray, q1: np.ndarray, h) -> np.ndarray:
+        if np.ndim(q0) == 1:
+            return self.rates_between(q0[None], np.asarray(q1)[None], h)[0]
         q0, q1 = np.atleast_2d(q0), np.atleast_2d(q1)
         h = np.broadcast_to(np.asarray(h, dtype=float).reshape(-1, 1), (len(q0), 1))
         a, b = self.q_start, self.v_start
@@ -255,7 +260,7 @@ def floating_base_urdf(robot: Robot) -> str:
 
 
 #: bump when what the cached functions mean changes
-MODEL_VERSION = 1
+MODEL_VERSION = 2
 
 
 class RobotFunctions:

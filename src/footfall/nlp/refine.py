@@ -52,6 +52,7 @@ def problem_from_plan(
         friction=reference.friction,
         clearance=reference.clearance,
         periodic=reference.periodic,
+        mirrored=reference.mirrored,
     )
     footholds = np.where(schedule, np.array([f.position[:, 0] for f in feet]), np.nan)
     return GaitProblem(

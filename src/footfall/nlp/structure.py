@@ -448,10 +448,14 @@ class Structure:
         origin[[m.base.x_index, m.base.z_index]] = 0.0
         hips = {f.name: np.asarray(m.hip_point(f)(origin)).ravel() for f in robot.feet}
         apart = []
-        for side in sorted({np.sign(round(float(p[1]), 6)) for p in hips.values()}):
+
+        def side_of(p):  # a planar robot's legs all swing in its one plane
+            return 0.0 if self.d == 2 else np.sign(round(float(p[1]), 6))
+
+        for side in sorted({side_of(p) for p in hips.values()}):
             # the legs of one side (all of a planar robot's), front first
             order = sorted(
-                (n for n, p in hips.items() if np.sign(round(float(p[1]), 6)) == side),
+                (n for n, p in hips.items() if side_of(p) == side),
                 key=lambda n: -hips[n][0],
             )
             apart += [
@@ -548,9 +552,9 @@ class Structure:
         )
         rows += [H1 - H0 - (spec.hdot_scale / H_SCALE) * h * Hd, Hd - torque]
         cols.add("angular", "angular_momentum", 2 * self.a)
-        mu = P["friction"]
+        mu = axis_friction(P["friction"], self.d)
         flat = [k for k in range(self.d) if k != self.up]  # the ground's axes
-        for fi in f:  # |f_x| <= mu f_z (and |f_y|): a friction pyramid in 3D
+        for fi in f:  # |f_x| <= mu f_z (and |f_y|): a pyramid inside the cone in 3D
             rows += [s * fi[k] - mu * fi[self.up] for k in flat for s in (1, -1)]
         cols.add("friction", "contact_forces", 2 * len(flat) * self.nf)
         # joint torques by inverse dynamics at the interval's end (backward
@@ -631,6 +635,14 @@ class Structure:
                 row[k + ni], row[k] = 1.0, -1.0
                 diff.append(row)
         return ca.DM(ca.sparsify(ca.DM(np.array(rows)))), ca.DM(ca.sparsify(ca.DM(np.array(diff))))
+
+
+def axis_friction(mu, d: int):
+    """The bound on |f_k| / f_z along each ground axis for Coulomb friction mu
+    in d dimensions: mu itself in the plane; mu / sqrt(2) in 3D, the pyramid
+    inscribed in the friction cone (its rows stay linear, and no force it
+    allows leaves the cone)."""
+    return mu if d == 2 else mu / np.sqrt(2.0)
 
 
 def _scatter(nrow: int, ncol: int, rows, cols, values, keep=None):

@@ -151,3 +151,33 @@ def test_a_mirrored_plan_refines_as_a_mirrored_problem(trot):
 
     problem = problem_from_plan(trot)
     assert problem.gait.mirrored and problem.structure.spec.mirrored
+
+
+def test_slow_derivatives_are_kept_on_disk(rng, monkeypatch):
+    """The 3D structure's derivatives take seconds to build, so they are saved
+    in the cache folder; a new process loads them (here: the process's own
+    cache emptied), and they are the same functions."""
+    from footfall.nlp import problem as nlp_problem
+    from footfall.nlp import structure
+    from footfall.nlp.model import cache_dir
+
+    nlp_problem._STRUCTURES.clear()
+    monkeypatch.setattr(structure, "load_functions", lambda path, count: None)
+    built = nlp_problem.GaitProblem("walking-trot")  # built, and saved
+    monkeypatch.undo()
+    path = cache_dir() / f"nlp-derivatives-{built.structure._cache_key()}.casadi"
+    assert path.is_file()
+    nlp_problem._STRUCTURES.clear()
+    loaded = nlp_problem.GaitProblem("walking-trot")
+    assert loaded.structure is not built.structure
+    x = built.initial_guess() + 0.01 * rng.standard_normal(built.n)
+    lam = rng.standard_normal(built.structure.num_rows)
+    for name, args in (
+        ("grad_f", (x, built.p)),
+        ("jac_g", (x, built.p)),
+        ("hess_lag", (x, built.p, 0.7, lam)),
+    ):
+        a = getattr(built.structure, name).call(list(args))
+        b = getattr(loaded.structure, name).call(list(args))
+        for u, w in zip(a, b, strict=True):
+            np.testing.assert_array_equal(u.full(), w.full(), err_msg=name)

@@ -392,7 +392,8 @@ class RobotFunctions:
         points += [(robot.body, c) for c in robot.body_corners()]
         return list(dict.fromkeys(points))
 
-    def _cache_key(self) -> str:
+    def cache_key(self) -> str:
+        """What the cached functions of this robot depend on, hashed."""
         robot = self.robot
         text = robot.urdf_path.read_bytes()
         spec = repr(
@@ -411,24 +412,17 @@ class RobotFunctions:
         return list(dict.fromkeys(f.frame for f in self.robot.feet if f.rolling))
 
     def _load_or_build(self) -> None:
-        import casadi as ca
 
-        path = cache_dir() / f"model-{self._cache_key()}.casadi"
+        path = cache_dir() / f"model-{self.cache_key()}.casadi"
         names = ["com", "momentum", "mass_matrix", "bias"]
         points, angles = self._standard_points(), self._standard_angles()
         count = len(names) + len(points) + len(angles)
-        functions = None
-        if path.is_file():
-            try:
-                reader = ca.FileDeserializer(str(path))
-                functions = [reader.unpack() for _ in range(count)]
-            except Exception:  # a stale or broken cache file is rebuilt, never trusted
-                functions = None
+        functions = load_functions(path, count)
         if functions is None:
             functions = [self._adam_function(name) for name in names]
             functions += [self._adam_point(*key) for key in points]
             functions += [self._adam_angle(frame) for frame in angles]
-            _save(path, functions)
+            save_functions(path, functions)
         self.com, self.momentum, self.mass_matrix, self.bias = functions[: len(names)]
         self._points = dict(zip(points, functions[len(names) : len(names) + len(points)]))
         self._angles = dict(zip(angles, functions[len(names) + len(points) :]))
@@ -564,7 +558,21 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "footfall"
 
 
-def _save(path: Path, functions: list) -> None:
+def load_functions(path: Path, count: int) -> list | None:
+    """The `count` CasADi functions saved at `path` (:func:`save_functions`),
+    or None when there is no such file or it cannot be read."""
+    import casadi as ca
+
+    if not path.is_file():
+        return None
+    try:
+        reader = ca.FileDeserializer(str(path))
+        return [reader.unpack() for _ in range(count)]
+    except Exception:  # a stale or broken cache file is rebuilt, never trusted
+        return None
+
+
+def save_functions(path: Path, functions: list) -> None:
     """Write the functions to `path` atomically; a cache that cannot be written is skipped."""
     import casadi as ca
 

@@ -21,15 +21,19 @@ segment belongs to one constraint family.
 
 from __future__ import annotations
 
+import hashlib
+import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from footfall.nlp.costs import WEIGHT_NAMES, interval_cost, knot_cost
-from footfall.nlp.model import RobotFunctions
+from footfall.nlp.model import RobotFunctions, cache_dir, load_functions, save_functions
 from footfall.plan import lever_origin
 
 H_SCALE = 0.01  # [kg m^2/s] unit of the angular-momentum variables
+SAVE_AFTER = 1.0  # [s] derivatives slower than this to build are kept on disk
 TRACK_RATE_WEIGHT = 0.01  # [s^2] the velocities' share of the tracking cost (set_tracking)
 
 
@@ -150,15 +154,38 @@ class Structure:
         # Derivatives, assembled from the knots' and intervals' own (small, SX)
         # derivatives: CasADi's automatic MX Hessian through the maps is several
         # times slower per iteration, and expanding the whole problem to SX
-        # takes half a second.
-        self.grad_f = self._gradient(knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr)
-        self.jac_g = self._jacobian(knot, interval, Zk, Zi, PC, PI, Pk, C)
-        self.hess_lag = self._hessian(knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr)
+        # takes half a second. Those that were slow to build are kept on disk.
+        t0 = time.perf_counter()
+        path = cache_dir() / f"nlp-derivatives-{self._cache_key()}.casadi"
+        saved = load_functions(path, 3)
+        if saved is not None:
+            self.grad_f, self.jac_g, self.hess_lag = saved
+        else:
+            self.grad_f = self._gradient(knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr)
+            self.jac_g = self._jacobian(knot, interval, Zk, Zi, PC, PI, Pk, C)
+            self.hess_lag = self._hessian(knot, interval, Zk, Zi, PC, PI, Pk, D, w_fr)
+            if time.perf_counter() - t0 > SAVE_AFTER:
+                save_functions(path, [self.grad_f, self.jac_g, self.hess_lag])
         self.solvers: dict = {}
         #: the derivatives as compiled C, loaded on first use (footfall.nlp.compiled)
         self.compiled: dict | None = None
 
     # ---------------------------------------------------------- derivatives
+    def _cache_key(self) -> str:
+        """What the derivatives depend on, hashed: the robot (its URDF and
+        description, through its model's key), the spec, the code that writes
+        the rows and costs, and CasADi's version."""
+        import importlib
+
+        import casadi as ca
+
+        digest = hashlib.sha256()
+        digest.update(self.model.cache_key().encode())
+        digest.update(repr((self.robot.to_dict(), self.spec, ca.__version__)).encode())
+        for name in (__name__, "footfall.nlp.costs", "footfall.nlp.model", "footfall.plan"):
+            digest.update(Path(importlib.import_module(name).__file__).read_bytes())
+        return digest.hexdigest()[:24]
+
     def _interval_inputs(self):
         import casadi as ca
 

@@ -1126,8 +1126,7 @@ def check_periodicity(d: _Data) -> Check:
         S = np.diag([1.0, -1.0, 1.0])
     items: list[tuple[float, float, str]] = []  # (residual, tol, description)
     dq = q[-1] - Mq @ q[0]
-    base_x = f"{plan.robot_spec.get('base_joint', 'base')}_x"  # Drake's name of the base's x
-    x_idx = names.index(base_x) if base_x in names else None
+    x_idx = plan.base_x_index
     for j, name in enumerate(names):
         if j == x_idx:
             for source, com in (("stored", np.asarray(plan.com)), ("Drake", d.com)):

@@ -182,17 +182,16 @@ class Gait:
     def mirror_pairs(self) -> list[int]:
         """Per foot, the row of its mirror foot ("left" and "right" swapped in
         its name); a foot without one raises ScheduleError."""
-        from footfall.robot import mirror_name
+        from footfall.robot import mirror_indices, mirror_name
 
-        out = []
-        for f in self.feet:
-            if mirror_name(f) not in self.feet:
-                raise ScheduleError(
-                    f"a mirrored gait pairs left and right feet by name; foot {f!r} has no "
-                    f"mirror foot {mirror_name(f)!r} among {list(self.feet)}"
-                )
-            out.append(self.feet.index(mirror_name(f)))
-        return out
+        pairs, missing = mirror_indices(self.feet)
+        if missing:
+            f = missing[0]
+            raise ScheduleError(
+                f"a mirrored gait pairs left and right feet by name; foot {f!r} has no "
+                f"mirror foot {mirror_name(f)!r} among {list(self.feet)}"
+            )
+        return pairs
 
     def whole_stride(self) -> tuple[np.ndarray, float]:
         """The schedule [feet, M] and the travel [m] of one whole repeat: the

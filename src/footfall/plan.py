@@ -240,7 +240,7 @@ class Plan:
         in the plan's own terms: Mq and Mv on its q and v columns, and per foot
         of ``feet`` the index of its mirror foot there. A plan whose columns or
         feet are not its robot's raises PlanFileError."""
-        from footfall.robot import mirror_name
+        from footfall.robot import mirror_indices
 
         robot = self.robot_model()
         if self.position_names != robot.position_names or (
@@ -251,11 +251,10 @@ class Plan:
                 "in Drake's order; re-plan it with this footfall to mirror it"
             )
         Mq, Mv, _ = robot.mirror()
-        names = [f.name for f in self.feet]
-        missing = [n for n in names if mirror_name(n) not in names]
+        pairs, missing = mirror_indices(f.name for f in self.feet)
         if missing:
             raise PlanFileError(f"the plan's feet {missing} have no mirror feet in the plan")
-        return Mq, Mv, [names.index(mirror_name(n)) for n in names]
+        return Mq, Mv, pairs
 
     def whole_stride(self) -> Plan:
         """The plan of one whole repeat: this plan, or a mirrored plan followed

@@ -27,6 +27,15 @@ def mirror_name(name: str) -> str:
     return name.replace("left", "\0").replace("right", "left").replace("\0", "right")
 
 
+def mirror_indices(names) -> tuple[list[int], list[str]]:
+    """Per name, the index of its mirror image's name in `names`
+    (:func:`mirror_name`), and the names whose mirror image is missing
+    (their index is -1)."""
+    names = list(names)
+    missing = [n for n in names if mirror_name(n) not in names]
+    return [names.index(mirror_name(n)) if n not in missing else -1 for n in names], missing
+
+
 @dataclass(frozen=True)
 class Foot:
     """A foot: a sphere at the end of a leg, and how it touches the ground.
@@ -459,11 +468,10 @@ class Robot:
                 )
             Mq[other.position_start(), joint.position_start()] = -dot
             Mv[other.velocity_start(), joint.velocity_start()] = -dot
-        names = self.foot_names
-        missing = [f for f in names if mirror_name(f) not in names]
+        pairs, missing = mirror_indices(self.foot_names)
         if missing:
             raise FootfallError(f"robot {self.name!r}: feet {missing} have no mirror feet")
-        return Mq, Mv, [names.index(mirror_name(f)) for f in names]
+        return Mq, Mv, pairs
 
     def body_corners(self) -> list[tuple[float, float, float]]:
         """The lower corners of the body's collision box in the body frame [m]

@@ -54,6 +54,13 @@ class PlanarBase:
     axes = (0, 2)  # the world axes of the plan's points: x, z
     rot_axes = (1,)  # the world axes of its angular momentum: y
     up = 1  # where world z is in `axes`
+    angle_scale = 1.0  # the body's angle per unit of an orientation coordinate
+
+    @property
+    def rate_pairs(self) -> tuple[tuple[int, int], ...]:
+        """(position in v, position in q) of each base rate and the coordinate
+        it is the rate of."""
+        return tuple((i, i) for i in self.index)
 
     @property
     def x_index(self) -> int:
@@ -134,6 +141,18 @@ class FloatingBase:
     axes = (0, 1, 2)
     rot_axes = (0, 1, 2)
     up = 2
+    angle_scale = 2.0  # near level, a quaternion's vector part is half the body's angles
+
+    @property
+    def rate_pairs(self) -> tuple[tuple[int, int], ...]:
+        """(position in v, position in q) of each base rate and the coordinate
+        it is (about, for the angular velocity) the rate of: the angular
+        velocity and the quaternion's vector part, the linear velocity and
+        the position."""
+        a, b = self.q_start, self.v_start
+        return tuple((b + k, a + 1 + k) for k in range(3)) + tuple(
+            (b + 3 + k, a + 4 + k) for k in range(3)
+        )
 
     @property
     def quaternion(self) -> list[int]:
@@ -191,8 +210,7 @@ class FloatingBase:
         w, qv = q[a], q[a + 1 : a + 4]
         omega = v[b : b + 3]
         quat_dot = ca.vertcat(-0.5 * ca.dot(omega, qv), 0.5 * (w * omega + ca.cross(omega, qv)))
-        rest = [k for k in range(v.shape[0]) if not b <= k < b + 3]
-        parts = [v[k] for k in rest]
+        parts = [v[k] for k in _outside(v.shape[0], b, 3)]
         out = parts[:a] + list(ca.vertsplit(quat_dot)) + parts[a:]
         return ca.vertcat(*out)
 
@@ -212,8 +230,7 @@ class FloatingBase:
         vec = w0 * u1 - w1 * u0 - ca.cross(u1, u0)
         scalar = w1 * w0 + ca.dot(u1, u0)
         turn = vec - 0.5 * h * scalar * v[b : b + 3]
-        rest_q = [k for k in range(q0.shape[0]) if not a <= k < a + 4]
-        rest_v = [k for k in range(v.shape[0]) if not b <= k < b + 3]
+        rest_q, rest_v = _outside(q0.shape[0], a, 4), _outside(v.shape[0], b, 3)
         move = q1[rest_q] - q0[rest_q] - h * v[rest_v]
         return ca.vertcat(move[:a], turn, move[a:])
 
@@ -223,16 +240,21 @@ class FloatingBase:
         q0, q1 = np.atleast_2d(q0), np.atleast_2d(q1)
         h = np.broadcast_to(np.asarray(h, dtype=float).reshape(-1, 1), (len(q0), 1))
         a, b = self.q_start, self.v_start
-        rest = [k for k in range(q0.shape[1]) if not a <= k < a + 4]
         nv = q0.shape[1] - 1
         v = np.zeros((len(q0), nv))
-        others = [k for k in range(nv) if not b <= k < b + 3]
-        v[:, others] = (q1[:, rest] - q0[:, rest]) / h
+        rest_q, rest_v = _outside(q0.shape[1], a, 4), _outside(nv, b, 3)
+        v[:, rest_v] = (q1[:, rest_q] - q0[:, rest_q]) / h
         # ω = 2 (dquat/dt ⊗ conj(quat)) in world axes, at the interval's end
         dq = (q1[:, a : a + 4] - q0[:, a : a + 4]) / h
         w, qv = q1[:, a], q1[:, a + 1 : a + 4]
         v[:, b : b + 3] = 2 * (-dq[:, :1] * qv + w[:, None] * dq[:, 1:] - np.cross(dq[:, 1:], qv))
         return v
+
+
+def _outside(n: int, start: int, width: int) -> list[int]:
+    """The indices 0..n-1 but start..start+width-1 (the coordinates of a free
+    body other than its quaternion, or than its angular velocity)."""
+    return [k for k in range(n) if not start <= k < start + width]
 
 
 def floating_base_urdf(robot: Robot) -> str:

@@ -408,14 +408,9 @@ class Structure:
         """[nv, nq]: 1 where a velocity is the rate of a position (a planar
         robot's identity; a free body's angular velocity pairs with its
         quaternion's vector part)."""
-        base = self.model.base
         M = np.zeros((self.nv, self.nq))
-        if self.nv == self.nq:
-            return np.eye(self.nq)
-        a, b = base.q_start, base.v_start
-        for k in range(3):
-            M[b + k, a + 1 + k] = 1.0  # angular velocity ~ 2 d(quaternion vector)/dt
-            M[b + 3 + k, a + 4 + k] = 1.0
+        for k, j in self.model.base.rate_pairs:
+            M[k, j] = 1.0
         for j, k in zip(self.model.joint_index, self.model.joint_v_index):
             M[k, j] = 1.0
         return M
@@ -425,14 +420,10 @@ class Structure:
 
         m, base = self.model, self.model.base
         c1, c2 = [ca.SX(0)] * self.nq, [ca.SX(0)] * self.nv
-        rates = base.rates
-        if len(base.orientation) == 1:  # planar: v = q̇
-            c1[base.z_index], c2[base.z_index] = w["z"], w["vz"]
-            c1[base.orientation[0]], c2[base.orientation[0]] = w["pitch"], w["pitch_rate"]
-        else:  # a quaternion's vector part is about half of each body angle
-            c1[base.z_index], c2[rates[5]] = w["z"], w["vz"]
-            for k in range(3):
-                c1[base.orientation[k]], c2[rates[k]] = 4 * w["pitch"], w["pitch_rate"]
+        rate = {j: k for k, j in base.rate_pairs}  # position in q -> its rate's in v
+        c1[base.z_index], c2[rate[base.z_index]] = w["z"], w["vz"]
+        for j in base.orientation:  # each body angle weighted alike
+            c1[j], c2[rate[j]] = base.angle_scale**2 * w["pitch"], w["pitch_rate"]
         for j, k in zip(m.joint_index, m.joint_v_index):
             c1[j], c2[k] = w["joint"], w["joint_rate"]
         return ca.vertcat(*c1), ca.vertcat(*c2)

@@ -20,7 +20,11 @@ the walk suits), and with
 what its imports cost.
 
     python benchmarks/bench_nlp.py [--runs 5] [--robot NAME] [--gaits walk run]
-        [--no-snopt] [--knots 21 41 81] [--startup]
+        [--cost shaped|paper] [--no-snopt] [--knots 21 41 81] [--startup]
+
+The reference of the 3D robot's walking trot (the Underactuated course's
+notebook, cost 432.66 with SNOPT in 5.85 s here) is ``--robot littledog
+--gaits walking-trot --cost paper``: on the 3D robot ``paper`` is its cost.
 """
 
 from __future__ import annotations
@@ -38,17 +42,23 @@ from footfall.nlp import GaitProblem
 from footfall.nlp import problem as nlp_problem
 from footfall.nlp.compiled import compiler, derivatives
 from footfall.nlp.model import cache_dir
+from footfall.nlp.options import COSTS, NlpOptions
+from footfall.robot import get_robot
 
 
-def measure_new(gait, solver: str, runs: int, robot: str, compiled: bool = False) -> dict:
+def measure_new(
+    gait, solver: str, runs: int, robot: str, compiled: bool = False, cost: str = "shaped"
+) -> dict:
     """Build (cold and cached) and solve with the CasADi formulation; with
     `compiled`, also the time to build (or load) the compiled derivatives."""
     nlp_problem._STRUCTURES.clear()
+    gait = get_gait(gait)
+    options = NlpOptions.for_gait(gait, get_robot(robot), cost=cost)
     t0 = time.perf_counter()
-    problem = GaitProblem(gait, robot=robot)
+    problem = GaitProblem(gait, robot=robot, options=options)
     cold = time.perf_counter() - t0
     t0 = time.perf_counter()
-    problem = GaitProblem(gait, robot=robot)
+    problem = GaitProblem(gait, robot=robot, options=options)
     cached = time.perf_counter() - t0
     library = ""
     if compiled:
@@ -108,6 +118,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=5, help="solves per measurement (median)")
     ap.add_argument("--robot", default="planar_littledog")
     ap.add_argument("--gaits", nargs="+", help="default: every gait that suits the robot")
+    ap.add_argument("--cost", choices=COSTS, default="shaped", help="the NLP's cost")
     ap.add_argument("--no-snopt", action="store_true", help="skip SNOPT (and the ratio)")
     ap.add_argument("--knots", nargs="+", type=int, default=[21, 41, 81], help="walk grids")
     ap.add_argument("--startup", action="store_true", help="time `footfall plan walk` end to end")
@@ -119,7 +130,9 @@ def main() -> None:
     if not args.no_snopt:
         variants.append(("snopt", "snopt", False))
 
-    print(f"robot {args.robot}; ipopt-c: IPOPT with the derivatives as compiled C")
+    print(
+        f"robot {args.robot}, cost {args.cost}; ipopt-c: IPOPT with the derivatives as compiled C"
+    )
     w = max(len(g) for g in gaits) + 1
     print(
         f"{'gait':<{w}}{'solver':<8}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"
@@ -127,7 +140,7 @@ def main() -> None:
     )
     for gait in gaits:
         rows = {
-            label: measure_new(gait, solver, args.runs, args.robot, compiled)
+            label: measure_new(gait, solver, args.runs, args.robot, compiled, args.cost)
             for label, solver, compiled in variants
         }
         for name, r in rows.items():

@@ -16,7 +16,8 @@ GAITS_3D = ("walking-trot", "running-trot", "rotary-gallop", "quadruped-bound")
 @pytest.fixture(scope="module")
 def trot():
     """The walking trot with the Underactuated course's numbers (0.4 m/s,
-    0.25 m per half stride), planned from the default guess."""
+    a 0.25 m stride, so 0.125 m per mirrored half), planned from the default
+    guess."""
     return footfall.plan("walking-trot", robot="littledog")
 
 
@@ -25,23 +26,68 @@ def test_walking_trot_converges_and_passes_every_check(trot):
     report = trot.check()
     assert report.ok, [(c.name, c.detail) for c in report.checks if not c.ok]
     assert trot.mirrored and trot.periodic
-    assert trot.stride == pytest.approx(0.25, abs=1e-9)
-    assert trot.duration == pytest.approx(0.25 / 0.4, abs=1e-9)
-    # the body sways toward the diagonal in stance (24 mm), within its half width
-    assert np.abs(trot.com[:, 1]).max() < 0.04
-    # and crouches to its COM bound (0.11 m) to reach the long stride at the hand-over
-    assert trot.com[:, 2].min() == pytest.approx(0.11, abs=2e-3)
+    assert trot.stride == pytest.approx(0.125, abs=1e-9)
+    assert trot.duration == pytest.approx(0.125 / 0.4, abs=1e-9)
+    # the body sways toward the diagonal in stance, well within its half width
+    assert np.abs(trot.com[:, 1]).max() < 0.03
+    assert trot.com[:, 2].min() >= 0.11 - 1e-6
 
 
-def test_trot_legs_pass_beside_each_other(trot):
-    """At the hand-over the front foot of a side is behind its back foot
-    (the stride is longer than the body), so the legs pass beside each other:
-    their collision spheres stay apart in 3D although they cross along x."""
+def test_trot_keeps_the_legs_of_a_side_apart(trot):
+    """The collision spheres of a side's front and back legs stay apart."""
     feet = {f.name: f.position for f in trot.feet}
-    along = feet["front_left"][:, 0] - feet["back_left"][:, 0]
-    assert along.min() < 0.0
     gap = np.linalg.norm(feet["front_left"] - feet["back_left"], axis=1)
     assert gap.min() > 2 * 0.0103
+
+
+def test_running_trot_flies_between_diagonal_stances():
+    """The running trot (0.9 m/s, 0.275 m per half stride): one diagonal
+    pair down over knots 3-16, no foot down around it, so it flies."""
+    plan = footfall.plan("running-trot", robot="littledog")
+    assert plan.succeeded and plan.check().ok
+    down = np.array([f.in_stance for f in plan.feet]).any(axis=0)
+    assert not down[:3].any() and not down[17:].any()
+    assert plan.com[0, 2] > plan.com[:, 2].min() + 0.002  # it comes down, and is thrown up
+
+
+def _reference_cost(plan) -> float:
+    """The running cost of the Underactuated course's LittleDog notebook,
+    from the plan's knots: (q - q_home)' Q (q - q_home) + v' R v summed over
+    the knots, Q = 1 on body z and the joints (5 on the hip rolls), R = 1 on
+    the body's sideways and vertical velocity and the joint rates; the home
+    pose of LITTLEDOG.md (body at 0.146 m)."""
+    home = {"hip_roll": 0.1, "hip_pitch": 1.0, "knee": 1.55}
+    names = plan.position_names
+    q0, Q = np.zeros(len(names)), np.zeros(len(names))
+    q0[names.index("body_qw")] = 1.0
+    q0[names.index("body_z")], Q[names.index("body_z")] = 0.146, 1.0
+    for k, name in enumerate(names):
+        for joint, value in home.items():
+            if joint in name:
+                sign = {
+                    "hip_roll": 1 if "left" in name else -1,
+                    "hip_pitch": 1 if "front" in name else -1,
+                    "knee": -1 if "front" in name else 1,
+                }[joint]
+                q0[k], Q[k] = sign * value, 5.0 if joint == "hip_roll" else 1.0
+    R = np.array(
+        [
+            float(n in ("body_vy", "body_vz") or not n.startswith("body"))
+            for n in plan.velocity_names
+        ]
+    )
+    return float(np.sum(Q * (plan.q - q0) ** 2) + np.sum(R * plan.v**2))
+
+
+def test_paper_cost_is_the_reference_cost_and_beats_its_plan():
+    """On the 3D robot cost="paper" is the reference notebook's cost: the
+    NLP's optimum equals that cost evaluated on the plan, and it is below
+    the reference plan's 432.66 (LITTLEDOG.md), with footfall's torque
+    limits and checks on top."""
+    plan = footfall.plan("walking-trot", robot="littledog", cost="paper")
+    assert plan.succeeded and plan.check().ok
+    assert plan.solver["cost"] == pytest.approx(_reference_cost(plan), rel=1e-3)
+    assert plan.solver["cost"] <= 432.66
 
 
 def test_whole_stride_is_a_periodic_plan_that_checks(trot):
@@ -74,7 +120,7 @@ def test_mirrored_schedule_must_end_mirrored():
     with pytest.raises(ScheduleError, match="mirror foot"):
         Gait("bad", np.ones((2, 9), bool), feet=("front_left", "back_left"), mirrored=True)
     whole, travel = good.whole_stride()
-    assert whole.shape == (4, 41) and travel == pytest.approx(0.5)
+    assert whole.shape == (4, 41) and travel == pytest.approx(0.25)
     np.testing.assert_array_equal(whole[:, 0], whole[:, -1])
 
 
@@ -181,3 +227,45 @@ def test_slow_derivatives_are_kept_on_disk(rng, monkeypatch):
         b = getattr(loaded.structure, name).call(list(args))
         for u, w in zip(a, b, strict=True):
             np.testing.assert_array_equal(u.full(), w.full(), err_msg=name)
+
+
+def test_snapshot_draws_the_3d_robot_obliquely(trot, tmp_path):
+    """The 3D snapshot projects the plan's own feet and COM through the
+    oblique view, with the left legs behind the body and the right in front,
+    and shows the body's top, side and front faces."""
+    from footfall.viz.figures import PlanKinematics, oblique_view, plot_snapshot
+
+    view = oblique_view()
+    np.testing.assert_allclose(view @ view.T, np.eye(2), atol=1e-12)  # orthographic
+    kin = PlanKinematics(trot)
+    pose = kin.pose(trot.q[4], view)
+    for f in trot.feet:
+        np.testing.assert_allclose(pose.foot_points[f.name], view @ f.position[4], atol=1e-9)
+        assert (pose.depth[f.name] > 0) == ("left" in f.name)
+    np.testing.assert_allclose(pose.com, view @ trot.com[4], atol=1e-9)
+    assert len(pose.body) == 3
+    assert plot_snapshot(trot, tmp_path / "snapshot.png").stat().st_size > 10_000
+
+
+def test_max_tilt_bounds_the_whole_rotation():
+    """max_tilt bounds a free body's rotation from level through its
+    quaternion's scalar part (a turn by 2 acos w), and a planar body's pitch;
+    an angle outside (0, pi/3] is refused."""
+    from footfall.errors import ParameterError
+    from footfall.nlp import GaitProblem, NlpOptions
+
+    gait = get_gait("walking-trot")
+    robot = footfall.get_robot("littledog")
+    p = GaitProblem(gait, options=NlpOptions.for_gait(gait, robot, max_tilt=0.1))
+    w = p.vars.q[:, p.model.base.quaternion[0]]
+    # (the last knot is its mirrored first, by the periodicity rows)
+    np.testing.assert_allclose(p.lbx[w[:-1]], np.cos(0.05))
+    free = GaitProblem(gait)
+    np.testing.assert_allclose(free.lbx[free.vars.q[:-1, free.model.base.quaternion[0]]], 0.0)
+    walk = GaitProblem("walk", options=NlpOptions(max_tilt=0.2))
+    pitch = walk.vars.q[:-1, walk.orientation_index[0]]
+    np.testing.assert_allclose(walk.ubx[pitch], 0.2)
+    np.testing.assert_allclose(walk.lbx[pitch], -0.2)
+    for bad in (0.0, 1.1, "0.1"):
+        with pytest.raises(ParameterError, match="max_tilt"):
+            NlpOptions(max_tilt=bad)

@@ -456,7 +456,8 @@ GAITS: dict[str, Gait] = {
             stride=0.12,
         ),
         # the 3D LittleDog's gaits, with the Underactuated course's numbers
-        # (LITTLEDOG.md); the trots plan half a stride and mirror it
+        # (LITTLEDOG.md); the trots plan half a stride and mirror it, so their
+        # cycle covers half the reference's stride (0.25 and 0.55 m)
         _gait(
             "walking-trot",
             _runs(
@@ -469,7 +470,7 @@ GAITS: dict[str, Gait] = {
             "walking trot: diagonal pairs, with four feet down at each hand-over",
             feet=QUADRUPED_FEET,
             speed=0.4,
-            stride=0.25,
+            stride=0.125,
             mirrored=True,
             robots=("littledog",),
         ),
@@ -479,7 +480,7 @@ GAITS: dict[str, Gait] = {
             "running trot: one diagonal pair down, then a flight",
             feet=QUADRUPED_FEET,
             speed=0.9,
-            stride=0.55,
+            stride=0.275,
             mirrored=True,
             robots=("littledog",),
         ),

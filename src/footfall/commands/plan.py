@@ -6,7 +6,7 @@ from pathlib import Path
 
 from footfall.commands import DefaultsHelpFormatter, finite_float, number_in, writable_folder
 from footfall.errors import FootfallError, ParameterError
-from footfall.nlp.options import DEFAULT_MIN_COM_HEIGHT
+from footfall.nlp.options import COSTS, DEFAULT_MIN_COM_HEIGHT
 from footfall.nlp.solve import DEFAULT_SOLVER, SOLVERS
 from footfall.plan import INTEGRATIONS
 
@@ -82,6 +82,12 @@ def register(sub) -> None:
         f"{DEFAULT_MIN_COM_HEIGHT}, or the robot's or the gait's)",
     )
     p.add_argument(
+        "--max-tilt",
+        type=finite_float,
+        help="the body's largest rotation from level [rad], up to pi/3 (default: pi/3 about "
+        "each body axis)",
+    )
+    p.add_argument(
         "--force-gating",
         choices=["start", "both"],
         help="a foot may push over an interval if in stance at its start (paper eq. 8, "
@@ -97,9 +103,10 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--cost",
-        choices=["shaped", "paper"],
+        choices=COSTS,
         default="shaped",
-        help="cost: 'shaped' (default) or 'paper' (eq. 5 exactly)",
+        help="cost: 'shaped' (default) or 'paper' (eq. 5 exactly; on the 3D robot, the "
+        "Underactuated course's LittleDog cost, hip roll weighted 5)",
     )
     p.add_argument(
         "--solver",
@@ -193,6 +200,8 @@ def run(args) -> int:
         kwargs["period_slack"] = args.period_slack
     if args.integration is not None:
         kwargs["integration"] = args.integration
+    if args.max_tilt is not None:
+        kwargs["max_tilt"] = args.max_tilt
     robot = footfall.get_robot(gait.robot if args.robot is None else args.robot)
     options = NlpOptions.for_gait(gait, robot, cost=args.cost, **kwargs)
     try:

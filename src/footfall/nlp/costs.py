@@ -2,7 +2,10 @@
 
 ``paper`` is eq. (5) exactly: sum_n (q - q0)' C1 (q - q0) + v' C2 v with unit
 weights on the body height and the joint angles in C1, and on the vertical
-velocity and the joint rates in C2.
+velocity and the joint rates in C2. On a 3D robot it is the cost of the
+Underactuated course's LittleDog notebook (the reference footfall's 3D gaits
+are measured against): the same, with weight 5 on the hip roll angles
+(``hip_roll``) and 1 on the sideways velocity (``vy``).
 
 ``shaped`` (the default) is what makes a walk look like a walk. The paper's
 cost leaves pitch and pitch rate free, so the optimizer keeps the legs near
@@ -19,6 +22,10 @@ vertical by rocking the body. ``shaped`` adds:
 * the joint torques as fractions of their effort limits (``torque``; 0 by
   default: it lowers their sum of squares, not their peak).
 
+A hip roll joint (``hip_roll``) is a joint on the body that swings a leg
+about the body's forward axis; its angle takes that weight instead of
+``joint``'s. ``vy`` weighs the base's sideways velocity (3D robots only).
+
 Every term is a weighted sum of squares; the weights are parameters of the
 problem's structure, so both costs share one. Override them with
 ``NlpOptions(weights={...})``.
@@ -28,10 +35,12 @@ from __future__ import annotations
 
 from footfall.errors import ParameterError
 
-PAPER_WEIGHTS = {"z": 1.0, "joint": 1.0, "vz": 1.0, "joint_rate": 1.0}
+PAPER_WEIGHTS = {"z": 1.0, "joint": 1.0, "hip_roll": 5.0, "vy": 1.0, "vz": 1.0, "joint_rate": 1.0}
 SHAPED_WEIGHTS = {
     "z": 10.0,
     "joint": 1.0,
+    "hip_roll": 1.0,
+    "vy": 0.0,
     "pitch": 100.0,
     "vz": 1.0,
     "joint_rate": 0.01,

@@ -55,6 +55,7 @@ class PlanarBase:
     rot_axes = (1,)  # the world axes of its angular momentum: y
     up = 1  # where world z is in `axes`
     angle_scale = 1.0  # the body's angle per unit of an orientation coordinate
+    y_index = None  # no sideways coordinate in the plane
 
     @property
     def rate_pairs(self) -> tuple[tuple[int, int], ...]:
@@ -369,7 +370,7 @@ class RobotFunctions:
         """Per foot: the links between the body and the foot, its hip point
         and its collision spheres; per coordinate its URDF effort limit [N m]
         (inf if unactuated)."""
-        from pydrake.multibody.tree import JointActuatorIndex
+        from pydrake.multibody.tree import JointActuatorIndex, RevoluteJoint
 
         robot = self.robot
         self._links, self._hips = {}, {}
@@ -380,6 +381,16 @@ class RobotFunctions:
             hip = plant.GetJointByName(foot.hip_joint)
             offset = hip.frame_on_child().GetFixedPoseInBodyFrame().translation()
             self._hips[foot.name] = (hip.child_body().name(), tuple(float(c) for c in offset))
+        # a joint on the body turning a leg about the body's forward axis
+        self.hip_roll_index = []
+        for foot in robot.feet:
+            for joint in robot.leg_joints(plant, foot):
+                if not isinstance(joint, RevoluteJoint):
+                    continue
+                R_BF = joint.frame_on_parent().GetFixedPoseInBodyFrame().rotation().matrix()
+                axis = R_BF @ np.asarray(joint.revolute_axis())
+                if joint.parent_body().name() == robot.body and abs(axis[0]) > 0.9:
+                    self.hip_roll_index.append(joint.position_start())
         self.effort = np.full(self.nv, np.inf)
         limits = robot.limits()["effort_upper"]
         for a in range(plant.num_actuators()):

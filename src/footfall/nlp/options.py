@@ -17,6 +17,9 @@ COSTS = ("shaped", "paper")
 FORCE_GATINGS = ("start", "both")
 #: The default lower bound on the COM height above the ground [m].
 DEFAULT_MIN_COM_HEIGHT = 0.07
+#: The body's largest angle about each of its axes [rad]; it keeps the body
+#: box's lower corners its lowest points.
+MAX_TILT = math.pi / 3
 
 
 def check_min_com_height(value, leg_length: float = math.inf) -> None:
@@ -77,6 +80,8 @@ class NlpOptions:
             eq. (6)) or "trapezoidal" (velocities linear over the interval:
             the COM then follows each interval's constant force exactly, and
             a landing foot arrives at rest).
+        max_tilt: the body's largest rotation from level [rad], in (0, pi/3]
+            (None: pi/3 about each body axis, the planner's own limit).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -89,6 +94,7 @@ class NlpOptions:
     touchdown_speed: float | None = None
     effort_fraction: float = 1.0
     integration: str = "backward_euler"
+    max_tilt: float | None = None
     weights: dict = field(default_factory=dict)
 
     @classmethod
@@ -137,6 +143,13 @@ class NlpOptions:
         if self.touchdown_speed is not None and not self.touchdown_speed > 0:
             raise ParameterError(
                 f"touchdown_speed must be positive [m/s] or None, got {self.touchdown_speed}"
+            )
+        if self.max_tilt is not None and not (
+            isinstance(self.max_tilt, (int, float)) and 0 < self.max_tilt <= MAX_TILT
+        ):
+            raise ParameterError(
+                f"max_tilt must be an angle in (0, {MAX_TILT:.4g}] rad (pi/3) or None, got "
+                f"{self.max_tilt!r}"
             )
         if not 0 < self.effort_fraction <= 1:
             raise ParameterError(f"effort_fraction must be in (0, 1], got {self.effort_fraction}")

@@ -350,18 +350,7 @@ def to_plan(problem, x, report: SolveReport) -> Plan:
     H[:, list(problem.structure.rot_axes)] = val["H"]
     o = problem.options
     gait = problem.gait.to_dict()
-    gait["options"] = {
-        "cost": o.cost,
-        "min_com_height": o.min_com_height,
-        "body_clearance": o.body_clearance,
-        "max_force": o.max_force,
-        "force_gating": o.force_gating,
-        "touchdown_speed": o.touchdown_speed,
-        "period_slack": o.period_slack,
-        "effort_fraction": o.effort_fraction,
-        "integration": o.integration,
-        "weights": dict(o.weights),
-    }
+    gait["options"] = asdict(o)  # every option, so a re-plan can rebuild it
     return Plan.for_robot(
         robot,
         t=t,

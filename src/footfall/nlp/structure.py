@@ -422,10 +422,12 @@ class Structure:
         c1, c2 = [ca.SX(0)] * self.nq, [ca.SX(0)] * self.nv
         rate = {j: k for k, j in base.rate_pairs}  # position in q -> its rate's in v
         c1[base.z_index], c2[rate[base.z_index]] = w["z"], w["vz"]
+        if base.y_index is not None:
+            c2[rate[base.y_index]] = w["vy"]
         for j in base.orientation:  # each body angle weighted alike
             c1[j], c2[rate[j]] = base.angle_scale**2 * w["pitch"], w["pitch_rate"]
         for j, k in zip(m.joint_index, m.joint_v_index):
-            c1[j], c2[k] = w["joint"], w["joint_rate"]
+            c1[j], c2[k] = w["hip_roll" if j in m.hip_roll_index else "joint"], w["joint_rate"]
         return ca.vertcat(*c1), ca.vertcat(*c2)
 
     def _leg_clearance(self, q):

@@ -6,9 +6,9 @@ same figures serve NLP plans, MIQP plans and simulated trajectories stored as
 plans.
 
 Conventions of the plots: time [s] or knot index on x; the world is the side
-view (x forward, z up); forces are per interval and drawn as steps over
-``t[n] .. t[n+1]``; each foot keeps one colour everywhere (the URDF's: front
-orange, back blue).
+view (x forward, z up; a 3D robot's snapshot is an oblique view); forces are
+per interval and drawn as steps over ``t[n] .. t[n+1]``; each foot keeps one
+colour everywhere (the URDF's: front orange, back blue).
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from footfall.terrain import Terrain
 FOOT_COLORS = {"front": "#e6731a", "back": "#2673d9"}
 RIGHT_COLORS = {"front": "#f2b27a", "back": "#8bb6ee"}  # a 3D robot's right feet
 BODY_COLOR = "#59616b"
+BODY_SHADES = ("#40464e", "#7d858f")  # the 3D body's faces turned away from the light
 GROUND_COLOR = "#b9ad9c"
 GROUND_EDGE = "#6b5f50"
 FORCE_COLOR = "#2a9d8f"
@@ -66,16 +67,37 @@ def _is_flat(terrain: Terrain, x_lo: float, x_hi: float) -> bool:
 
 
 # ------------------------------------------------------------------ kinematics
+#: The side view: world x to the right, world z up (the camera on the -y side).
+SIDE_VIEW = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def oblique_view(azimuth: float = 0.45, elevation: float = 0.3) -> np.ndarray:
+    """An orthographic view [2, 3] (rows: the drawing's right and up in world
+    axes) from the side view's camera turned by `azimuth` [rad] about world z
+    towards the robot's front and raised by `elevation` [rad]."""
+    ca, sa, cb, sb = np.cos(azimuth), np.sin(azimuth), np.cos(elevation), np.sin(elevation)
+    right = np.array([ca, sa, 0.0])
+    look = np.array([-sa * cb, ca * cb, -sb])  # from the camera into the scene
+    return np.array([right, np.cross(right, look)])
+
+
+def view_depth(view: np.ndarray) -> np.ndarray:
+    """The direction [3] a view looks along, into the drawing (farther = larger)."""
+    return np.cross(view[1], view[0])
+
+
 @dataclass
 class Pose2D:
-    """A robot pose in the side view (x forward, z up), all [m]."""
+    """A robot pose as drawn in a view (:data:`SIDE_VIEW` by default), all [m]
+    in the drawing's plane."""
 
-    body: np.ndarray  # [4, 2] corners of the body box
+    body: list[np.ndarray]  # the body box's faces seen by the camera, far first: [4, 2] each
     com: np.ndarray  # [2]
     hips: dict[str, np.ndarray]  # foot name -> [2] hip joint
     legs: dict[str, np.ndarray]  # foot name -> [k, 2] hip, knee(s), foot centre
     foot_centres: dict[str, np.ndarray]  # foot name -> [2] centre of the foot sphere
     foot_points: dict[str, np.ndarray]  # foot name -> [2] contact point
+    depth: dict[str, float]  # foot name -> how far its hip is behind the body's mid-plane [m]
 
 
 class PlanKinematics:
@@ -138,35 +160,54 @@ class PlanKinematics:
                 )
         return levels
 
-    def pose(self, q_plan: np.ndarray) -> Pose2D:
-        """Side-view geometry of the robot at one position vector (plan order)."""
+    def pose(self, q_plan: np.ndarray, view: np.ndarray = SIDE_VIEW) -> Pose2D:
+        """The robot at one position vector (plan order) as drawn in `view`
+        (a [2, 3] orthographic projection of world points)."""
         plant, ctx = self.plant, self.context
         plant.SetPositions(ctx, self.plant_q(q_plan))
         X_WB = plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName(self.robot.body))
-        hx, _, hz = self.robot.body_box
-        corners = np.array([[hx, 0, hz], [-hx, 0, hz], [-hx, 0, -hz], [hx, 0, -hz]])
-        body = np.array([X_WB.multiply(c)[[0, 2]] for c in corners])
-        hips, legs, centres, points = {}, {}, {}, {}
+        into = view_depth(view)
+        body = []
+        for axis in range(3):
+            for sign in (1.0, -1.0):
+                # a face of the box, its corners in order around it
+                a, b = [k for k in range(3) if k != axis]
+                corners = []
+                for u, w in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+                    c = np.zeros(3)
+                    c[axis], c[a], c[b] = sign, u, w
+                    corners.append(X_WB.multiply(c * self.robot.body_box))
+                normal = X_WB.rotation().matrix()[:, axis] * sign
+                if normal @ into < -1e-9:  # it faces the camera
+                    centre = np.mean(corners, axis=0)
+                    body.append((float(centre @ into), np.array([view @ c for c in corners])))
+        body = [face for _, face in sorted(body, key=lambda f: -f[0])]
+        # the body's sideways axis, into the drawing: its left side is behind
+        lateral = float(X_WB.rotation().matrix()[:, 1] @ into)
+        X_BW = X_WB.inverse()
+        hips, legs, centres, points, depth = {}, {}, {}, {}, {}
         for foot in self.robot.feet:
             X_WL = plant.GetFrameByName(foot.frame).CalcPoseInWorld(ctx)
-            centre = X_WL.multiply(foot.centre)[[0, 2]]
+            centre = X_WL.multiply(foot.centre)
             joints = [
-                j.frame_on_child().CalcPoseInWorld(ctx).translation()[[0, 2]]
+                j.frame_on_child().CalcPoseInWorld(ctx).translation()
                 for j in self._leg_joints[foot.name]
             ]
             if not joints:  # a leg fixed to the body: drawn from its frame's origin
-                joints = [X_WL.translation()[[0, 2]]]
-            hips[foot.name] = joints[0]
-            legs[foot.name] = np.array([*joints, centre])
-            centres[foot.name] = centre
+                joints = [X_WL.translation()]
+            depth[foot.name] = float(X_BW.multiply(joints[0])[1]) * lateral
+            hips[foot.name] = view @ joints[0]
+            legs[foot.name] = np.array([view @ p for p in (*joints, centre)])
+            centres[foot.name] = view @ centre
             # the ground touches a rolling sphere straight below its centre
-            points[foot.name] = (
-                centre - [0.0, foot.radius]
+            point = (
+                centre - [0.0, 0.0, foot.radius]
                 if foot.rolling
-                else X_WL.multiply(np.asarray(foot.point, dtype=float))[[0, 2]]
+                else X_WL.multiply(np.asarray(foot.point, dtype=float))
             )
-        com = plant.CalcCenterOfMassPositionInWorld(ctx)[[0, 2]]
-        return Pose2D(body, com, hips, legs, centres, points)
+            points[foot.name] = view @ point
+        com = view @ plant.CalcCenterOfMassPositionInWorld(ctx)
+        return Pose2D(body, com, hips, legs, centres, points, depth)
 
 
 def check_drawable(plan: Plan) -> PlanKinematics:
@@ -600,6 +641,22 @@ def _draw_ground(ax, terrain: Terrain, x_lo: float, x_hi: float, depth: float, r
                 )
 
 
+def _draw_floor(ax, view: np.ndarray, x_mid: float, half: float, height: float, ruler: float):
+    """Flat ground at `height` [m] seen in `view`: world x within `half` [m]
+    of `x_mid`, a band across the robot's width, and a line across it every
+    `ruler` [m] of x."""
+    from matplotlib.patches import Polygon
+
+    side = 0.2  # [m] the band reaches this far to each side of the robot
+    x_lo, x_hi = x_mid - half, x_mid + half
+    corners = [(x_lo, -side), (x_hi, -side), (x_hi, side), (x_lo, side)]
+    band = np.array([view @ (x, y, height) for x, y in corners])
+    ax.add_patch(Polygon(band, closed=True, facecolor=GROUND_COLOR, edgecolor="none", zorder=0))
+    for xt in np.arange(np.ceil(x_lo / ruler) * ruler, x_hi + 1e-9, ruler):
+        line = np.array([view @ (xt, -side, height), view @ (xt, side, height)])
+        ax.plot(line[:, 0], line[:, 1], color=GROUND_EDGE, linewidth=0.5, alpha=0.6, zorder=1)
+
+
 def _draw_robot(
     ax,
     pose: Pose2D,
@@ -609,14 +666,20 @@ def _draw_robot(
     alpha: float = 1.0,
     forces: bool = True,
     radius: float = 0.01,
+    view: np.ndarray = SIDE_VIEW,
 ):
     from matplotlib import patheffects
     from matplotlib.patches import Circle, FancyArrowPatch, Polygon
 
     z = 10
+    # a leg behind the body's mid-plane is drawn behind the body, one in front
+    # of it in front (a planar robot's legs lie in its plane: behind, hips shown)
+    near = {f.name for f in plan.feet if pose.depth[f.name] < -1e-6}
+    hidden = {f.name for f in plan.feet if pose.depth[f.name] > 1e-6}
     for i, foot in enumerate(plan.feet):
         color = foot_color(foot.name, i)
         leg, centre = pose.legs[foot.name], pose.foot_centres[foot.name]
+        zl = z + 3 if foot.name in near else z
         ax.plot(
             leg[:, 0],
             leg[:, 1],
@@ -625,7 +688,7 @@ def _draw_robot(
             solid_capstyle="round",
             solid_joinstyle="round",
             alpha=alpha,
-            zorder=z,
+            zorder=zl,
         )
         ax.add_patch(
             Circle(
@@ -635,21 +698,23 @@ def _draw_robot(
                 edgecolor="white",
                 linewidth=0.6,
                 alpha=alpha,
-                zorder=z + 1,
+                zorder=zl + 1,
             )
         )
-    ax.add_patch(
-        Polygon(
-            pose.body,
-            closed=True,
-            facecolor=BODY_COLOR,
-            edgecolor="#2f343a",
-            linewidth=1.0,
-            alpha=alpha,
-            zorder=z + 2,
-            joinstyle="round",
+    for k, face in enumerate(pose.body):  # far faces first, the nearest lightest
+        shade = BODY_COLOR if k == len(pose.body) - 1 else BODY_SHADES[k % len(BODY_SHADES)]
+        ax.add_patch(
+            Polygon(
+                face,
+                closed=True,
+                facecolor=shade,
+                edgecolor="#2f343a",
+                linewidth=1.0,
+                alpha=alpha,
+                zorder=z + 2,
+                joinstyle="round",
+            )
         )
-    )
     for foot in plan.feet:
         for joint in pose.legs[foot.name][:-1]:  # hip, then any knee
             ax.add_patch(
@@ -660,7 +725,11 @@ def _draw_robot(
                     edgecolor="#2f343a",
                     linewidth=0.8,
                     alpha=alpha,
-                    zorder=z + 3,
+                    zorder=z + 4.5
+                    if foot.name in near
+                    else z + 1.5
+                    if foot.name in hidden
+                    else z + 3,
                 )
             )
     # COM symbol: a circle on the body.
@@ -681,17 +750,17 @@ def _draw_robot(
     if forces and n < plan.knots - 1:
         for foot in plan.feet:
             f = foot.force[n]
-            if np.hypot(f[0], f[2]) * force_scale < 0.004:
+            if np.linalg.norm(f) * force_scale < 0.004:
                 continue
             p = pose.foot_points[foot.name]
-            vec = force_scale * np.array([f[0], f[2]])
+            vec = force_scale * (view @ f)
             length = float(np.hypot(*vec))
             halo = [patheffects.withStroke(linewidth=3.2, foreground="white")]
             if length > ARROW_CAP:
                 vec *= ARROW_CAP / length
                 ax.text(
                     *(p + 1.08 * vec),
-                    f"{np.hypot(f[0], f[2]):.0f} N",
+                    f"{np.linalg.norm(f):.0f} N",
                     fontsize=6.5,
                     color=FORCE_COLOR,
                     ha="center",
@@ -724,7 +793,9 @@ def plot_snapshot(
     panels: int = 6,
     forces: bool = True,
 ) -> Path:
-    """A side-view filmstrip: the robot drawn at a few knots, one panel each.
+    """A filmstrip: the robot drawn at a few knots, one panel each, in the
+    side view (a 3D robot: in :func:`oblique_view`, from its right, front
+    and above, its left legs behind the body).
 
     Each panel is a window of the same width following the robot, over the
     plan's terrain (ground ticks every 5 cm show the travel), with the COM
@@ -750,9 +821,14 @@ def plot_snapshot(
             "pick at least one knot in range"
         )
     terrain = plan.terrain
-    poses = {k: kin.pose(plan.q[k]) for k in knots}
+    spatial = not kin.robot.planar
+    view = oblique_view() if spatial else SIDE_VIEW
+    poses = {k: kin.pose(plan.q[k], view) for k in knots}
     all_z = np.concatenate(
-        [np.r_[p.body[:, 1], [c[1] for c in p.foot_centres.values()]] for p in poses.values()]
+        [
+            np.r_[np.concatenate(p.body)[:, 1], [c[1] for c in p.foot_centres.values()]]
+            for p in poses.values()
+        ]
     )
     half_w = kin.robot.body_box[0] + 0.09
     under = terrain.height(np.concatenate([f.position[:, 0] for f in plan.feet]))
@@ -762,6 +838,7 @@ def plot_snapshot(
     weight = plan.mass * float(np.linalg.norm(plan.gravity))
     per_10cm = _nice_ceil(1.5 * weight)  # newtons per 10 cm of arrow: m*g is about 5-7 cm
     force_scale = 0.1 / per_10cm  # [m/N]
+    com_drawn = plan.com @ view.T
 
     # Manual layout [inches]: equal-aspect panels, room for two-line panel titles,
     # the figure title on top and a caption below.
@@ -780,11 +857,23 @@ def plot_snapshot(
         ax = fig.add_axes(
             ((side + i * (pw + gap)) / width, bottom / height, pw / width, ph / height)
         )
-        xc = float(plan.com[k, 0])
+        xc = float(com_drawn[k, 0])
         x_lo, x_hi = xc - half_w, xc + half_w
-        _draw_ground(ax, terrain, x_lo, x_hi, depth=ground - z_lo + 0.01, ruler=0.05)
-        ax.plot(plan.com[:, 0], plan.com[:, 2], ":", color="#444444", linewidth=1.0, zorder=2)
-        _draw_robot(ax, poses[k], plan, k, force_scale, forces=forces, radius=kin.robot.foot_radius)
+        if spatial:
+            _draw_floor(ax, view, float(plan.com[k, 0]), 2 * half_w, ground, ruler=0.05)
+        else:
+            _draw_ground(ax, terrain, x_lo, x_hi, depth=ground - z_lo + 0.01, ruler=0.05)
+        ax.plot(com_drawn[:, 0], com_drawn[:, 1], ":", color="#444444", linewidth=1.0, zorder=2)
+        _draw_robot(
+            ax,
+            poses[k],
+            plan,
+            k,
+            force_scale,
+            forces=forces,
+            radius=kin.robot.foot_radius,
+            view=view,
+        )
         stance = [_short(f.name) for f in plan.feet if f.in_stance[k]]
         ax.set_title(
             f"t = {plan.t[k]:.3f} s (knot {k})\n"

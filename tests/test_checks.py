@@ -56,6 +56,7 @@ ALL_CHECKS = {
     "base_wrench",
     "body_clearance",
     "leg_clearance",
+    "legs_apart",
 }
 
 

@@ -182,6 +182,24 @@ def test_checker_sees_a_quaternion_off_the_unit_sphere_and_a_force_off_the_cone(
         assert np.all(np.hypot(F[:, 0], F[:, 1]) <= trot.friction * F[:, 2] + 1e-6)
 
 
+def test_checker_sees_legs_crossing_under_the_body(trot):
+    """The front legs side by side at one knot (the right one posed as the
+    left) and rolled towards each other to their hip limits put the shanks
+    into each other: legs_apart fails there; the plan keeps every pair apart."""
+    from dataclasses import replace
+
+    names = trot.position_names
+    q = trot.q.copy()
+    for joint in ("hip_pitch", "knee"):
+        q[9, names.index(f"front_right_{joint}_q")] = q[9, names.index(f"front_left_{joint}_q")]
+    q[9, names.index("front_left_hip_roll_q")] = -0.6
+    q[9, names.index("front_right_hip_roll_q")] = 0.6
+    legs = {c.name: c for c in replace(trot, q=q).check().checks}["legs_apart"]
+    assert not legs.ok and legs.knot == 9
+    assert "front_left" in legs.detail and "front_right" in legs.detail
+    assert {c.name: c for c in trot.check().checks}["legs_apart"].ok
+
+
 def test_mirroring_pairs_feet_by_name(trot):
     """A plan file may list its feet in any order: the whole stride and the
     periodicity check pair them by name."""

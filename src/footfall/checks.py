@@ -69,10 +69,10 @@ DEFAULT_TOLERANCES: dict[str, float] = {
     "limit_tol": 1e-6,  # [m, rad, m/s, rad/s] joint position / velocity limits
     "torque_tol": 1e-4,  # [N m] joint torques (inverse dynamics) vs the URDF effort limits
     "base_wrench_tol": 0.1,  # [m g] informational: RMS base wrench the knots need from outside
-    "body_clearance_tol": 1e-5,  # [m] body box and leg capsule penetration into the terrain
+    "body_clearance_tol": 1e-5,  # [m] body box / leg capsule into the terrain or another leg
     "com_velocity_kinematic_tol": 0.15,  # [m/s] informational: O(h) discretisation gap
 }
-#: samples per interval at which leg_clearance looks, the knot included
+#: samples per interval at which leg_clearance and legs_apart look, the knot included
 LEG_SAMPLES = 5
 
 
@@ -1303,6 +1303,82 @@ def check_leg_clearance(d: _Data) -> Check:
     return _make("leg_clearance", worst, tol, "m", where, knot)
 
 
+@lru_cache(maxsize=4)
+def _leg_geometry(urdf_path: str):
+    """A plant in a diagram with its SceneGraph, for distance queries, and
+    the pairs of collision geometries on different legs (a leg: the bodies
+    below one child of the base body)."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.multibody.tree import BodyIndex
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    Parser(plant).AddModels(urdf_path)
+    plant.Finalize()
+    diagram = builder.Build()
+    world = plant.world_body().index()
+    parent = {}
+    for j in plant.GetJointIndices():
+        joint = plant.get_joint(j)
+        if joint.parent_body().index() != world:
+            parent[joint.child_body().index()] = joint.parent_body().index()
+
+    def leg(index):  # the base body's child this body hangs from (None: the base)
+        below = None
+        while index in parent:
+            index, below = parent[index], index
+        return below
+
+    inspector = scene_graph.model_inspector()
+    geometries = []
+    for i in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(i))
+        branch = leg(body.index())
+        if branch is not None:
+            for gid in plant.GetCollisionGeometriesForBody(body):
+                geometries.append((branch, gid, f"{body.name()} {inspector.GetName(gid)}"))
+    pairs = [
+        (a[1], b[1], a[2], b[2])
+        for k, a in enumerate(geometries)
+        for b in geometries[k + 1 :]
+        if a[0] != b[0]
+    ]
+    return plant, scene_graph, diagram, pairs
+
+
+def check_legs_apart(d: _Data) -> Check:
+    """No two legs' collision shapes (from the URDF: shanks, feet) overlap
+    along the plan: their signed distance (Drake's proximity queries) at the
+    knots and at LEG_SAMPLES points of each interval, where backward Euler
+    moves q linearly, is not negative [m]."""
+    tol = d.tol["body_clearance_tol"]
+    plant, scene_graph, diagram, pairs = _leg_geometry(str(resolve_urdf(d.plan)))
+    if not pairs:
+        return _skip("legs_apart", "no two legs carry collision shapes", tol, "m")
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    sg_context = scene_graph.GetMyContextFromRoot(context)
+    q = np.asarray(d.plan.q, dtype=float)
+    t = np.asarray(d.plan.t, dtype=float)
+    nearest, where, knot = np.inf, "", None
+    for k in range(d.n):
+        for s in np.linspace(0.0, 1.0, LEG_SAMPLES, endpoint=False) if k < d.n - 1 else [0.0]:
+            plant.SetPositions(plant_context, q[k] if s == 0.0 else (1.0 - s) * q[k] + s * q[k + 1])
+            query = scene_graph.get_query_output_port().Eval(sg_context)
+            for a, b, name_a, name_b in pairs:
+                distance = query.ComputeSignedDistancePairClosestPoints(a, b).distance
+                if distance < nearest:
+                    at = (1.0 - s) * t[k] + s * t[k + 1] if s else t[k]
+                    nearest, knot = distance, k
+                    where = (
+                        f"{name_a} and {name_b} {1000 * distance:.3g} mm apart at t = {at:.3f} s "
+                        f"({'knot' if s == 0.0 else 'after knot'} {k})"
+                    )
+    return _make("legs_apart", max(0.0, -nearest), tol, "m", where, knot)
+
+
 # name -> (function, tolerance key, unit, needs Drake state)
 _CHECKS: dict[str, tuple[Callable[[_Data], Check], str, str, bool]] = {
     "names": (check_names, "", "names", False),
@@ -1339,6 +1415,7 @@ _CHECKS: dict[str, tuple[Callable[[_Data], Check], str, str, bool]] = {
     "base_wrench": (check_base_wrench, "base_wrench_tol", "m g", True),
     "body_clearance": (check_body_clearance, "body_clearance_tol", "m", True),
     "leg_clearance": (check_leg_clearance, "body_clearance_tol", "m", True),
+    "legs_apart": (check_legs_apart, "body_clearance_tol", "m", True),
 }
 
 

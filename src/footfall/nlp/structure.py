@@ -431,11 +431,14 @@ class Structure:
         return ca.vertcat(*c1), ca.vertcat(*c2)
 
     def _leg_clearance(self, q):
-        """The legs' collision spheres: for each pair of legs next to each other
-        along the body (by their hips; a spatial robot's on the same side), the
-        gaps between their spheres (planar: along the body's x, x_a - x_b -
-        r_a - r_b; spatial: |p_a - p_b| - r_a - r_b; to stay >= LEG_GAP); and
-        in the world, the spheres that are not a foot (centre, radius), to stay
+        """The legs' collision spheres: for each pair of legs that must not
+        cross, the gaps between their spheres along the body axis that
+        separates the pair's hips (to stay >= LEG_GAP): a front leg's spheres
+        ahead of the next leg behind it along the body's x (x_a - x_b - r_a -
+        r_b; a spatial robot's front legs ahead of both back legs, and its left
+        leg of each end left of its right one along the body's y). A plane
+        between two legs' spheres keeps their capsules apart too. And in the
+        world, the spheres that are not a foot (centre, radius), to stay
         above the ground."""
         import casadi as ca
 
@@ -450,14 +453,6 @@ class Structure:
             f.name: [(in_body(link, c), r) for link, c, r in m.leg_spheres[f.name]]
             for f in robot.feet
         }
-
-        def gap(a, b):
-            # a planar robot's legs swing in one plane, so one may not pass the
-            # other along the body; a spatial robot's may pass beside each other
-            if self.d == 2:
-                return a[0] - b[0]
-            return ca.sqrt(ca.sumsqr(a - b) + 1e-12)
-
         shins = [
             (m.point(link, c)(q), r)
             for f in robot.feet
@@ -469,8 +464,18 @@ class Structure:
         hips = {f.name: np.asarray(m.hip_point(f)(origin)).ravel() for f in robot.feet}
         apart = []
 
+        def keep(ahead, behind, axis):  # ahead's spheres beyond behind's along axis
+            apart.extend(
+                pa[axis] - pb[axis] - ra - rb
+                for pa, ra in spheres[ahead]
+                for pb, rb in spheres[behind]
+            )
+
+        def rounded(p, axis):
+            return round(float(p[axis]), 6)
+
         def side_of(p):  # a planar robot's legs all swing in its one plane
-            return 0.0 if self.d == 2 else np.sign(round(float(p[1]), 6))
+            return 0.0 if self.d == 2 else rounded(p, 1)
 
         for side in sorted({side_of(p) for p in hips.values()}):
             # the legs of one side (all of a planar robot's), front first
@@ -478,12 +483,16 @@ class Structure:
                 (n for n, p in hips.items() if side_of(p) == side),
                 key=lambda n: -hips[n][0],
             )
-            apart += [
-                gap(pa, pb) - ra - rb
-                for ahead, behind in zip(order, order[1:])
-                for pa, ra in spheres[ahead]
-                for pb, rb in spheres[behind]
-            ]
+            for ahead, behind in zip(order, order[1:]):
+                keep(ahead, behind, 0)
+        if self.d == 3:
+            for a, pa in hips.items():
+                for b, pb in hips.items():
+                    if rounded(pa, 1) > rounded(pb, 1):
+                        if rounded(pa, 0) == rounded(pb, 0):  # one end: left beyond right
+                            keep(a, b, 1)
+                        else:  # a diagonal: the front leg ahead
+                            keep(*((a, b) if pa[0] > pb[0] else (b, a)), 0)
         return apart, shins
 
     def _above_ground(self, shins) -> list:

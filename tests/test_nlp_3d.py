@@ -80,7 +80,7 @@ def test_mirrored_schedule_must_end_mirrored():
 
 def test_cli_plans_a_3d_gait_for_its_robot(tmp_path, capsys, trot):
     """`footfall plan walking-trot` plans for the robot the gait is made for
-    (no --robot), and `footfall simulate` refuses the 3D plan clearly."""
+    (no --robot); tests/test_sim_3d.py simulates such a plan."""
     out = tmp_path / "trot"
     code = main(["plan", "walking-trot", "--out", str(out), "--no-animation"])
     stdout = capsys.readouterr().out
@@ -90,10 +90,6 @@ def test_cli_plans_a_3d_gait_for_its_robot(tmp_path, capsys, trot):
         and "physics check (Drake, from the plan): pass" in stdout
     )
     assert (out / "snapshot.png").stat().st_size > 1000
-    code = main(["simulate", str(out / "plan.json"), "--out", str(tmp_path / "sim")])
-    err = capsys.readouterr().err
-    assert code != 0 and "planar robots" in err and "Traceback" not in err
-    assert not (tmp_path / "sim").exists()
 
 
 def test_3d_gaits_are_listed_for_littledog(capsys):
@@ -111,16 +107,13 @@ def test_full_stride_gaits_converge(name):
     assert plan.check().ok
 
 
-def test_3d_gait_on_a_planar_robot_and_3d_simulation_are_refused(tmp_path, capsys):
+def test_3d_gait_on_a_planar_robot_is_refused(tmp_path, capsys):
     code = main(
         ["plan", "walking-trot", "--robot", "planar_littledog", "--out", str(tmp_path / "a")]
     )
     err = capsys.readouterr().err
     assert code == 2 and "feet" in err and "Traceback" not in err
     assert not (tmp_path / "a").exists()
-    code = main(["sweep", "walking-trot", "--simulate", "--out", str(tmp_path / "b")])
-    err = capsys.readouterr().err
-    assert code == 2 and "planar robots" in err and "Traceback" not in err
 
 
 def test_checker_sees_a_quaternion_off_the_unit_sphere_and_a_force_off_the_cone(trot):

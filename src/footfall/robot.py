@@ -575,6 +575,8 @@ LITTLEDOG = Robot(
     # rigid contact (no push on a foot over the interval in which it lifts
     # off), and the COM at least 0.11 m up, as on the sagittal LittleDog
     nlp_options={"force_gating": "both", "min_com_height": 0.11},
+    # the knee robot's controller: feed-forward with the plan's forces + joint PD
+    controller="pd",
 )
 
 ROBOTS: dict[str, Robot] = {r.name: r for r in (PLANAR_LITTLEDOG, SAGITTAL_LITTLEDOG, LITTLEDOG)}

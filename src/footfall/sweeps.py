@@ -499,11 +499,6 @@ def sweep(
     require_sweep_packages()
     g = get_gait(gait)
     r = get_robot(g.robot if robot is None else robot)
-    if simulate and not r.planar:
-        raise ParameterError(
-            f"robot {r.name!r} is spatial; footfall's simulation takes planar robots, so sweep "
-            "it without --simulate"
-        )
     _check_pair(g, r)
     speeds, strides = _grid_values(speeds, "speed", "m/s"), _grid_values(strides, "stride", "m")
     check_grid_size(len(speeds), len(strides))

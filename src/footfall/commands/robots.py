@@ -44,8 +44,5 @@ def run(args) -> int:
         print(f"    joints: {', '.join(joints)}")
         print(f"    feet: {feet}")
         print(f"    gaits: {gaits}")
-        if robot.planar:
-            print(f"    simulated with: the {robot.controller} controller (`footfall simulate`)")
-        else:
-            print("    simulated: not yet (footfall's simulation takes planar robots)")
+        print(f"    simulated with: the {robot.controller} controller (`footfall simulate`)")
     return 0

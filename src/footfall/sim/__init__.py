@@ -68,8 +68,10 @@ def simulate(
     """Simulate ``plan`` in Drake and measure how well the robot follows it.
 
     Args:
-        plan: a footfall plan (periodic plans are repeated).
-        strides: number of cycles K (default 5 for a periodic plan, 1 otherwise).
+        plan: a footfall plan (periodic plans are repeated; a mirrored half
+            stride as its whole stride, :meth:`footfall.plan.Plan.whole_stride`).
+        strides: number of cycles K (default 5 for a periodic plan, 1 otherwise;
+            a mirrored plan's cycle is its whole stride).
         contact: "point" or "hydroelastic" (rigid ground, compliant feet).
         push: (time [s], impulse [N s]) -- a horizontal push on the body,
             forward if positive, spread over 0.01 s; or a :class:`Push`.
@@ -122,7 +124,8 @@ def simulate(
         **options,
     )
     metrics = compute_metrics(ref, log, info, RobotModel(plan.robot_model()))
-    return SimResult(plan=plan, reference=ref, log=log, info=info, metrics=metrics)
+    # the plan the reference repeats (a mirrored half stride's whole stride)
+    return SimResult(plan=ref.plan, reference=ref, log=log, info=info, metrics=metrics)
 
 
 def run_and_save(

@@ -35,23 +35,27 @@ class SimMetrics:
         sim_time: simulated time from the reference's start to the run's end [s].
         planned_time: the whole reference's duration (all strides) [s].
         strides: number of cycles K in the reference.
-        distance: simulated base_x travel [m].
-        planned_distance: planned base_x travel over the whole reference [m].
+        distance: simulated travel of the base along world x [m].
+        planned_distance: planned travel of the base along world x over the
+            whole reference [m].
         mean_speed: distance / sim_time [m/s].
         planned_speed: the reference's speed [m/s].
         speed_ratio: mean_speed / planned_speed [-] (NaN if the plan stands still).
-        stride_speeds: base_x travel of each completed stride / period [m/s].
+        stride_speeds: world-x travel of the base in each completed stride /
+            period [m/s].
         tracking: per coordinate {rms, max} of q_sim - q_ref(phase) [m or rad],
             the reference taken at the controller's phase clock (see
             :class:`footfall.sim.qp.WholeBodyQP`), plus
-            base_position_rms [m] (x and height together), base_pitch_rms [rad],
-            joint_rms, joint_max [rad] (all hips together), indexed_by "phase".
+            base_position_rms [m] (x and height together, and y for a spatial
+            robot), base_pitch_rms [rad] (and base_roll_rms, base_yaw_rms
+            [rad] for a spatial robot, from the quaternions),
+            joint_rms, joint_max [rad] (all joints together), indexed_by "phase".
         tracking_vs_time: per coordinate {rms, max} against the reference at
             simulated time, base_position_rms [m], indexed_by "time".
         finished: the phase reached the end of the reference (all K strides).
         phase_lag: simulated time minus phase at the end [s] (> 0: slower than planned).
         slip: per foot {distance [m], max_speed [m/s], contact_time [s]}:
-            horizontal foot motion while the foot carries more than
+            horizontal (x and y) foot motion while the foot carries more than
             :data:`CONTACT_FORCE_THRESHOLD`.
         touchdowns: where and when each planned landing happened, see
             :func:`touchdowns`.
@@ -148,10 +152,16 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
         n: {"rms": _rms(err[:, i]), "max": float(np.max(np.abs(err[:, i]))) if len(t) else 0.0}
         for i, n in enumerate(names)
     }
-    ix, iz, ith = names.index("base_x"), names.index("base_y"), names.index("base_qz")
-    joints = [i for i in range(len(names)) if i not in (ix, iz, ith)]
-    tracking["base_position_rms"] = _rms(np.hypot(err[:, ix], err[:, iz]))
-    tracking["base_pitch_rms"] = _rms(err[:, ith])
+    base = ref.base
+    ix, pos = base.x, list(base.position)
+    joints = [i for i in range(len(names)) if i not in base.coordinates]
+    # body roll, pitch, yaw against the plan's (a planar base: its angle as pitch)
+    angle_err = base.roll_pitch_yaw(log.q) - base.roll_pitch_yaw(s["q"])
+    tracking["base_position_rms"] = _rms(np.sqrt(np.sum(err[:, pos] ** 2, axis=1)))
+    tracking["base_pitch_rms"] = _rms(angle_err[:, 1])
+    if not base.planar:
+        tracking["base_roll_rms"] = _rms(angle_err[:, 0])
+        tracking["base_yaw_rms"] = _rms(angle_err[:, 2])
     tracking["joint_rms"] = _rms(err[:, joints])
     tracking["joint_max"] = float(np.max(np.abs(err[:, joints]))) if len(t) else 0.0
     tracking["indexed_by"] = "phase"
@@ -162,7 +172,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
         }
         for i, n in enumerate(names)
     }
-    tracking_time["base_position_rms"] = _rms(np.hypot(err_time[:, ix], err_time[:, iz]))
+    tracking_time["base_position_rms"] = _rms(np.sqrt(np.sum(err_time[:, pos] ** 2, axis=1)))
     tracking_time["indexed_by"] = "time"
     lag = float(t[-1] - log.phase[-1]) if len(t) else 0.0
 
@@ -190,7 +200,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
     foot_x = np.zeros((len(t), len(model.feet)))  # contact points (sphere bottoms)
     for k in range(len(t)):
         d = model.update(log.q[k], log.v[k])
-        foot_speed[k] = [abs(vf[0]) for vf in d["vfoot"]]
+        foot_speed[k] = [np.hypot(vf[0], vf[1]) for vf in d["vfoot"]]
         foot_x[k] = [p[0] for p in d["p"]]
     for j, (name, *_) in enumerate(model.feet):
         loaded = log.foot_force[:, j, 2] > CONTACT_FORCE_THRESHOLD

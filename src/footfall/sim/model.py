@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from footfall.robot import Robot
+from footfall.sim.base import base_of
 from footfall.sim.reference import Reference
 
 
@@ -20,6 +21,7 @@ class RobotModel:
     ``update(q, v)`` evaluates everything the controllers need at one state:
     M [nv, nv], bias C v [nv], gravity tau_g [nv], and per foot the world
     position p [3], velocity [3], Jacobian J [3, nv] and bias Jdot v [3].
+    ``base`` says where the base is in q and v (:class:`~footfall.sim.base.Base`).
     """
 
     def __init__(self, robot: Robot):
@@ -31,6 +33,7 @@ class RobotModel:
         self._wrt = JacobianWrtVariable.kV
         self.nq = self.plant.num_positions()
         self.nv = self.plant.num_velocities()
+        self.base = base_of(self.plant, robot.base_joint)
         self.B = self.plant.MakeActuationMatrix()  # [nv, nu]
         self.nu = self.B.shape[1]
         self.B_pinv = np.linalg.pinv(self.B)
@@ -95,6 +98,17 @@ class RobotModel:
         out["vfoot"] = [J @ v for J in out["J"]]
         return out
 
+    def position_error(self, q_ref: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """ "q_ref - q" in velocity coordinates [nv] (rad, m): the joints' angle
+        differences and the base's :meth:`~footfall.sim.base.Base.error` (for
+        a planar robot exactly q_ref - q)."""
+        e = np.zeros(self.nv)
+        e[list(self.base.rates)] = self.base.error(q_ref, q)
+        for iv, iq in self.v_to_q.items():
+            if iv not in self.base.rates:
+                e[iv] = q_ref[iq] - q[iq]
+        return e
+
     def contact_consistent_velocity(self, q: np.ndarray, v: np.ndarray, stance) -> np.ndarray:
         """The velocity closest to v (in the kinetic-energy metric) at which
         the feet in ``stance`` do not move [m/s, rad/s]. A plan's knot
@@ -103,7 +117,7 @@ class RobotModel:
         impact."""
         d = self.update(q, v)
         J = np.vstack(
-            [d["J"][i][[0, 2]] for i in range(len(self.feet)) if stance[i]]
+            [d["J"][i][list(self.base.axes)] for i in range(len(self.feet)) if stance[i]]
             or [np.zeros((0, self.nv))]
         )
         if J.shape[0] == 0:

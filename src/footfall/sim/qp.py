@@ -8,6 +8,11 @@ exactly; every force in the friction cone of the plan's mu (times
 :data:`FRICTION_MARGIN`) with a minimum normal force; ``u = B^+ (M vdot + C -
 tau_g - J^T f)`` within the URDF effort limit; joint limits and swing-foot
 clearance over a short look-ahead (dropped if they make the QP infeasible).
+A planar robot's forces are (x, z); a spatial robot's (x, y, z), in the
+friction pyramid inscribed in the cone (mu / sqrt 2 per axis), and its base
+error is the world rotation vector of R_ref R^T with the position error (its
+rates take the planar gains: x's for x and y, z's for z, pitch's for every
+angular rate, see :attr:`footfall.sim.base.Base.like`).
 Cost::
 
     |W (vdot - vdot*)|^2 + w_c |J_c vdot + Jdot_c v + K_c v_c|^2 + w_f |f - f_plan|^2
@@ -24,7 +29,7 @@ points of the foot spheres (not the plan's foot points, which a tilted leg
 lifts off the ground). A swing foot's clearance row is dropped when the plan
 puts it down within the look-ahead. Over its planned lift-off interval a foot
 the plan barely loads leaves the contact set and may only rise. Solved with
-OSQP.
+OSQP (planar) or Clarabel (spatial).
 """
 
 from __future__ import annotations
@@ -42,6 +47,8 @@ from footfall.terrain import Terrain
 
 # The QP's fixed weights and limits (not tuning knobs: the controller is
 # built around them).
+# (A spatial base's rates take the planar ones' values: x and y x's, z z's, every
+# angular rate pitch's; see Base.like.)
 BASE_WEIGHT = (10.0, 10.0, 10.0)  # [-] base (x, z, pitch) acceleration error, two feet down
 SINGLE_SUPPORT_WEIGHT = (0.1, 0.1, 100.0)  # [-] the same on one foot (x, z are underactuated)
 FLIGHT_BASE_WEIGHT = 1e-2  # [-] the same with no foot down
@@ -125,29 +132,41 @@ class WholeBodyQP:
     def __init__(
         self, model: RobotModel, ref: Reference, gains: QpGains, friction: float, terrain: Terrain
     ):
-        from pydrake.solvers import OsqpSolver, SolverOptions
+        from pydrake.solvers import ClarabelSolver, OsqpSolver, SolverOptions
 
-        nv = model.nv
-        if len(model.unactuated) != 3:
+        base = model.base
+        if sorted(model.unactuated) != sorted(base.rates):
             raise ParameterError(
-                "the QP controller expects a planar base (3 unactuated velocities)"
+                "the QP controller expects the base's velocities to be the unactuated ones "
+                f"(base {list(base.rates)}, unactuated {list(model.unactuated)})"
             )
         self.model, self.ref, self.gains = model, ref, gains
         self.terrain = terrain
         self.n_feet = len(model.feet)
         self.mu = friction * FRICTION_MARGIN
-        self.kp = np.concatenate([np.asarray(gains.base_kp), np.full(nv - 3, gains.joint_kp)])
-        self.kd = np.concatenate([np.asarray(gains.base_kd), np.full(nv - 3, gains.joint_kd)])
+        self.base_v = list(base.rates)
+        self.like = list(base.like)  # the planar (x, z, pitch) entry each base rate takes
+        self.kp = self._per_v(gains.base_kp, gains.joint_kp)
+        self.kd = self._per_v(gains.base_kd, gains.joint_kd)
         # The velocity indices of each foot's leg joints.
         self.leg_v = model.leg_joints
-        self.emax = np.concatenate([np.asarray(MAX_ERROR[:3]), np.full(nv - 3, MAX_ERROR[3])])
+        self.emax = self._per_v(MAX_ERROR[:3], MAX_ERROR[3])
         self.f_max = MAX_FORCE_WEIGHTS * model.robot.mass * 9.81
-        self.solver = OsqpSolver()
         self.options = SolverOptions()
-        for k, val in (("eps_abs", 1e-6), ("eps_rel", 1e-6), ("max_iter", 4000)):
-            self.options.SetOption(self.solver.solver_id(), k, val)
-        self.rows = [0, 2]  # world x and z: the plane of motion
-        self.ix = ref.plan.position_names.index("base_x")
+        if base.planar:
+            self.solver = OsqpSolver()
+            for k, val in (("eps_abs", 1e-6), ("eps_rel", 1e-6), ("max_iter", 4000)):
+                self.options.SetOption(self.solver.solver_id(), k, val)
+        else:
+            # a spatial robot's QP (18 accelerations, forces on up to 4 feet)
+            # takes OSQP past its iteration limit in about a third of the 3D
+            # walking trot's solves; the interior-point Clarabel solves them all
+            self.solver = ClarabelSolver()
+        self.rows = list(base.axes)  # world x and z (the plane of motion), or x, y, z
+        self.nf = len(self.rows)  # force components per foot
+        # per foot: tangential force rows; a spatial foot's pyramid inside the cone
+        self.mu_t = self.mu / np.sqrt(self.nf - 1)
+        self.ix = base.x
         self.programs: dict[tuple, dict] = {}
         self.stats = ControllerStats()
         self.last = {
@@ -161,6 +180,13 @@ class WholeBodyQP:
             self.phase_gain = 1.0 / (v_mean * gains.phase_time_constant)  # [1/m]
         else:
             self.phase_gain = 0.0
+
+    def _per_v(self, base_values, joint_value: float) -> np.ndarray:
+        """[nv]: the planar (x, z, pitch) ``base_values`` on the base's rates
+        (by :attr:`~footfall.sim.base.Base.like`), ``joint_value`` on the joints."""
+        out = np.full(self.model.nv, float(joint_value))
+        out[self.base_v] = np.asarray(base_values, dtype=float)[self.like]
+        return out
 
     # ------------------------------------------------------------- phase
     def rate(
@@ -197,15 +223,21 @@ class WholeBodyQP:
             return self.programs[mode]
         nv, nu = self.model.nv, self.model.nu
         k = sum(mode)
-        n = nv + 2 * k
+        n = nv + self.nf * k
+        nb = len(self.base_v)
         prog = MathematicalProgram()
         x = prog.NewContinuousVariables(n, "x")
-        eq = prog.AddLinearEqualityConstraint(np.zeros((3, n)), np.zeros(3), x)
-        n_in = 3 * k + nu + len(self.model.actuated) + self.n_feet
+        eq = prog.AddLinearEqualityConstraint(np.zeros((nb, n)), np.zeros(nb), x)
+        n_in = self._cone_rows * k + nu + len(self.model.actuated) + self.n_feet
         ineq = prog.AddLinearConstraint(np.zeros((n_in, n)), -np.ones(n_in), np.ones(n_in), x)
         cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), 0.0, x, is_convex=True)
         self.programs[mode] = {"prog": prog, "x": x, "eq": eq, "ineq": ineq, "cost": cost, "n": n}
         return self.programs[mode]
+
+    @property
+    def _cone_rows(self) -> int:
+        """Rows per stance foot: +-each tangential component, and the normal."""
+        return 2 * (self.nf - 1) + 1
 
     def contact_mode(self, tau: float, d: dict) -> tuple:
         """Which feet the QP treats as in stance: touching the ground, and
@@ -251,12 +283,12 @@ class WholeBodyQP:
         the unknowns to the actuation (``u = Ux x + u0``), the inequality
         rows and bounds, and the rows that may be dropped."""
         model = self.model
-        nv, n, rows = model.nv, P["n"], self.rows
-        # x = [vdot, f_1x, f_1z, ...]; dynamics M vdot + C - tau_g = B u + sum Jc^T f.
+        nv, n, rows, nf = model.nv, P["n"], self.rows, self.nf
+        # x = [vdot, f_1 (x, z or x, y, z), ...]; dynamics M vdot + C - tau_g = B u + sum Jc^T f.
         A_tau = np.zeros((nv, n))  # M vdot - sum Jc^T f
         A_tau[:, :nv] = d["M"]
         for j, i in enumerate(active):
-            A_tau[:, nv + 2 * j : nv + 2 * j + 2] = -d["J"][i][rows].T
+            A_tau[:, nv + nf * j : nv + nf * (j + 1)] = -d["J"][i][rows].T
         b_tau = d["C"] - d["g"]
         Ux = model.B_pinv @ A_tau
         u0 = model.B_pinv @ b_tau
@@ -264,18 +296,21 @@ class WholeBodyQP:
         P["eq"].evaluator().UpdateCoefficients(A_tau[ua], -b_tau[ua])
         k = len(active)
         nj = len(model.actuated)
-        n_in = 3 * k + model.nu + nj + self.n_feet
+        nc = self._cone_rows
+        n_in = nc * k + model.nu + nj + self.n_feet
         A_in = np.zeros((n_in, n))
         lb = np.full(n_in, -np.inf)
         ub = np.full(n_in, np.inf)
         for j in range(k):
-            fx, fz = nv + 2 * j, nv + 2 * j + 1
-            A_in[3 * j, [fx, fz]] = [1.0, -self.mu]  # fx - mu fz <= 0
-            A_in[3 * j + 1, [fx, fz]] = [-1.0, -self.mu]  # -fx - mu fz <= 0
-            A_in[3 * j + 2, fz] = 1.0  # f_min <= fz <= f_max
-            ub[3 * j], ub[3 * j + 1] = 0.0, 0.0
-            lb[3 * j + 2], ub[3 * j + 2] = MIN_NORMAL_FORCE, self.f_max
-        r = 3 * k
+            fz = nv + nf * (j + 1) - 1
+            for m in range(nf - 1):  # each tangential component ft
+                ft, row = nv + nf * j + m, nc * j + 2 * m
+                A_in[row, [ft, fz]] = [1.0, -self.mu_t]  # ft - mu_t fz <= 0
+                A_in[row + 1, [ft, fz]] = [-1.0, -self.mu_t]  # -ft - mu_t fz <= 0
+                ub[row], ub[row + 1] = 0.0, 0.0
+            A_in[nc * j + nc - 1, fz] = 1.0  # f_min <= fz <= f_max
+            lb[nc * j + nc - 1], ub[nc * j + nc - 1] = MIN_NORMAL_FORCE, self.f_max
+        r = nc * k
         A_in[r : r + model.nu] = Ux  # effort limits
         lb[r : r + model.nu] = -model.effort - u0
         ub[r : r + model.nu] = model.effort - u0
@@ -317,14 +352,16 @@ class WholeBodyQP:
         """The QP's cost ``x^T Q x + 2 b^T x`` (up to a constant): the
         acceleration tracking, the stance feet's acceleration and planned
         forces, and the soft tasks of the feet off the ground."""
-        nv, rows = self.model.nv, self.rows
+        nv, rows, nf = self.model.nv, self.rows, self.nf
         qr, vr, ar = self.ref.state(tau)
         vr, ar = vr * rate, ar * rate**2
-        a_des = ar + self.kp * np.clip(qr - q, -self.emax, self.emax) + self.kd * (vr - v)
+        err = np.clip(self.model.position_error(qr, q), -self.emax, self.emax)
+        a_des = ar + self.kp * err + self.kd * (vr - v)
         f_plan = self.ref.forces(tau)
         k = len(active)
         wa = np.full(nv, STANCE_JOINT_WEIGHT)
-        wa[:3] = BASE_WEIGHT if k >= 2 else SINGLE_SUPPORT_WEIGHT if k == 1 else FLIGHT_BASE_WEIGHT
+        w_base = BASE_WEIGHT if k >= 2 else SINGLE_SUPPORT_WEIGHT if k == 1 else FLIGHT_BASE_WEIGHT
+        wa[self.base_v] = np.broadcast_to(np.asarray(w_base, dtype=float), (3,))[self.like]
         for i in range(self.n_feet):
             wa[self.leg_v[i]] = STANCE_JOINT_WEIGHT if mode[i] else SWING_JOINT_WEIGHT
         Q = np.zeros((n, n))
@@ -336,8 +373,8 @@ class WholeBodyQP:
             target = -d["Jdv"][i][rows] - CONTACT_DAMPING * d["vfoot"][i][rows]
             Q[:nv, :nv] += CONTACT_WEIGHT * J.T @ J
             b[:nv] += -CONTACT_WEIGHT * J.T @ target
-            sl = slice(nv + 2 * j, nv + 2 * j + 2)
-            Q[sl, sl] += FORCE_WEIGHT * np.eye(2)
+            sl = slice(nv + nf * j, nv + nf * (j + 1))
+            Q[sl, sl] += FORCE_WEIGHT * np.eye(nf)
             b[sl] += -FORCE_WEIGHT * f_plan[i][rows]
         # Feet off the ground: one planned in stance is driven down to it;
         # one coming down fast near it is slowed to the landing speed (a
@@ -370,7 +407,7 @@ class WholeBodyQP:
     def _solve_program(self, P, mode, active, Ux, u0, A_in, lb, ub, soft) -> np.ndarray:
         """Solve (again without the soft rows if infeasible); the actuation
         [N m] clipped to the effort limits, or the last one if it fails."""
-        model, nv, rows = self.model, self.model.nv, self.rows
+        model, nv, rows, nf = self.model, self.model.nv, self.rows, self.nf
         t0 = time.perf_counter()
         result = self.solver.Solve(P["prog"], None, self.options)
         st = self.stats
@@ -392,7 +429,7 @@ class WholeBodyQP:
             u = np.clip(Ux @ xs + u0, -model.effort, model.effort)
             f = np.zeros((self.n_feet, 3))
             for j, i in enumerate(active):
-                f[i, rows] = xs[nv + 2 * j : nv + 2 * j + 2]
+                f[i, rows] = xs[nv + nf * j : nv + nf * (j + 1)]
             self.last["f"] = f
         self.last["u"] = u
         self.last["mode"] = mode

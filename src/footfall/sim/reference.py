@@ -3,19 +3,23 @@
 A plan lives at knots. The simulation needs q(t), v(t), vdot(t), the planned
 contact forces and the planned contact schedule at every control step, for K
 strides. A periodic plan's knot N-1 is knot 0 of the next cycle shifted
-forward by the plan's stride in ``base_x``, so stride k is the plan with
-times shifted by k*T [s] and base_x (and foot/COM x) shifted by k*stride [m].
+forward by the plan's stride along world x, so stride k is the plan with
+times shifted by k*T [s] and the base's world x (and foot/COM x) shifted by
+k*stride [m]. A mirrored half stride (``Plan.mirrored``) is first made its
+whole stride (``Plan.whole_stride``), which repeats without mirroring.
 
 The velocity is linear between the knot velocities, and the acceleration
 over interval n is the constant (v[n+1] - v[n]) / h[n], which is what the
 planned force on that interval produces. Positions are the cubic Hermite
-through the knot positions with the knot velocities as slopes (the robot is
-planar, so the base angle is a plain angle). For a plan with trapezoidal
-integration (``Plan.integration``) that is its own reading: the cubic is then
-the quadratic of constant acceleration, and the velocity its derivative.
-Under backward Euler the velocity is not exactly the derivative of the
-position (they differ by up to h^2 |a| / 2 within an interval); the
-controller's position feedback closes that gap.
+through the knot positions with the knot rates q̇ = N(q) v as slopes (Drake's
+``MapVelocityToQDot``: v itself for a planar robot; for a free body's
+quaternion, ½ (0, ω) ⊗ quat), with the quaternion scaled back to unit length
+(at the knots it already is, and its slope is tangent to the unit sphere).
+For a planar plan with trapezoidal integration (``Plan.integration``) that is
+its own reading: the cubic is then the quadratic of constant acceleration,
+and the velocity its derivative. Under backward Euler the velocity is not
+exactly the derivative of the position (they differ by up to h^2 |a| / 2
+within an interval); the controller's position feedback closes that gap.
 
 Planned forces are piecewise constant over each interval (as in the plan).
 """
@@ -28,6 +32,7 @@ import numpy as np
 
 from footfall.errors import ParameterError
 from footfall.plan import FLAT_TERRAIN, FootTrajectory, Plan
+from footfall.sim.base import Base, base_of
 from footfall.terrain import Terrain
 
 TIME_TIE = 1e-9  # [s]: times closer than this to a knot are at the knot
@@ -48,6 +53,7 @@ class Reference:
         com: [M, 3] planned COM [m].
         com_velocity: [M, 3] planned COM velocity [m/s].
         shift: forward shift per stride [m].
+        base: where the base is in q and v (:class:`~footfall.sim.base.Base`).
     """
 
     plan: Plan
@@ -64,6 +70,7 @@ class Reference:
     com_velocity: np.ndarray = None
     _com_pp: object = None
     _runs: list = None  # per foot, per interval: (first knot, last knot) of its phase
+    base: Base = None
 
     def __post_init__(self):
         # Group intervals into phases of equal stance; a phase over intervals
@@ -92,7 +99,7 @@ class Reference:
     @property
     def distance(self) -> float:
         """Planned forward travel of the base over all strides [m]."""
-        ix = self.plan.position_names.index("base_x")
+        ix = self.base.x
         return float(self.q[-1, ix] - self.q[0, ix])
 
     @property
@@ -108,14 +115,15 @@ class Reference:
         return min(max(n, 0), len(self.t) - 2)
 
     def positions(self, t: float) -> np.ndarray:
-        return self._pp.value(_clamp(t, self.t)).ravel()
+        """Reference q at time t [m, rad] (unit quaternion)."""
+        return self.base.normalized(self._pp.value(_clamp(t, self.t)).ravel())
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Reference q [m, rad], v [m/s, rad/s], vdot [m/s^2, rad/s^2] at time t [s].
         Outside the reference time range the end state is held (zero velocity
         is *not* assumed: the end velocity is held too, acceleration is 0)."""
         tc = _clamp(t, self.t)
-        q = self._pp.value(tc).ravel()
+        q = self.base.normalized(self._pp.value(tc).ravel())
         n = self.interval(tc)
         h = self.t[n + 1] - self.t[n]
         s = (tc - self.t[n]) / h
@@ -177,7 +185,8 @@ class Reference:
 
 
 def make_reference(plan: Plan, strides: int = 1) -> Reference:
-    """Repeat ``plan`` for ``strides`` cycles and build the interpolant."""
+    """Repeat ``plan`` (its whole stride, if it is a mirrored half) for
+    ``strides`` cycles and build the interpolant."""
     from pydrake.trajectories import PiecewisePolynomial
 
     if int(strides) != strides or strides < 1:
@@ -188,15 +197,13 @@ def make_reference(plan: Plan, strides: int = 1) -> Reference:
             f"the plan is not periodic, so it cannot be repeated for {strides} strides; "
             "simulate it with strides=1 (--strides 1)"
         )
-    if "base_x" not in plan.position_names:
-        raise ParameterError(
-            f"the plan is of robot {plan.robot!r}, whose base has no planar joint (no base_x "
-            "position); footfall's simulation takes plans of planar robots (see `footfall "
-            "robots`)"
-        )
     if plan.knots < 2 or np.any(np.diff(plan.t) <= 0):
         raise ParameterError("plan knot times must be strictly increasing (at least 2 knots)")
-    ix = plan.position_names.index("base_x")
+    robot = plan.robot_model()
+    plan = plan.whole_stride()
+    plant = robot.make_plant()
+    base = base_of(plant, robot.base_joint)
+    ix = base.x
     shift = float(plan.q[-1, ix] - plan.q[0, ix]) if plan.periodic else 0.0
     N = plan.knots
     T = plan.duration
@@ -222,7 +229,12 @@ def make_reference(plan: Plan, strides: int = 1) -> Reference:
     t = np.concatenate(ts)
     q = np.concatenate(qs)
     v = np.concatenate(vs)
-    pp = PiecewisePolynomial.CubicHermite(t, q.T, v.T)
+    context = plant.CreateDefaultContext()
+    qdot = np.empty_like(q)
+    for k in range(len(t)):
+        plant.SetPositions(context, q[k])
+        qdot[k] = plant.MapVelocityToQDot(context, v[k])
+    pp = PiecewisePolynomial.CubicHermite(t, q.T, qdot.T)
     com = np.concatenate(coms)
     com_v = np.concatenate(comvs)
     com_pp = PiecewisePolynomial.CubicHermite(t, com.T, com_v.T)
@@ -240,6 +252,7 @@ def make_reference(plan: Plan, strides: int = 1) -> Reference:
         _pp=pp,
         com_velocity=com_v,
         _com_pp=com_pp,
+        base=base,
     )
 
 
@@ -271,7 +284,7 @@ def standing_plan(
     ctx = plant.CreateDefaultContext()
     q0 = robot.nominal_q()
     if height is not None:
-        q0[robot.index("base_y")] = height
+        q0[base_of(plant, robot.base_joint).up] = height
     plant.SetPositions(ctx, q0)
     world = plant.world_frame()
     t = np.linspace(0.0, duration, knots)

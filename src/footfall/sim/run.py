@@ -13,6 +13,7 @@ import numpy as np
 
 from footfall.errors import ParameterError
 from footfall.plan import Plan
+from footfall.sim.base import base_of
 from footfall.sim.controller import Gains, checked_number
 from footfall.sim.lqr import LqrGains, make_lqr_controller
 from footfall.sim.model import RobotModel, feedforward_table
@@ -29,6 +30,9 @@ CONTROLLERS: dict[str, type[Gains]] = {
     "pd": PdGains,
     "mpc": MpcGains,
 }
+#: The controllers that take planar robots only (their models need v = q̇, which
+#: a spatial robot's quaternion base does not have).
+PLANAR_CONTROLLERS = ("lqr", "mpc")
 #: The QP's phase clock may run slow; a run stops at this many times the
 #: reference duration (plus the settle time) even if unfinished [s/s].
 TIME_LIMIT_FACTOR = 2.0
@@ -42,12 +46,15 @@ class FallCriteria:
         min_height: body origin below this height above the lowest ground [m]
             (at 0.03 m the 0.05 m thick body box is within 5 mm of the ground).
         max_pitch: |body pitch| above this [rad].
+        max_roll: |body roll| above this [rad] (a spatial robot's; a planar
+            one does not roll).
         body_contact: any robot part other than a foot touching the ground.
     """
 
     min_height: float = 0.03
     max_pitch: float = 0.8
     body_contact: bool = True
+    max_roll: float = 0.8
 
 
 @dataclass(frozen=True)
@@ -230,8 +237,14 @@ def run(
             f"plan positions {plan.position_names} do not match robot {robot.name}'s "
             f"{robot.position_names}; re-plan with this footfall"
         )
-    ref = make_reference(plan, strides)
     model = RobotModel(robot)
+    if controller in PLANAR_CONTROLLERS and not model.base.planar:
+        raise ParameterError(
+            f"the {controller} controller takes planar robots, and robot {robot.name!r} is "
+            "spatial (a free body with a quaternion); simulate it with controller 'pd' or 'qp' "
+            "(--controller pd|qp)"
+        )
+    ref = make_reference(plan, strides)
     built = build_diagram(
         plan,
         ref,
@@ -435,21 +448,22 @@ def build_diagram(
         builder.Connect(plant.get_state_output_port(inst), system.state_port)
         builder.Connect(system.actuation_port, plant.get_actuation_input_port(inst))
     if push is not None:
-        _add_push(builder, plant, model.robot, push, end_time)
+        _add_push(builder, plant, model.base.vx, push, end_time)
     with quiet_drake():
         diagram = builder.Build()
     world.diagram = diagram
     return Built(diagram, world, system, residual, stepper)
 
 
-def _add_push(builder, plant, robot, push: Push, end_time: float) -> None:
-    """The push as a piecewise-constant generalized force on ``base_vx``."""
+def _add_push(builder, plant, vx: int, push: Push, end_time: float) -> None:
+    """The push as a piecewise-constant generalized force on the base's
+    world x velocity (``v[vx]``: ``base_vx``, or a free body's ``body_vx``)."""
     from pydrake.systems.primitives import TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
 
     nv = plant.num_velocities()
     push_force = np.zeros(nv)
-    push_force[robot.velocity_names.index("base_vx")] = push.force
+    push_force[vx] = push.force
     t0, t1 = push.time, push.time + push.duration
     last = max(t1, end_time) + 1.0
     if t0 > 0:
@@ -476,7 +490,7 @@ def initial_state(
     d0 = model.update(q0, v0)
     ground = [plan.terrain.height(p[0]) for p in d0["p"]]
     depth = max([g - p[2] for g, p in zip(ground, d0["p"]) if np.isfinite(g)] + [0.0])
-    q0[model.robot.position_names.index("base_y")] += depth
+    q0[model.base.up] += depth
     return q0, v0, depth
 
 
@@ -512,8 +526,7 @@ class Recorder:
         }
         self.n_feet = len(robot.feet)
         self.lowest = min(r.height for r in built.world.terrain.regions)
-        self.iy = robot.position_names.index("base_y")
-        self.ith = robot.position_names.index("base_qz")
+        self.base = base_of(self.plant, robot.base_joint)
         self.cr_port = self.plant.get_contact_results_output_port()
         self.act_port = self.plant.get_net_actuation_output_port(self.inst)
         self.rec: dict[str, list] = {
@@ -591,10 +604,14 @@ class Recorder:
         fall = self.fall
         if fall.body_contact and collision:
             return collision
-        if q[self.iy] - self.lowest < fall.min_height:
-            return f"body height {q[self.iy] - self.lowest:.3f} m below {fall.min_height} m"
-        if abs(q[self.ith]) > fall.max_pitch:
-            return f"body pitch {q[self.ith]:+.2f} rad beyond +-{fall.max_pitch} rad"
+        height = q[self.base.up] - self.lowest
+        if height < fall.min_height:
+            return f"body height {height:.3f} m below {fall.min_height} m"
+        roll, pitch, _ = self.base.roll_pitch_yaw(q)
+        if abs(pitch) > fall.max_pitch:
+            return f"body pitch {pitch:+.2f} rad beyond +-{fall.max_pitch} rad"
+        if abs(roll) > fall.max_roll:
+            return f"body roll {roll:+.2f} rad beyond +-{fall.max_roll} rad"
         return ""
 
     def monitor(self, root):

@@ -10,24 +10,38 @@ from footfall.viz.figures import _save
 
 
 def plot_tracking(result, path: str | Path) -> Path:
-    """One PNG: base x, height, pitch, the hip angles, and each foot's normal and
-    tangential force, planned (dashed) against simulated (solid), with the
-    planned stance shaded. ``result`` is a :class:`footfall.sim.SimResult`."""
+    """One PNG: base x, height, pitch (and roll and yaw for a spatial robot),
+    the joint angles, and each foot's normal and tangential (x) force,
+    planned (dashed) against simulated (solid), with the planned stance
+    shaded. ``result`` is a :class:`footfall.sim.SimResult`."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     ref = result.reference
     log = result.log
+    base = ref.base
     names = ref.plan.position_names
     t = log.t
     tr = np.linspace(ref.t[0], ref.t[-1], max(200, 20 * len(ref.t)))
     s = ref.sample(tr)
     n_feet = len(ref.plan.feet)
+    angles_ref, angles_sim = base.roll_pitch_yaw(s["q"]), base.roll_pitch_yaw(log.q)
+    # (label, planned, simulated) per panel
     panels = [
-        ("base_x", "base x [m]"),
-        ("base_y", "base height [m]"),
-        ("base_qz", "pitch [rad]"),
-    ] + [(n, f"{n} [rad]") for n in names if n not in ("base_x", "base_y", "base_qz")]
+        ("base x [m]", s["q"][:, base.x], log.q[:, base.x]),
+        ("base height [m]", s["q"][:, base.up], log.q[:, base.up]),
+        ("pitch [rad]", angles_ref[:, 1], angles_sim[:, 1]),
+    ]
+    if not base.planar:
+        panels += [
+            ("roll [rad]", angles_ref[:, 0], angles_sim[:, 0]),
+            ("yaw [rad]", angles_ref[:, 2], angles_sim[:, 2]),
+        ]
+    panels += [
+        (f"{n} [rad]", s["q"][:, i], log.q[:, i])
+        for i, n in enumerate(names)
+        if i not in base.coordinates
+    ]
     rows = len(panels) + n_feet
     fig = Figure(figsize=(9, 1.7 * rows))
     FigureCanvasAgg(fig)
@@ -40,10 +54,9 @@ def plot_tracking(result, path: str | Path) -> Path:
             if st[n]:
                 ax.axvspan(stance_t[n], stance_t[n + 1], color="0.92", lw=0)
 
-    for ax, (name, label) in zip(axes, panels):
-        i = names.index(name)
-        ax.plot(tr, s["q"][:, i], "--", color="0.35", lw=1.2, label="plan")
-        ax.plot(t, log.q[:, i], color="C0", lw=1.2, label="simulated")
+    for ax, (label, planned, simulated) in zip(axes, panels):
+        ax.plot(tr, planned, "--", color="0.35", lw=1.2, label="plan")
+        ax.plot(t, simulated, color="C0", lw=1.2, label="simulated")
         ax.set_ylabel(label, fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7, loc="upper left")

@@ -151,3 +151,39 @@ def test_robots_lists_littledog_as_simulated(capsys):
     out = capsys.readouterr().out
     block = out[out.index("littledog: LittleDog in 3D") :]
     assert "simulated with: the pd controller" in block
+
+
+@pytest.mark.slow
+def test_paper_cost_walking_trot_stays_up_for_five_strides_under_pd():
+    """The trot planned with the paper's cost (eq. 5) runs 5 whole strides
+    under the pd controller without a fall. Measured here (point contact,
+    1 ms): speed ratio 0.76, 20 of 20 landings, worst timing +65 ms; the
+    feet land hard (300-550 N spikes against m g = 27 N) and slide, and the
+    body yaws by up to 0.4 rad, so the thresholds are loose."""
+    plan = footfall.plan("walking-trot", cost="paper")
+    result = fs.simulate(plan, strides=5)
+    m = result.metrics
+    assert m.controller == "pd"
+    assert not m.fell and m.finished, m.fall_reason
+    assert 0.6 < m.speed_ratio < 1.1
+    td = m.touchdowns
+    assert td["planned"] == 20 and td["landed"] >= 18
+    assert abs(td["worst_delay"]["delay"]) < 0.15  # [s]
+    for torque in m.torque.values():
+        assert torque["peak"] <= torque["limit"] + 1e-9
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="measured: the default (shaped-cost) walking trot falls under pd at 0.87 s "
+    "(roll 0.8 rad): the plan carries the body on one foot at a time with the COM up to "
+    "8 cm off the stance diagonal, and the pd controller does not feed the base back",
+)
+def test_walking_trot_is_followed_for_five_strides(trot):
+    result = fs.simulate(trot, strides=5)
+    m = result.metrics
+    assert not m.fell and m.followed
+    assert 0.8 < m.speed_ratio < 1.2
+    assert m.touchdowns["landed"] == m.touchdowns["planned"]

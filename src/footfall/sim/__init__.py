@@ -7,6 +7,7 @@ knot) -> per-step log -> metrics, sim.json (and, from
 :mod:`footfall.viz`, the HTML animation and the tracking plot)
 
 Modules: :mod:`~footfall.sim.reference` (the plan in continuous time),
+:mod:`~footfall.sim.base` (where a planar or free base is in q and v),
 :mod:`~footfall.sim.plant` (the world), :mod:`~footfall.sim.model` (the
 controllers' robot model), one module per controller with its gains
 (:mod:`~footfall.sim.lqr`, :mod:`~footfall.sim.qp`, :mod:`~footfall.sim.pd`,

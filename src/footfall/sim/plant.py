@@ -306,7 +306,12 @@ def _is_foot_sphere(inspector, gid, foot) -> bool:
 
 def _legs_pass_the_body(plant, scene_graph, robot, instance) -> None:
     """The legs of a sagittal model hang beside the body (a real quadruped's
-    do): their collision geometry does not collide with the body's."""
+    do): their collision geometry does not collide with the body's. Nor do
+    two legs' with each other: the shank capsules are ground-clearance
+    envelopes (LittleDog's stand upright under the foot, 26.5 mm off the rod
+    at the knee), and against each other they touch where the rods are still
+    apart (in the 3D walking trot's plan the same-side capsules come within
+    5 mm, the rods no closer than 31 mm)."""
     from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
     main = plant.GetBodyByName(robot.body, instance)
@@ -317,6 +322,18 @@ def _legs_pass_the_body(plant, scene_graph, robot, instance) -> None:
     ]
     body_set = GeometrySet(plant.GetCollisionGeometriesForBody(main))
     leg_set = GeometrySet([g for b in legs for g in plant.GetCollisionGeometriesForBody(b)])
-    scene_graph.collision_filter_manager().Apply(
-        CollisionFilterDeclaration().ExcludeBetween(body_set, leg_set)
-    )
+    declaration = CollisionFilterDeclaration().ExcludeBetween(body_set, leg_set)
+    per_leg = [
+        GeometrySet(
+            [
+                g
+                for joint in robot.leg_joints(plant, foot)
+                for g in plant.GetCollisionGeometriesForBody(joint.child_body())
+            ]
+        )
+        for foot in robot.feet
+    ]
+    for i, a in enumerate(per_leg):
+        for b in per_leg[i + 1 :]:
+            declaration.ExcludeBetween(a, b)
+    scene_graph.collision_filter_manager().Apply(declaration)

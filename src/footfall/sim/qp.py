@@ -83,8 +83,10 @@ class QpGains(Gains):
     """Gains of the whole-body QP (``controller="qp"``).
 
     Attributes:
-        base_kp: feedback on the base (x, z, pitch) position error [1/s^2].
-        base_kd: feedback on the base velocity error [1/s].
+        base_kp: feedback on the base (x, z, pitch) position error [1/s^2]
+            (a spatial base: x's gain on x and y, z's on z, pitch's on each
+            component of the rotation-vector error).
+        base_kd: feedback on the base velocity error [1/s] (the same way).
         joint_kp: feedback on each hip's angle error [1/s^2].
         joint_kd: feedback on each hip's rate error [1/s].
         phase_time_constant: T_phase of the phase clock [s]; 0 tracks the

@@ -4,6 +4,8 @@ walking trot, and the CLI."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ import footfall
 import footfall.sim as fs
 from footfall.cli import main
 from footfall.errors import ParameterError
+from footfall.plan import Plan
 from footfall.robot import get_robot
 from footfall.sim.base import base_of
 from footfall.sim.model import RobotModel
@@ -153,14 +156,22 @@ def test_robots_lists_littledog_as_simulated(capsys):
     assert "simulated with: the pd controller" in block
 
 
+#: A walking trot planned with the paper's cost (eq. 5) by this branch's
+#: planner: a mirrored half stride of 0.25 m in 0.625 s (a whole stride 0.5 m
+#: in 1.25 s, 0.4 m/s). Kept as a file so that the simulation is tested on a
+#: fixed plan while the planner changes.
+PAPER_TROT = Path(__file__).parent / "data" / "walking_trot_paper_cost.json"
+
+
 @pytest.mark.slow
-def test_paper_cost_walking_trot_stays_up_for_five_strides_under_pd():
-    """The trot planned with the paper's cost (eq. 5) runs 5 whole strides
-    under the pd controller without a fall. Measured here (point contact,
-    1 ms): speed ratio 0.76, 20 of 20 landings, worst timing +65 ms; the
-    feet land hard (300-550 N spikes against m g = 27 N) and slide, and the
-    body yaws by up to 0.4 rad, so the thresholds are loose."""
-    plan = footfall.plan("walking-trot", cost="paper")
+def test_a_walking_trot_stays_up_for_five_strides_under_pd():
+    """The paper-cost trot runs 5 whole strides under the pd controller
+    without a fall. Measured here (point contact, 1 ms): speed ratio 0.76,
+    20 of 20 landings, worst timing +65 ms, joint torques at most the 2.5 N m
+    limit (30% of the steps at it on some joint); the feet land hard
+    (300-540 N spikes against m g = 27 N) and slide, and the body yaws by up
+    to 0.4 rad, so the thresholds are loose."""
+    plan = Plan.load(PAPER_TROT)
     result = fs.simulate(plan, strides=5)
     m = result.metrics
     assert m.controller == "pd"
@@ -177,9 +188,9 @@ def test_paper_cost_walking_trot_stays_up_for_five_strides_under_pd():
 @pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
-    reason="measured: the default (shaped-cost) walking trot falls under pd at 0.87 s "
-    "(roll 0.8 rad): the plan carries the body on one foot at a time with the COM up to "
-    "8 cm off the stance diagonal, and the pd controller does not feed the base back",
+    reason="measured: the walking trot falls under pd within its first whole stride, "
+    "rolling past 0.8 rad (0.87 s of 1.25 s): the plan carries the body on one foot at a "
+    "time with the COM up to 8 cm off the stance diagonal, and pd does not feed the base back",
 )
 def test_walking_trot_is_followed_for_five_strides(trot):
     result = fs.simulate(trot, strides=5)

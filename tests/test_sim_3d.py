@@ -188,9 +188,9 @@ def test_a_walking_trot_stays_up_for_five_strides_under_pd():
 @pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
-    reason="measured: the walking trot falls under pd within its first whole stride, "
-    "rolling past 0.8 rad (0.87 s of 1.25 s): the plan carries the body on one foot at a "
-    "time with the COM up to 8 cm off the stance diagonal, and pd does not feed the base back",
+    reason="measured: the walking trot falls under pd at the end of its first whole stride, "
+    "rolling past 0.8 rad (0.62 s of 0.625 s): the plan balances the body on its stance "
+    "diagonal with the COM up to 4 cm off it, and pd does not feed the base back",
 )
 def test_walking_trot_is_followed_for_five_strides(trot):
     result = fs.simulate(trot, strides=5)

@@ -258,25 +258,26 @@ def test_snapshot_draws_the_3d_robot_obliquely(trot, tmp_path):
     assert plot_snapshot(trot, tmp_path / "snapshot.png").stat().st_size > 10_000
 
 
-def test_max_tilt_bounds_the_whole_rotation():
-    """max_tilt bounds a free body's rotation from level through its
-    quaternion's scalar part (a turn by 2 acos w), and a planar body's pitch;
-    an angle outside (0, pi/3] is refused."""
+def test_max_tilt_bounds_each_body_angle():
+    """max_tilt bounds a free body's angle about each axis through its
+    quaternion's vector part (sin(angle / 2) per axis), and a planar body's
+    pitch; an angle outside (0, pi/3] is refused."""
     from footfall.errors import ParameterError
     from footfall.nlp import GaitProblem, NlpOptions
 
     gait = get_gait("walking-trot")
     robot = footfall.get_robot("littledog")
     p = GaitProblem(gait, options=NlpOptions.for_gait(gait, robot, max_tilt=0.1))
-    w = p.vars.q[:, p.model.base.quaternion[0]]
     # (the last knot is its mirrored first, by the periodicity rows)
-    np.testing.assert_allclose(p.lbx[w[:-1]], np.cos(0.05))
+    vector = p.vars.q[:-1][:, p.orientation_index]
+    np.testing.assert_allclose(p.ubx[vector], np.sin(0.05))
+    np.testing.assert_allclose(p.lbx[vector], -np.sin(0.05))
     free = GaitProblem(gait)
-    np.testing.assert_allclose(free.lbx[free.vars.q[:-1, free.model.base.quaternion[0]]], 0.0)
+    np.testing.assert_allclose(free.ubx[free.vars.q[:-1][:, free.orientation_index]], 0.5)
     walk = GaitProblem("walk", options=NlpOptions(max_tilt=0.2))
     pitch = walk.vars.q[:-1, walk.orientation_index[0]]
     np.testing.assert_allclose(walk.ubx[pitch], 0.2)
     np.testing.assert_allclose(walk.lbx[pitch], -0.2)
-    for bad in (0.0, 1.1, "0.1"):
+    for bad in (0.0, 1.1, "0.1", None):
         with pytest.raises(ParameterError, match="max_tilt"):
             NlpOptions(max_tilt=bad)

@@ -84,8 +84,8 @@ def register(sub) -> None:
     p.add_argument(
         "--max-tilt",
         type=finite_float,
-        help="the body's largest rotation from level [rad], up to pi/3 (default: pi/3 about "
-        "each body axis)",
+        help="the body's largest angle from level about each of its axes [rad], up to pi/3 "
+        "(default: pi/3)",
     )
     p.add_argument(
         "--force-gating",

@@ -17,8 +17,9 @@ COSTS = ("shaped", "paper")
 FORCE_GATINGS = ("start", "both")
 #: The default lower bound on the COM height above the ground [m].
 DEFAULT_MIN_COM_HEIGHT = 0.07
-#: The body's largest angle about each of its axes [rad]; it keeps the body
-#: box's lower corners its lowest points.
+#: The body's largest angle about each of its axes [rad] (the default and
+#: the most of ``max_tilt``); it keeps the body box's lower corners its
+#: lowest points.
 MAX_TILT = math.pi / 3
 
 
@@ -80,8 +81,9 @@ class NlpOptions:
             eq. (6)) or "trapezoidal" (velocities linear over the interval:
             the COM then follows each interval's constant force exactly, and
             a landing foot arrives at rest).
-        max_tilt: the body's largest rotation from level [rad], in (0, pi/3]
-            (None: pi/3 about each body axis, the planner's own limit).
+        max_tilt: the body's largest angle from level about each of its axes
+            [rad], in (0, pi/3] (a planar body's pitch; a free body's roll,
+            pitch and yaw, through its quaternion's vector part).
         weights: overrides of the cost weights, see :mod:`footfall.nlp.costs`.
     """
 
@@ -94,7 +96,7 @@ class NlpOptions:
     touchdown_speed: float | None = None
     effort_fraction: float = 1.0
     integration: str = "backward_euler"
-    max_tilt: float | None = None
+    max_tilt: float = MAX_TILT
     weights: dict = field(default_factory=dict)
 
     @classmethod
@@ -144,11 +146,13 @@ class NlpOptions:
             raise ParameterError(
                 f"touchdown_speed must be positive [m/s] or None, got {self.touchdown_speed}"
             )
-        if self.max_tilt is not None and not (
-            isinstance(self.max_tilt, (int, float)) and 0 < self.max_tilt <= MAX_TILT
+        if not (
+            isinstance(self.max_tilt, (int, float))
+            and not isinstance(self.max_tilt, bool)
+            and 0 < self.max_tilt <= MAX_TILT
         ):
             raise ParameterError(
-                f"max_tilt must be an angle in (0, {MAX_TILT:.4g}] rad (pi/3) or None, got "
+                f"max_tilt must be an angle in (0, {MAX_TILT:.4g}] rad (pi/3), got "
                 f"{self.max_tilt!r}"
             )
         if not 0 < self.effort_fraction <= 1:

@@ -71,7 +71,7 @@ from footfall.gaits import Gait, get_gait, stance_runs
 from footfall.nlp.costs import WEIGHT_NAMES
 from footfall.nlp.guess import foot_guess, hip_offsets, initial_guess
 from footfall.nlp.model import RobotFunctions, robot_functions
-from footfall.nlp.options import MAX_TILT, NlpOptions
+from footfall.nlp.options import NlpOptions
 from footfall.nlp.solve import DEFAULT_SOLVER
 from footfall.nlp.structure import H_SCALE, Spec, Structure
 from footfall.robot import GRAVITY, Robot, get_robot
@@ -374,14 +374,11 @@ class GaitProblem:
         tilt = self.orientation_index
         most = self.options.max_tilt
         if len(tilt) == 1:  # planar: the pitch
-            limit = MAX_TILT if most is None else most
-            qlo[tilt], qhi[tilt] = -limit, limit
+            qlo[tilt], qhi[tilt] = -most, most
         else:  # a quaternion's vector part is sin(angle / 2) times the axis
-            qlo[tilt], qhi[tilt] = -np.sin(MAX_TILT / 2), np.sin(MAX_TILT / 2)
+            qlo[tilt], qhi[tilt] = -np.sin(most / 2), np.sin(most / 2)
             w = self.model.base.quaternion[0]
-            # the hemisphere of the level pose; a unit quaternion turns by
-            # 2 acos(w), so w bounds the whole rotation
-            qlo[w], qhi[w] = (0.0 if most is None else np.cos(most / 2)), 1.0
+            qlo[w], qhi[w] = 0.0, 1.0  # the hemisphere of the level pose
         self._bound(self.vars.q, qlo, qhi)
         self._bound(self.vars.v, lim["v_lower"], lim["v_upper"])
 

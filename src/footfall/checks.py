@@ -229,6 +229,7 @@ class _Model:
 
     plant: Any
     scene_graph: Any
+    diagram: Any  # the plant and its SceneGraph, for distance queries
     position_names: list[str]
     velocity_names: list[str]
     mass: float
@@ -245,23 +246,26 @@ class _Model:
     capsules: list[tuple[Any, np.ndarray]] = field(default_factory=list)
     # (position, velocity) index of each free body's quaternion and angular velocity
     quaternions: list[tuple[int, int]] = field(default_factory=list)
+    # (geometry A, geometry B, name A, name B): collision shapes on different legs
+    leg_pairs: list[tuple[Any, Any, str, str]] = field(default_factory=list)
 
 
 @lru_cache(maxsize=4)
 def _load_model(urdf_path: str) -> _Model:
-    from pydrake.geometry import Box, Capsule, SceneGraph, Sphere
+    from pydrake.geometry import Box, Capsule, Sphere
     from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.multibody.tree import BodyIndex, QuaternionFloatingJoint
+    from pydrake.systems.framework import DiagramBuilder
 
-    plant = MultibodyPlant(0.0)
-    scene_graph = SceneGraph()
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     try:
         Parser(plant).AddModels(urdf_path)
     except RuntimeError as e:  # Drake's parser reports bad URDFs this way
         raise PlanFileError(f"cannot parse the plan's URDF {urdf_path}: {e}") from None
     plant.Finalize()
+    diagram = builder.Build()
     context = plant.CreateDefaultContext()
     inspector = scene_graph.model_inspector()
     boxes: list[tuple[Any, np.ndarray]] = []
@@ -286,6 +290,7 @@ def _load_model(urdf_path: str) -> _Model:
     return _Model(
         plant=plant,
         scene_graph=scene_graph,
+        diagram=diagram,
         position_names=list(plant.GetPositionNames(add_model_instance_prefix=False)),
         velocity_names=list(plant.GetVelocityNames(add_model_instance_prefix=False)),
         mass=float(plant.CalcTotalMass(context)),
@@ -304,7 +309,41 @@ def _load_model(urdf_path: str) -> _Model:
             for j in (plant.get_joint(i) for i in plant.GetJointIndices())
             if isinstance(j, QuaternionFloatingJoint)
         ],
+        leg_pairs=_leg_pairs(plant, inspector),
     )
+
+
+def _leg_pairs(plant, inspector) -> list[tuple[Any, Any, str, str]]:
+    """The pairs of collision geometries on different legs (a leg: the bodies
+    below one child of the base body), with their names."""
+    from pydrake.multibody.tree import BodyIndex
+
+    world = plant.world_body().index()
+    parent = {}
+    for j in plant.GetJointIndices():
+        joint = plant.get_joint(j)
+        if joint.parent_body().index() != world:
+            parent[joint.child_body().index()] = joint.parent_body().index()
+
+    def leg(index):  # the base body's child this body hangs from (None: the base)
+        below = None
+        while index in parent:
+            index, below = parent[index], index
+        return below
+
+    geometries = []
+    for i in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(i))
+        branch = leg(body.index())
+        if branch is not None:
+            for gid in plant.GetCollisionGeometriesForBody(body):
+                geometries.append((branch, gid, f"{body.name()} {inspector.GetName(gid)}"))
+    return [
+        (a[1], b[1], a[2], b[2])
+        for k, a in enumerate(geometries)
+        for b in geometries[k + 1 :]
+        if a[0] != b[0]
+    ]
 
 
 def _capsule_outline(X_BG, radius: float, length: float, points: int = 32) -> np.ndarray:
@@ -1271,6 +1310,24 @@ def check_body_clearance(d: _Data) -> Check:
     return _make("body_clearance", worst, d.tol["body_clearance_tol"], "m", where, knot)
 
 
+def _leg_samples(d: _Data):
+    """The plan at the knots and at LEG_SAMPLES points of each interval, where
+    backward Euler moves q linearly: (knot k, fraction s of interval k, time
+    [s], q) for each."""
+    q = np.asarray(d.plan.q, dtype=float)
+    t = np.asarray(d.plan.t, dtype=float)
+    for k in range(d.n):
+        for s in np.linspace(0.0, 1.0, LEG_SAMPLES, endpoint=False) if k < d.n - 1 else [0.0]:
+            if s == 0.0:
+                yield k, s, t[k], q[k]
+            else:
+                yield k, s, (1.0 - s) * t[k] + s * t[k + 1], (1.0 - s) * q[k] + s * q[k + 1]
+
+
+def _sample_name(k: int, s: float) -> str:
+    return f"{'knot' if s == 0.0 else 'after knot'} {k}"
+
+
 def check_leg_clearance(d: _Data) -> Check:
     """The legs' collision capsules (from the URDF: shanks) stay out of the
     terrain along the plan: at the knots and at LEG_SAMPLES points of each
@@ -1280,72 +1337,22 @@ def check_leg_clearance(d: _Data) -> Check:
         return _skip("leg_clearance", "the URDF has no capsule", tol, "m")
     plant = d.model.plant
     context = plant.CreateDefaultContext()
-    q = np.asarray(d.plan.q, dtype=float)
-    t = np.asarray(d.plan.t, dtype=float)
     worst, where, knot = 0.0, "", None
-    for k in range(d.n):
-        for s in np.linspace(0.0, 1.0, LEG_SAMPLES, endpoint=False) if k < d.n - 1 else [0.0]:
-            qs = q[k] if s == 0.0 else (1.0 - s) * q[k] + s * q[k + 1]
-            plant.SetPositions(context, qs)
-            for body, outline in d.model.capsules:
-                X = plant.EvalBodyPoseInWorld(context, body)
-                points = (X.rotation().matrix() @ outline.T).T + X.translation()
-                pen = d.terrain.penetration(points[:, [0, 2]])
-                if pen > worst:
-                    at = (1.0 - s) * t[k] + s * t[k + 1] if s else t[k]
-                    worst, knot = pen, k
-                    where = (
-                        f"{body.name()} {1000 * pen:.3g} mm inside the ground at t = {at:.3f} s "
-                        f"({'knot' if s == 0.0 else 'after knot'} {k})"
-                    )
+    for k, s, at, qs in _leg_samples(d):
+        plant.SetPositions(context, qs)
+        for body, outline in d.model.capsules:
+            X = plant.EvalBodyPoseInWorld(context, body)
+            points = (X.rotation().matrix() @ outline.T).T + X.translation()
+            pen = d.terrain.penetration(points[:, [0, 2]])
+            if pen > worst:
+                worst, knot = pen, k
+                where = (
+                    f"{body.name()} {1000 * pen:.3g} mm inside the ground at t = {at:.3f} s "
+                    f"({_sample_name(k, s)})"
+                )
     if knot is None:
         where = f"{len(d.model.capsules)} leg capsule(s) above the ground at every sample"
     return _make("leg_clearance", worst, tol, "m", where, knot)
-
-
-@lru_cache(maxsize=4)
-def _leg_geometry(urdf_path: str):
-    """A plant in a diagram with its SceneGraph, for distance queries, and
-    the pairs of collision geometries on different legs (a leg: the bodies
-    below one child of the base body)."""
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-    from pydrake.multibody.tree import BodyIndex
-    from pydrake.systems.framework import DiagramBuilder
-
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    Parser(plant).AddModels(urdf_path)
-    plant.Finalize()
-    diagram = builder.Build()
-    world = plant.world_body().index()
-    parent = {}
-    for j in plant.GetJointIndices():
-        joint = plant.get_joint(j)
-        if joint.parent_body().index() != world:
-            parent[joint.child_body().index()] = joint.parent_body().index()
-
-    def leg(index):  # the base body's child this body hangs from (None: the base)
-        below = None
-        while index in parent:
-            index, below = parent[index], index
-        return below
-
-    inspector = scene_graph.model_inspector()
-    geometries = []
-    for i in range(plant.num_bodies()):
-        body = plant.get_body(BodyIndex(i))
-        branch = leg(body.index())
-        if branch is not None:
-            for gid in plant.GetCollisionGeometriesForBody(body):
-                geometries.append((branch, gid, f"{body.name()} {inspector.GetName(gid)}"))
-    pairs = [
-        (a[1], b[1], a[2], b[2])
-        for k, a in enumerate(geometries)
-        for b in geometries[k + 1 :]
-        if a[0] != b[0]
-    ]
-    return plant, scene_graph, diagram, pairs
 
 
 def check_legs_apart(d: _Data) -> Check:
@@ -1354,28 +1361,24 @@ def check_legs_apart(d: _Data) -> Check:
     knots and at LEG_SAMPLES points of each interval, where backward Euler
     moves q linearly, is not negative [m]."""
     tol = d.tol["body_clearance_tol"]
-    plant, scene_graph, diagram, pairs = _leg_geometry(str(resolve_urdf(d.plan)))
-    if not pairs:
+    model = d.model
+    if not model.leg_pairs:
         return _skip("legs_apart", "no two legs carry collision shapes", tol, "m")
-    context = diagram.CreateDefaultContext()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    sg_context = scene_graph.GetMyContextFromRoot(context)
-    q = np.asarray(d.plan.q, dtype=float)
-    t = np.asarray(d.plan.t, dtype=float)
+    context = model.diagram.CreateDefaultContext()
+    plant_context = model.plant.GetMyMutableContextFromRoot(context)
+    sg_context = model.scene_graph.GetMyContextFromRoot(context)
     nearest, where, knot = np.inf, "", None
-    for k in range(d.n):
-        for s in np.linspace(0.0, 1.0, LEG_SAMPLES, endpoint=False) if k < d.n - 1 else [0.0]:
-            plant.SetPositions(plant_context, q[k] if s == 0.0 else (1.0 - s) * q[k] + s * q[k + 1])
-            query = scene_graph.get_query_output_port().Eval(sg_context)
-            for a, b, name_a, name_b in pairs:
-                distance = query.ComputeSignedDistancePairClosestPoints(a, b).distance
-                if distance < nearest:
-                    at = (1.0 - s) * t[k] + s * t[k + 1] if s else t[k]
-                    nearest, knot = distance, k
-                    where = (
-                        f"{name_a} and {name_b} {1000 * distance:.3g} mm apart at t = {at:.3f} s "
-                        f"({'knot' if s == 0.0 else 'after knot'} {k})"
-                    )
+    for k, s, at, qs in _leg_samples(d):
+        model.plant.SetPositions(plant_context, qs)
+        query = model.scene_graph.get_query_output_port().Eval(sg_context)
+        for a, b, name_a, name_b in model.leg_pairs:
+            distance = query.ComputeSignedDistancePairClosestPoints(a, b).distance
+            if distance < nearest:
+                nearest, knot = distance, k
+                where = (
+                    f"{name_a} and {name_b} {1000 * distance:.3g} mm apart at t = {at:.3f} s "
+                    f"({_sample_name(k, s)})"
+                )
     return _make("legs_apart", max(0.0, -nearest), tol, "m", where, knot)
 
 

@@ -191,17 +191,9 @@ def run(args) -> int:
             )
         schedule = read_schedule(args.schedule, gait.feet)
     out = writable_folder(args.out or Path("runs") / gait.name)
-    kwargs = {}
-    if args.min_com_height is not None:
-        kwargs["min_com_height"] = args.min_com_height
-    if args.force_gating is not None:
-        kwargs["force_gating"] = args.force_gating
-    if args.period_slack is not None:
-        kwargs["period_slack"] = args.period_slack
-    if args.integration is not None:
-        kwargs["integration"] = args.integration
-    if args.max_tilt is not None:
-        kwargs["max_tilt"] = args.max_tilt
+    # the NLP options given on the command line; the others keep their defaults
+    given = ("min_com_height", "force_gating", "period_slack", "integration", "max_tilt")
+    kwargs = {name: getattr(args, name) for name in given if getattr(args, name) is not None}
     robot = footfall.get_robot(gait.robot if args.robot is None else args.robot)
     options = NlpOptions.for_gait(gait, robot, cost=args.cost, **kwargs)
     try:

@@ -5,7 +5,7 @@ the build time of the problem (cold: its structure built in this process;
 cached: built before), the solve time, iterations, cost and convergence, for
 
 * ``ipopt``  CasADi's IPOPT with exact Hessians (the default solver),
-* ``ipopt-c`` the same, with the derivatives as compiled C (``compiled=True``;
+* ``ipopt-c`` the same, with the NLP's functions as compiled C (``compiled=True``;
   only where a C compiler is found), and the time to build or load them,
 * ``snopt``  Drake's SNOPT on the same formulation, measured in the same run:
   the baseline of the ratio.
@@ -40,7 +40,7 @@ import time
 from footfall.gaits import GAITS, get_gait
 from footfall.nlp import GaitProblem
 from footfall.nlp import problem as nlp_problem
-from footfall.nlp.compiled import compiler, derivatives
+from footfall.nlp.compiled import compiler, functions
 from footfall.nlp.model import cache_dir
 from footfall.nlp.options import COSTS, NlpOptions
 from footfall.robot import get_robot
@@ -50,7 +50,7 @@ def measure_new(
     gait, solver: str, runs: int, robot: str, compiled: bool = False, cost: str = "shaped"
 ) -> dict:
     """Build (cold and cached) and solve with the CasADi formulation; with
-    `compiled`, also the time to build (or load) the compiled derivatives."""
+    `compiled`, also the time to build (or load) the compiled functions."""
     nlp_problem._STRUCTURES.clear()
     gait = get_gait(gait)
     options = NlpOptions.for_gait(gait, get_robot(robot), cost=cost)
@@ -64,7 +64,7 @@ def measure_new(
     if compiled:
         known = set(cache_dir().glob("nlp-*.so"))
         t0 = time.perf_counter()
-        derivatives(problem.structure)
+        functions(problem.structure)
         library = f"{time.perf_counter() - t0:.2f} s"
         library += " (loaded)" if set(cache_dir().glob("nlp-*.so")) == known else " (built)"
     results = [problem.solve(solver=solver, compiled=compiled) for _ in range(runs)]
@@ -130,9 +130,7 @@ def main() -> None:
     if not args.no_snopt:
         variants.append(("snopt", "snopt", False))
 
-    print(
-        f"robot {args.robot}, cost {args.cost}; ipopt-c: IPOPT with the derivatives as compiled C"
-    )
+    print(f"robot {args.robot}, cost {args.cost}; ipopt-c: IPOPT with the functions as compiled C")
     w = max(len(g) for g in gaits) + 1
     print(
         f"{'gait':<{w}}{'solver':<8}{'build cold':>11}{'cached':>8}{'solve':>8}{'iter':>6}"

@@ -388,10 +388,11 @@ def test_stance_height_is_fixed_once_per_knot():
     np.testing.assert_array_equal(bounded.T, p.stance[:, 1:] & p.stance[:, :-1])
 
 
-def test_compiled_derivatives_give_the_same_solve_and_are_built_once(tmp_path, monkeypatch):
-    """compiled=True: the same derivatives as C, so the same iterates (same
-    iterations, same point); the library is built once per structure and found
-    in the cache folder by a later process (here: a fresh structure)."""
+def test_compiled_functions_give_the_same_solve_and_are_built_once(tmp_path, monkeypatch):
+    """compiled=True: the same cost, rows and derivatives as C, so the same
+    iterates (same iterations, same point and multipliers, for warm starts);
+    the library is built once per structure and found in the cache folder by
+    a later process (here: a fresh structure)."""
     from footfall.nlp import compiled, problem
 
     monkeypatch.setenv("FOOTFALL_CACHE_DIR", str(tmp_path))
@@ -403,6 +404,12 @@ def test_compiled_derivatives_give_the_same_solve_and_are_built_once(tmp_path, m
     assert fast.success and fast.report.compiled and not plain.report.compiled
     assert fast.report.iterations == plain.report.iterations
     np.testing.assert_allclose(fast.x, plain.x, atol=1e-6)
+    np.testing.assert_allclose(fast.lam_g, plain.lam_g, atol=1e-6)
+    np.testing.assert_allclose(fast.lam_x, plain.lam_x, atol=1e-6)
+    assert fast.report.cost == pytest.approx(plain.report.cost, abs=1e-9)
+    # another solver of the same structure (other settings, a warm start) reuses the library
+    warm = p.solve(compiled=True, guess=fast.x, duals=(fast.lam_g, fast.lam_x))
+    assert warm.success and warm.report.warm_start and warm.report.iterations <= 5
     libraries = list(tmp_path.glob("nlp-*.so"))
     assert len(libraries) == 1
     built = libraries[0].stat().st_mtime_ns
@@ -412,7 +419,7 @@ def test_compiled_derivatives_give_the_same_solve_and_are_built_once(tmp_path, m
     assert libraries[0].stat().st_mtime_ns == built  # loaded, not built again
 
 
-def test_compiled_derivatives_without_a_compiler_is_a_clear_error(monkeypatch):
+def test_compiled_functions_without_a_compiler_is_a_clear_error(monkeypatch):
     from footfall.errors import SolverUnavailableError
     from footfall.nlp import compiled, problem
 

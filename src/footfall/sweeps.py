@@ -61,7 +61,7 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("status", "string", "the solver's status words, or 'error'"),
     ("iterations", "int64", "solver iterations"),
     ("max_iter", "int64", "the iteration limit asked (null: footfall's default)"),
-    ("compiled", "bool", "the NLP's derivatives ran as compiled C (footfall.nlp.compiled)"),
+    ("compiled", "bool", "the NLP's functions ran as compiled C (footfall.nlp.compiled)"),
     ("cost", "float64", "the NLP's objective at the solution [-]"),
     ("solve_time", "float64", "solver wall time [s]"),
     ("build_time", "float64", "problem build time [s] (milliseconds with a cached structure)"),
@@ -481,7 +481,7 @@ def sweep(
         max_iter: IPOPT's iteration limit per point (default: footfall's,
             3000): bounds the time spent on points that do not converge.
             Rows made with another limit are run again.
-        compiled: evaluate the NLP's derivatives as compiled C, about twice
+        compiled: evaluate the NLP's functions as compiled C, about twice
             as fast a solve; each worker needs a C compiler, and the first
             build of a problem structure takes seconds (then it is cached on
             disk).

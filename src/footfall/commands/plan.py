@@ -125,7 +125,7 @@ def register(sub) -> None:
     p.add_argument(
         "--compiled",
         action="store_true",
-        help="evaluate the NLP's derivatives as compiled C (IPOPT): about twice as fast a "
+        help="evaluate the NLP's functions as compiled C (IPOPT): about twice as fast a "
         "solve, after a build of a few seconds once per problem structure (cached on disk); "
         "needs a C compiler",
     )

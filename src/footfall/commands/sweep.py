@@ -100,7 +100,7 @@ def register(sub) -> None:
     p.add_argument(
         "--compiled",
         action="store_true",
-        help="evaluate the NLP's derivatives as compiled C: about twice as fast a solve; "
+        help="evaluate the NLP's functions as compiled C: about twice as fast a solve; "
         "needs a C compiler on each worker, and a few seconds once per problem structure",
     )
     p.add_argument(

@@ -49,7 +49,7 @@ def plan_gait(
             ``nlp_options`` with ``cost``).
         solver: "ipopt" (default: CasADi's, exact Hessians) or "snopt" (Drake's);
             solver_options: passed through.
-        compiled: evaluate the derivatives as compiled C (IPOPT; needs a C
+        compiled: evaluate the NLP's functions as compiled C (IPOPT; needs a C
             compiler, built once per problem structure and cached on disk).
         keep_failed: return the plan of a failed solve instead of raising.
 

@@ -1,14 +1,15 @@
-"""The NLP's derivatives as compiled C, for solves that repeat (sweeps, benchmarks).
+"""The NLP's functions as compiled C, for solves that repeat (sweeps, benchmarks).
 
-The gradient of the cost, the constraint Jacobian and the Hessian of the
-Lagrangian of a :class:`~footfall.nlp.structure.Structure` are generated as C
-by CasADi and built into a shared library with the machine's C compiler
-(``$CC``, else ``cc`` or ``gcc``), once per structure: the library is kept in
-footfall's cache folder, named by a hash of its source, so later processes load
-it at once. Evaluated as C they take a quarter of the time they take in
-CasADi's virtual machine, which halves a walk's solve; building the library
-takes seconds (numbers in lab/notebook.md), so it pays off from a few solves
-of the same structure on.
+The cost, the constraint rows, the gradient of the cost, the constraint
+Jacobian and the Hessian of the Lagrangian of a
+:class:`~footfall.nlp.structure.Structure` are generated as C by CasADi and
+built into a shared library with the machine's C compiler (``$CC``, else
+``cc`` or ``gcc``), once per structure: the library is kept in footfall's
+cache folder, named by a hash of its source, so later processes load it at
+once. Evaluated as C they take a quarter of the time they take in CasADi's
+virtual machine, which halves a walk's solve; building the library takes
+seconds (numbers in lab/notebook.md), so it pays off from a few solves of the
+same structure on.
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ from footfall.errors import SolverUnavailableError
 #: optimization level of the build: -O2 builds several times slower for
 #: little faster code on these functions (lab/notebook.md)
 FLAGS = ("-O1", "-shared", "-fPIC")
-NAMES = ("grad_f", "jac_g", "hess_lag")
+#: the cost f and the rows g each on its own, so that IPOPT's call of one does
+#: not evaluate the other
+NAMES = ("f", "g", "grad_f", "jac_g", "hess_lag")
 
 
 def compiler() -> str | None:
@@ -36,10 +39,11 @@ def compiler() -> str | None:
     return None
 
 
-def derivatives(structure) -> dict:
-    """{"grad_f", "jac_g", "hess_lag"}: the structure's derivative functions,
-    loaded from their compiled library (built first if it is not in the
-    cache). Raises SolverUnavailableError without a working C compiler."""
+def functions(structure) -> dict:
+    """{"f", "g", "grad_f", "jac_g", "hess_lag"}: the structure's cost, rows
+    and derivative functions of (x, p), loaded from their compiled library
+    (built first if it is not in the cache). Raises SolverUnavailableError
+    without a working C compiler."""
     import casadi as ca
 
     if getattr(structure, "compiled", None) is None:
@@ -51,14 +55,26 @@ def derivatives(structure) -> dict:
             )
         gen = ca.CodeGenerator("footfall_nlp.c", {"with_header": False})
         for name in NAMES:
-            gen.add(getattr(structure, name))
+            gen.add(_function(structure, name))
         source = gen.dump()
         digest = hashlib.sha256(
             "\0".join([source, ca.__version__, cc, *FLAGS]).encode()
         ).hexdigest()[:20]
         library = _built(source, digest, cc)
-        structure.compiled = {name: ca.external(name, str(library)) for name in NAMES}
+        structure.compiled = {
+            name: ca.external(_function(structure, name).name(), str(library)) for name in NAMES
+        }
     return structure.compiled
+
+
+def _function(structure, name: str):
+    """The structure's function `name` of (x, p)."""
+    import casadi as ca
+
+    if name in ("f", "g"):
+        expr = getattr(structure, name)
+        return ca.Function(f"nlp_{name}", [structure.x, structure.p], [expr], ["x", "p"], [name])
+    return getattr(structure, name)
 
 
 def _built(source: str, digest: str, cc: str) -> Path:

@@ -73,7 +73,7 @@ class SolveReport:
         num_variables, num_constraints: the problem's size (rows, not bounds).
         cached: the problem's structure came from the process cache.
         warm_start: the solve started from given multipliers too.
-        compiled: the derivatives were evaluated as compiled C.
+        compiled: the NLP's functions were evaluated as compiled C.
         options: the solver options used.
     """
 
@@ -145,9 +145,9 @@ def solve(
         guess: the starting point (default: :meth:`GaitProblem.initial_guess`).
         duals: (lam_g, lam_x) multipliers to warm-start IPOPT from, e.g. a
             previous SolveResult's; ignored by SNOPT.
-        compiled: evaluate the derivatives as compiled C
-            (:mod:`footfall.nlp.compiled`: built once per structure with the
-            machine's C compiler and cached on disk); IPOPT only.
+        compiled: evaluate the cost, the rows and their derivatives as
+            compiled C (:mod:`footfall.nlp.compiled`: built once per structure
+            with the machine's C compiler and cached on disk); IPOPT only.
     """
     name = str(solver).lower()
     if name not in SOLVERS:
@@ -195,14 +195,19 @@ def _ipopt_solver(problem, settings: dict, compiled: bool = False):
         # CasADi's IPOPT plugin loads here would spin a second core for no gain
         # (lab/notebook.md); a user's own setting is kept.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-        nlp = {"x": s.x, "p": s.p, "f": s.f, "g": s.g}
+        opts = {"ipopt": dict(settings), "print_time": False, "error_on_fail": False}
         if compiled:
-            from footfall.nlp.compiled import derivatives
+            from footfall.nlp.compiled import functions
 
-            funs = derivatives(s)
+            funs = dict(functions(s))
+            nlp = {"x": s.x, "p": s.p, "f": funs.pop("f")(s.x, s.p), "g": funs.pop("g")(s.x, s.p)}
+            # compiled f and g have no derivatives of their own, and CasADi's
+            # multipliers of p, the one thing it would need them for, go unused
+            opts.update(no_nlp_grad=True, calc_lam_p=False)
         else:
+            nlp = {"x": s.x, "p": s.p, "f": s.f, "g": s.g}
             funs = {"grad_f": s.grad_f, "jac_g": s.jac_g, "hess_lag": s.hess_lag}
-        opts = {"ipopt": dict(settings), "print_time": False, "error_on_fail": False, **funs}
+        opts.update(funs)
         try:
             s.solvers[key] = ca.nlpsol("footfall", "ipopt", nlp, opts)
         except RuntimeError as e:

@@ -82,7 +82,7 @@ class Structure:
         nz, ni: variables per knot and per interval.
         knot_rows, interval_rows, cycle_rows: the row segments.
         solvers: solvers built on this structure, made on first use.
-        compiled: grad_f, jac_g and hess_lag as compiled C, once loaded.
+        compiled: f, g, grad_f, jac_g and hess_lag as compiled C, once loaded.
     """
 
     def __init__(self, model: RobotFunctions, robot, spec: Spec):
@@ -167,7 +167,7 @@ class Structure:
             if time.perf_counter() - t0 > SAVE_AFTER:
                 save_functions(path, [self.grad_f, self.jac_g, self.hess_lag])
         self.solvers: dict = {}
-        #: the derivatives as compiled C, loaded on first use (footfall.nlp.compiled)
+        #: the functions as compiled C, loaded on first use (footfall.nlp.compiled)
         self.compiled: dict | None = None
 
     # ---------------------------------------------------------- derivatives

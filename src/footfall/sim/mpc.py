@@ -26,7 +26,7 @@ The joint PD (in the plant, as for ``"pd"``) then follows the new plan, with
 its inverse-dynamics torques fed forward. A re-plan that does not converge
 within :data:`MAX_ITERATIONS` keeps the previous one, and the plan itself is
 followed again once that has run out. The simulation waits for each solve:
-about 0.2 s with the derivatives compiled as C (:mod:`footfall.nlp.compiled`,
+about 0.2 s with its functions compiled as C (:mod:`footfall.nlp.compiled`,
 used when the machine has a C compiler; built once per structure, some
 seconds), 0.45 s without, so a run takes 10-25 times its simulated time.
 
@@ -154,7 +154,7 @@ class Replanner:
                 "knot's, and this plan's schedule changes contacts at every knot"
             )
         self.stats = MpcStats()
-        self.compiled = compiler() is not None  # derivatives as C: half the solve time
+        self.compiled = compiler() is not None  # functions as C: half the solve time
 
     def next_knot(self, k: int) -> int | None:
         """How many knots after knot k the next re-plan is due (a periodic

@@ -26,9 +26,10 @@ from footfall.errors import SolverUnavailableError
 #: optimization level of the build: -O2 builds several times slower for
 #: little faster code on these functions (lab/notebook.md)
 FLAGS = ("-O1", "-shared", "-fPIC")
-#: the cost f and the rows g each on its own, so that IPOPT's call of one does
-#: not evaluate the other
+#: the compiled functions: the cost f and the rows g each on its own, so that
+#: IPOPT's call of one does not evaluate the other, and the derivatives
 NAMES = ("f", "g", "grad_f", "jac_g", "hess_lag")
+DERIVATIVES = NAMES[2:]
 
 
 def compiler() -> str | None:
@@ -53,28 +54,21 @@ def functions(structure) -> dict:
                 "compiled derivatives need a C compiler and none was found: install gcc "
                 "(or set CC), or solve without --compiled"
             )
+        funs = {
+            "f": structure.f_fun,
+            "g": structure.g_fun,
+            **{name: getattr(structure, name) for name in DERIVATIVES},
+        }
         gen = ca.CodeGenerator("footfall_nlp.c", {"with_header": False})
         for name in NAMES:
-            gen.add(_function(structure, name))
+            gen.add(funs[name])
         source = gen.dump()
         digest = hashlib.sha256(
             "\0".join([source, ca.__version__, cc, *FLAGS]).encode()
         ).hexdigest()[:20]
         library = _built(source, digest, cc)
-        structure.compiled = {
-            name: ca.external(_function(structure, name).name(), str(library)) for name in NAMES
-        }
+        structure.compiled = {name: ca.external(funs[name].name(), str(library)) for name in NAMES}
     return structure.compiled
-
-
-def _function(structure, name: str):
-    """The structure's function `name` of (x, p)."""
-    import casadi as ca
-
-    if name in ("f", "g"):
-        expr = getattr(structure, name)
-        return ca.Function(f"nlp_{name}", [structure.x, structure.p], [expr], ["x", "p"], [name])
-    return getattr(structure, name)
 
 
 def _built(source: str, digest: str, cc: str) -> Path:

@@ -196,18 +196,21 @@ def _ipopt_solver(problem, settings: dict, compiled: bool = False):
         # (lab/notebook.md); a user's own setting is kept.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         opts = {"ipopt": dict(settings), "print_time": False, "error_on_fail": False}
+        from footfall.nlp.compiled import DERIVATIVES
+
         if compiled:
             from footfall.nlp.compiled import functions
 
-            funs = dict(functions(s))
-            nlp = {"x": s.x, "p": s.p, "f": funs.pop("f")(s.x, s.p), "g": funs.pop("g")(s.x, s.p)}
+            c = functions(s)
+            f, g = c["f"](s.x, s.p), c["g"](s.x, s.p)
+            opts.update({name: c[name] for name in DERIVATIVES})
             # compiled f and g have no derivatives of their own, and CasADi's
             # multipliers of p, the one thing it would need them for, go unused
             opts.update(no_nlp_grad=True, calc_lam_p=False)
         else:
-            nlp = {"x": s.x, "p": s.p, "f": s.f, "g": s.g}
-            funs = {"grad_f": s.grad_f, "jac_g": s.jac_g, "hess_lag": s.hess_lag}
-        opts.update(funs)
+            f, g = s.f, s.g
+            opts.update({name: getattr(s, name) for name in DERIVATIVES})
+        nlp = {"x": s.x, "p": s.p, "f": f, "g": g}
         try:
             s.solvers[key] = ca.nlpsol("footfall", "ipopt", nlp, opts)
         except RuntimeError as e:

@@ -31,6 +31,7 @@ def relaxation(cr):
     n_sq = len(prog.squares)
     Q = np.zeros((prog.num_vars, prog.num_vars))
     q = np.zeros(prog.num_vars)
+    c0 = prog.linear_cost.const
     for k, coef in prog.linear_cost.terms.items():
         q[k] += coef
     for e, w, _ in prog.squares[:n_sq]:
@@ -39,7 +40,8 @@ def relaxation(cr):
             a[k] = coef
         Q += 2 * w * np.outer(a, a)
         q += 2 * w * e.const * a
-    mp.AddQuadraticCost(Q, q, x, is_convex=True)
+        c0 += w * e.const**2
+    mp.AddQuadraticCost(Q, q, c0, x, is_convex=True)
     for p in prog.perspectives:
         # t * on >= sum e^2: z = (t, on, e...) in the rotated cone
         rows = [{p.t: 1.0}, dict(p.on.terms)] + [dict(e.terms) for e in p.exprs]

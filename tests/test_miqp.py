@@ -909,8 +909,8 @@ def test_a_robot_with_knees_crosses_with_exact_reach():
 
 
 def test_the_greedy_start_crosses_every_terrain_on_the_knee_robot():
-    """SCIP starts from the best greedy walk over the COM profiles
-    (heuristics.warm_start). On the knee robot it used to get stuck one knot
+    """SCIP starts from the greedy walks over the COM profiles, each improved
+    by local search (heuristics.warm_start). On the knee robot it used to get stuck one knot
     before the goal on stepping_stones and gaps (a back foot 6 mm out of
     reach, too late to lift); a foot now lifts at the last knot a swing can
     start from if it cannot stay. With its 0.7 m/s swings the smooth-step COM
@@ -1015,13 +1015,14 @@ def test_the_local_search_lands_near_the_optimum_on_small_crossings(name, settin
     """At 8 knots the greedy walk costs 18-23% more than SCIP's best plan;
     the local search brings its schedule within 0.5% of it, at a feasible
     point that no plan can beat by more than SCIP's gap."""
-    from footfall.miqp.heuristics import warm_start
+    from footfall.miqp.heuristics import MAX_EVALUATIONS, PROFILES, warm_start
 
     cr = miqp.build_crossing(name, knots=8, min_swing_knots=1, **settings)
     start = warm_start(cr)
     assert start.exact and start.cost < start.greedy_cost
     assert bound - 1e-6 <= start.cost <= 1.005 * best
-    assert start.evaluations <= 250
+    # each profile's greedy walk, its local search and the final exact solve
+    assert start.evaluations <= len(PROFILES) * (MAX_EVALUATIONS + 2) + 1
     schedule = start.schedule
     assert np.all(schedule[:, -2:] >= 0) and np.all((schedule >= 0).any(axis=0))
 

@@ -4,10 +4,12 @@ The greedy walk moves the COM from start to goal (along a smooth-step or at
 constant speed). Each foot keeps its foothold for as long as the foothold
 stays within the leg's reach, then swings for as few knots as its speed bound
 allows to the farthest reachable point on a contact segment, never while the
-other foot swings. A local search then moves lift-offs, touchdowns and
-footholds one at a time, and adds or removes steps, keeping a change when the
-schedule's best crossing (:class:`~footfall.miqp.schedule_qp.ScheduleQP`, a
-QP of a few milliseconds) costs less. The best schedule fixes the binaries
+other foot swings. From each greedy walk a local search then moves
+lift-offs, touchdowns and footholds one at a time, and adds or removes steps,
+keeping a change when the schedule's best crossing
+(:class:`~footfall.miqp.schedule_qp.ScheduleQP`, a QP of a few milliseconds)
+costs less; the cheapest schedule of all the searches wins, since the best
+greedy walk does not always lead to the best local optimum. It fixes the binaries
 of a *partial* solution; the solver completes the continuous part (SCIP's
 completesol heuristic). At 20 knots the tree search improves little on its
 first incumbent within a minute, so the incumbent's quality is most of the
@@ -24,7 +26,7 @@ import numpy as np
 from footfall.miqp.formulation import Crossing
 from footfall.miqp.schedule_qp import Completion, Schedule, ScheduleQP
 
-#: QP solves the local search may spend (about 15 ms each at 20 knots); a
+#: QP solves each local search may spend (about 15 ms each at 20 knots); a
 #: count, not a time, so that a crossing gives the same plan on any machine
 MAX_EVALUATIONS = 250
 
@@ -32,6 +34,7 @@ MAX_EVALUATIONS = 250
 PROFILES = {
     "smoothstep": lambda s: 3 * s**2 - 2 * s**3,
     "linear": lambda s: s,
+    "smootherstep": lambda s: s**3 * (10 - 15 * s + 6 * s**2),
 }
 
 
@@ -238,7 +241,7 @@ class WarmStart:
         x: a partial solution (NaN = unknown): the best schedule's binaries.
         schedule: that schedule (see :data:`~footfall.miqp.schedule_qp.Schedule`).
         cost: its crossing's cost [-], exact when `exact`.
-        greedy_cost: the greedy walk's cost before the local search [-].
+        greedy_cost: the cheapest greedy walk's cost, before the local search [-].
         exact: x fixes every binary and `cost` is a feasible crossing's.
         evaluations: QP solves spent.
         seconds: time spent [s].
@@ -267,12 +270,12 @@ class WarmStart:
 
 
 def warm_start(cr: Crossing, max_evaluations: int = MAX_EVALUATIONS) -> WarmStart | None:
-    """The best greedy walk over :data:`PROFILES`, improved by
-    :func:`improve`, as a partial solution; None if no greedy walk has a
-    crossing."""
+    """The greedy walk of each of :data:`PROFILES`, each improved by
+    :func:`improve` (with up to `max_evaluations` QP solves), the cheapest
+    as a partial solution; None if no greedy walk has a crossing."""
     t0 = time.perf_counter()
     qp = ScheduleQP(cr)
-    start, first = None, None
+    found, greedy_cost, first = None, np.inf, None
     for profile in PROFILES:
         greedy = greedy_schedule(cr, profile=profile)
         if greedy is None:
@@ -282,13 +285,15 @@ def warm_start(cr: Crossing, max_evaluations: int = MAX_EVALUATIONS) -> WarmStar
         done = qp.solve(schedule)
         if done is None:
             continue
-        if start is None or done.cost < start[1].cost:
-            start = (schedule, done)
+        greedy_cost = min(greedy_cost, done.cost)
         if first is None and _exact(qp, schedule, done)[0].exact:
             first = time.perf_counter() - t0
-    if start is None:
+        improved = improve(qp, schedule, done, max_evaluations=max_evaluations)
+        if found is None or improved[1].cost < found[1].cost:
+            found = improved
+    if found is None:
         return None
-    schedule, best = improve(qp, *start, max_evaluations=max_evaluations)
+    schedule, best = found
     best, boxes = _exact(qp, schedule, best)
     if first is None and best.exact:
         first = time.perf_counter() - t0
@@ -299,7 +304,7 @@ def warm_start(cr: Crossing, max_evaluations: int = MAX_EVALUATIONS) -> WarmStar
         x=x,
         schedule=schedule,
         cost=best.cost,
-        greedy_cost=start[1].cost,
+        greedy_cost=float(greedy_cost),
         exact=best.exact,
         evaluations=qp.evaluations,
         seconds=time.perf_counter() - t0,

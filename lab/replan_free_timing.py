@@ -1,0 +1,124 @@
+"""Probe: re-plans that may change their first time steps (issue 17).
+
+The re-planner (``controller="mpc"``) keeps the plan's time steps, and the
+knee run's re-plans after its front landing are infeasible within the 5 N m
+torques (notebook, 2026-12-21, sixth session). Here each re-plan's first
+``--free`` intervals may take between (1 - s) and (1 + s) of the plan's time
+step (``--scale s``), and the simulation follows the re-plan's own clock: the
+next re-plan is due when the re-plan followed reaches its next start knot,
+and cycles are counted by knot, not by time.
+
+    python lab/replan_free_timing.py PLAN.json [--strides 10] [--contact point]
+        [--free 3] [--scale 0.3]
+
+PLAN.json: an NLP plan with trapezoidal integration, e.g.
+``footfall plan run --robot sagittal_littledog --integration trapezoidal``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))  # footfall from this checkout
+
+import footfall.sim as fs
+import footfall.sim.mpc as mpc
+import footfall.sim.run as run
+from footfall.nlp import problem as nlp_problem
+from footfall.plan import Plan
+
+
+def free_timing(free: int, scale: float) -> None:
+    """Let the first `free` time steps of every re-plan's solve move by `scale`."""
+    solve = nlp_problem.GaitProblem.solve
+
+    def loosened(self, *a, guess=None, **kw):
+        V = self.vars
+        h = np.asarray(guess)[V.h[:free]]
+        self.lbx[V.h[:free]] = (1.0 - scale) * h
+        self.ubx[V.h[:free]] = (1.0 + scale) * h
+        return solve(self, *a, guess=guess, **kw)
+
+    nlp_problem.GaitProblem.solve = loosened
+
+
+class ClockStepper(mpc.Stepper):
+    """The stepper, with the next re-plan due on the followed re-plan's clock."""
+
+    def advance(self, simulator, plant, instance, t_end: float, stopped) -> None:
+        rp = self.replanner
+        M, T = rp.N - 1, rp.plan.duration
+        h_plan = np.diff(np.asarray(rp.plan.t, dtype=float))
+        context = simulator.get_mutable_context()
+        pctx = plant.GetMyMutableContextFromRoot(context)
+        k, lap, t_knot = 0, 0, 0.0
+        steps, pos = None, 0  # the followed re-plan's time steps, and knots run of them
+        self.log = []
+        while context.get_time() < t_end - 1e-9 and not stopped():
+            j = rp.next_knot(k)
+            if j is None:
+                simulator.AdvanceTo(t_end)
+                return
+            if steps is not None and pos + j <= len(steps):
+                dt = float(steps[pos : pos + j].sum())
+                pos += j
+            else:
+                dt = float(sum(h_plan[(k + n) % M] for n in range(j)))
+                steps = None
+            t_knot += dt
+            simulator.AdvanceTo(min(t_knot, t_end))
+            if stopped() or context.get_time() >= t_end - 1e-9:
+                return
+            q = plant.GetPositions(pctx, instance)
+            v = plant.GetVelocities(pctx, instance)
+            feet = self.model.update(q, v)["p"]
+            touching = [p[2] - self.terrain.height(p[0]) < mpc.TOUCH_HEIGHT for p in feet]
+            lap += (k + j) // M
+            k = (k + j) % M
+            new = rp.replan(k, q, v, touching, lap * rp.gait.stride)
+            if new is not None:
+                self.following.set(new, t_knot)
+                steps, pos = np.diff(np.asarray(new.t, dtype=float)), 0
+                self.log.append((t_knot, k, steps[:3] / h_plan[[(k + n) % M for n in range(3)]]))
+            elif steps is None or self.following.end() < t_knot + float(h_plan[k]) + 1e-9:
+                # back to the plan itself, at this knot's phase
+                self.following.set(rp.plan, t_knot - lap * T - float(rp.plan.t[k]), self.strides)
+                steps = None
+                self.log.append((t_knot, k, None))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("plan")
+    ap.add_argument("--strides", type=int, default=10)
+    ap.add_argument("--contact", default="point")
+    ap.add_argument("--free", type=int, default=3)
+    ap.add_argument("--scale", type=float, default=0.3)
+    args = ap.parse_args()
+    if args.free > 0:
+        free_timing(args.free, args.scale)
+    made = []
+
+    def stepper(*a, **kw):
+        s = ClockStepper(*a, **kw)
+        made.append(s)
+        return s
+
+    run.Stepper = stepper
+    plan = Plan.load(args.plan)
+    res = fs.simulate(plan, strides=args.strides, contact=args.contact, controller="mpc")
+    print(res.summary())
+    if made:
+        scales = [s for _, _, s in made[0].log if s is not None]
+        if scales:
+            a = np.array(scales)
+            print(f"re-plans' first time steps / the plan's: {a.min():.2f}-{a.max():.2f}")
+        print("re-plans that failed:", sum(1 for _, _, s in made[0].log if s is None))
+
+
+if __name__ == "__main__":
+    main()

@@ -9,7 +9,7 @@ next re-plan is due when the re-plan followed reaches its next start knot,
 and cycles are counted by knot, not by time.
 
     python lab/replan_free_timing.py PLAN.json [--strides 10] [--contact point]
-        [--free 3] [--scale 0.3]
+        [--free 3] [--scale 0.3] [--on-failure] [--consistent]
 
 PLAN.json: an NLP plan with trapezoidal integration, e.g.
 ``footfall plan run --robot sagittal_littledog --integration trapezoidal``.
@@ -31,19 +31,61 @@ import footfall.sim.run as run
 from footfall.nlp import problem as nlp_problem
 from footfall.plan import Plan
 
+CURRENT = {}  # the knot the re-plan being solved starts from
 
-def free_timing(free: int, scale: float) -> None:
-    """Let the first `free` time steps of every re-plan's solve move by `scale`."""
+
+def free_timing(free: int, scale: float, on_failure: bool, offsets=None) -> None:
+    """Let the first `free` time steps of every re-plan's solve move by
+    `scale` (with `on_failure`, only in a second solve after the fixed-timing
+    one fails). With `offsets` (the plan's COM-velocity rows per knot), the
+    sixth session's consistent re-plan: its COM velocity row at the plan's
+    own offset, a free end, and a landing at knot 1 not asked to be at rest."""
     solve = nlp_problem.GaitProblem.solve
 
-    def loosened(self, *a, guess=None, **kw):
-        V = self.vars
+    def loosen(p, guess):
+        V = p.vars
         h = np.asarray(guess)[V.h[:free]]
-        self.lbx[V.h[:free]] = (1.0 - scale) * h
-        self.ubx[V.h[:free]] = (1.0 + scale) * h
-        return solve(self, *a, guess=guess, **kw)
+        p.lbx[V.h[:free]] = (1.0 - scale) * h
+        p.ubx[V.h[:free]] = (1.0 + scale) * h
 
-    nlp_problem.GaitProblem.solve = loosened
+    def replan_solve(self, *a, guess=None, **kw):
+        if offsets is not None:
+            V, N = self.vars, self.N
+            idx = self.segment_rows("com_velocity")[0]
+            self.lbg[idx] = self.ubg[idx] = offsets[CURRENT["k"]]
+            for name in ("q", "v"):
+                var = getattr(V, name)
+                self.lbx[var[N - 1]], self.ubx[var[N - 1]] = (
+                    self.lbx[var[N - 2]],
+                    self.ubx[var[N - 2]],
+                )
+            for seg in ("corners", "legs_apart", "above_ground"):
+                rows = self.segment_rows(seg)
+                if rows.size:
+                    self.lbg[rows[N - 1]], self.ubg[rows[N - 1]] = (
+                        self.lbg[rows[N - 2]],
+                        self.ubg[rows[N - 2]],
+                    )
+            self.free_rows("foot_velocity", [1])
+        if free > 0 and not on_failure:
+            loosen(self, guess)
+        res = solve(self, *a, guess=guess, **kw)
+        if free > 0 and on_failure and not res.success:
+            loosen(self, guess)
+            res = solve(self, *a, guess=guess, **kw)
+        return res
+
+    nlp_problem.GaitProblem.solve = replan_solve
+
+
+def plan_offsets(rp) -> np.ndarray:
+    """[N, d] the plan's own COM-velocity rows at its knots."""
+    from footfall.nlp.refine import problem_from_plan
+
+    nominal = problem_from_plan(rp.plan, options=rp.options)
+    x = nominal.variable_vector(rp.values)
+    g = np.asarray(nominal.structure.g_fun(x, nominal.p)).ravel()
+    return g[nominal.segment_rows("com_velocity")]
 
 
 class ClockStepper(mpc.Stepper):
@@ -98,13 +140,29 @@ def main() -> None:
     ap.add_argument("--contact", default="point")
     ap.add_argument("--free", type=int, default=3)
     ap.add_argument("--scale", type=float, default=0.3)
+    ap.add_argument("--on-failure", action="store_true", help="free timing after a failure only")
+    ap.add_argument("--consistent", action="store_true", help="the sixth session's re-plan")
     args = ap.parse_args()
-    if args.free > 0:
-        free_timing(args.free, args.scale)
     made = []
+    replan = mpc.Replanner.replan
 
-    def stepper(*a, **kw):
-        s = ClockStepper(*a, **kw)
+    def noted(self, k, *a, **kw):
+        CURRENT["k"] = k
+        return replan(self, k, *a, **kw)
+
+    mpc.Replanner.replan = noted
+
+    def stepper(rp, *a, **kw):
+        offsets = None
+        if args.consistent:
+            from dataclasses import replace
+
+            from footfall.nlp.costs import SHAPED_WEIGHTS
+
+            offsets = plan_offsets(rp)
+            rp.options = replace(rp.options, weights={k: 0.0 for k in SHAPED_WEIGHTS})
+        free_timing(args.free, args.scale, args.on_failure, offsets)
+        s = ClockStepper(rp, *a, **kw)
         made.append(s)
         return s
 

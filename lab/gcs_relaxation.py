@@ -239,12 +239,13 @@ def solve(cr, verbose=True, path=None, ages=True):
                     0.0,
                     0.0,
                 )
+    # the aggregate: a knot's variable is the sum of its copies on the
+    # interval after it (the last knot's, on the interval before)
+    by_n = {n: [k for k, e in enumerate(edges) if e.n == n] for n in range(N - 1)}
     for c in range(nx):
         if span[c, 0] < 0:
             continue
-        n0, n1 = span[c]
-        n = min(n0, N - 2)
-        ks = [k for k, e in enumerate(edges) if e.n == n]
+        ks = by_n[min(span[c, 0], N - 2)]
         if is_bin[c]:
             add_row([(c, -1.0)] + [(off[k], edges[k].binv[c]) for k in ks], 0.0, 0.0)
         else:

@@ -126,11 +126,13 @@ class ClockStepper(mpc.Stepper):
                 self.following.set(new, t_knot)
                 steps, pos = np.diff(np.asarray(new.t, dtype=float)), 0
                 self.log.append((t_knot, k, steps[:3] / h_plan[[(k + n) % M for n in range(3)]]))
-            elif steps is None or self.following.end() < t_knot + float(h_plan[k]) + 1e-9:
-                # back to the plan itself, at this knot's phase
-                self.following.set(rp.plan, t_knot - lap * T - float(rp.plan.t[k]), self.strides)
-                steps = None
+            else:
                 self.log.append((t_knot, k, None))
+                if steps is None or self.following.end() < t_knot + float(h_plan[k]) + 1e-9:
+                    # back to the plan itself, at this knot's phase
+                    t0 = t_knot - lap * T - float(rp.plan.t[k])
+                    self.following.set(rp.plan, t0, self.strides)
+                    steps = None
 
 
 def main() -> None:

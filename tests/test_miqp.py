@@ -910,10 +910,10 @@ def test_a_robot_with_knees_crosses_with_exact_reach():
 
 def test_the_greedy_start_crosses_every_terrain_on_the_knee_robot():
     """SCIP starts from the greedy walks over the COM profiles, each improved
-    by local search (heuristics.warm_start). On the knee robot it used to get stuck one knot
-    before the goal on stepping_stones and gaps (a back foot 6 mm out of
-    reach, too late to lift); a foot now lifts at the last knot a swing can
-    start from if it cannot stay. With its 0.7 m/s swings the smooth-step COM
+    by local search (heuristics.warm_start). On the knee robot the greedy walk
+    used to get stuck one knot before the goal on stepping_stones and gaps (a
+    back foot 6 mm out of reach, too late to lift); a foot now lifts at the
+    last knot a swing can start from if it cannot stay. With its 0.7 m/s swings the smooth-step COM
     outruns the feet on the gap; the constant-speed one crosses."""
     from footfall.miqp.heuristics import PROFILES, greedy_schedule
     from footfall.terrain import TERRAINS
@@ -998,7 +998,11 @@ def test_a_schedule_that_breaks_a_timing_row_is_refused_without_a_solve():
     assert qp.evaluations == 0
     schedule[0, 5] = -1  # two knots: allowed, and the back foot steps too
     schedule[1, 6:8] = -1
-    assert qp.solve(schedule) is not None and qp.evaluations == 1
+    first = qp.solve(schedule)
+    assert first is not None and qp.evaluations == 1
+    # asked again (another local search meets it): remembered, not solved again
+    assert qp.solve(schedule.copy()) is first
+    assert qp.evaluations == 1 and qp.priced == 2
 
 
 @pytest.mark.parametrize(

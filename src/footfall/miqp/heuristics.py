@@ -1,19 +1,19 @@
 """A warm start for the crossing MIQP: a greedy walk, improved by local search.
 
-The greedy walk moves the COM from start to goal (along a smooth-step or at
-constant speed). Each foot keeps its foothold for as long as the foothold
-stays within the leg's reach, then swings for as few knots as its speed bound
-allows to the farthest reachable point on a contact segment, never while the
-other foot swings. From each greedy walk a local search then moves
-lift-offs, touchdowns and footholds one at a time, and adds or removes steps,
-keeping a change when the schedule's best crossing
-(:class:`~footfall.miqp.schedule_qp.ScheduleQP`, a QP of a few milliseconds)
-costs less; the cheapest schedule of all the searches wins, since the best
-greedy walk does not always lead to the best local optimum. It fixes the binaries
-of a *partial* solution; the solver completes the continuous part (SCIP's
-completesol heuristic). At 20 knots the tree search improves little on its
-first incumbent within a minute, so the incumbent's quality is most of the
-gap a user sees.
+The greedy walk moves the COM from start to goal (along each of
+:data:`PROFILES`: smooth-step, constant speed, smootherstep). Each foot keeps
+its foothold for as long as the foothold stays within the leg's reach, then
+swings for as few knots as its speed bound allows to the farthest reachable
+point on a contact segment, never while the other foot swings. From each
+greedy walk a local search then moves lift-offs, touchdowns and footholds one
+at a time, and adds or removes steps, keeping a change when the schedule's
+best crossing (:class:`~footfall.miqp.schedule_qp.ScheduleQP`, a QP of a few
+milliseconds) costs less; the cheapest schedule of all the searches wins,
+since the best greedy walk does not always lead to the best local optimum. It
+fixes the binaries of a *partial* solution; the solver completes the
+continuous part (SCIP's completesol heuristic). At 20 knots the tree search
+improves little on its first incumbent within a minute, so the incumbent's
+quality is most of the gap a user sees.
 """
 
 from __future__ import annotations
@@ -26,8 +26,9 @@ import numpy as np
 from footfall.miqp.formulation import Crossing
 from footfall.miqp.schedule_qp import Completion, Schedule, ScheduleQP
 
-#: QP solves each local search may spend (about 15 ms each at 20 knots); a
-#: count, not a time, so that a crossing gives the same plan on any machine
+#: schedules each local search may price with a QP (about 15 ms each at 20
+#: knots); a count, not a time, so that a crossing gives the same plan on any
+#: machine
 MAX_EVALUATIONS = 250
 
 #: the COM profiles the greedy walk tries, from start to goal over s in [0, 1]
@@ -195,12 +196,13 @@ def improve(
 ) -> tuple[Schedule, Completion]:
     """First-improvement local search from `schedule` (whose crossing is
     `best`) over :func:`neighbours`, until no neighbour costs less or
-    `max_evaluations` QP solves are spent."""
+    `max_evaluations` schedules needing a QP are priced (solved or, seen
+    by an earlier search, remembered: :attr:`ScheduleQP.priced`)."""
     cr = qp.crossing
     seen = {schedule.tobytes()}
-    start = qp.evaluations
+    start = qp.priced
     improved = True
-    while improved and qp.evaluations - start < max_evaluations:
+    while improved and qp.priced - start < max_evaluations:
         improved = False
         for i, row in neighbours(schedule, len(cr.contact), cr.task.min_swing_knots):
             candidate = schedule.copy()
@@ -213,7 +215,7 @@ def improve(
             if done is not None and done.cost < best.cost - 1e-9:
                 schedule, best, improved = candidate, done, True
                 break
-            if qp.evaluations - start >= max_evaluations:
+            if qp.priced - start >= max_evaluations:
                 break
     return schedule, best
 
@@ -271,7 +273,7 @@ class WarmStart:
 
 def warm_start(cr: Crossing, max_evaluations: int = MAX_EVALUATIONS) -> WarmStart | None:
     """The greedy walk of each of :data:`PROFILES`, each improved by
-    :func:`improve` (with up to `max_evaluations` QP solves), the cheapest
+    :func:`improve` (pricing up to `max_evaluations` schedules), the cheapest
     as a partial solution; None if no greedy walk has a crossing."""
     t0 = time.perf_counter()
     qp = ScheduleQP(cr)

@@ -87,7 +87,13 @@ class ScheduleQP:
         self.open_binaries = bool(np.any(np.asarray(prog.binary) & ~fixed))
         # a foot in swing carries no force: the perspective's off state
         self._off = [(p.on, p.exprs) for p in prog.perspectives]
+        #: QP solves run
         self.evaluations = 0
+        #: schedules that needed a QP, solved now or answered from memory
+        self.priced = 0
+        # a schedule's answer, and whether it needed a QP: local searches from
+        # several starts meet on the same schedules
+        self._memo: dict[bytes, tuple[Completion | None, bool]] = {}
 
     # ------------------------------------------------------------ bounds
     def binaries(
@@ -141,10 +147,23 @@ class ScheduleQP:
 
     # ------------------------------------------------------------- solve
     def solve(self, schedule: Schedule, boxes: np.ndarray | None = None) -> Completion | None:
-        """The schedule's best crossing, or None if it has none."""
+        """The schedule's best crossing, or None if it has none. A schedule
+        asked again is answered from memory (counted in :attr:`priced`, not
+        in :attr:`evaluations`)."""
+        key = np.asarray(schedule, dtype=np.int64).tobytes()
+        if boxes is not None:
+            key += b"|" + np.asarray(boxes, dtype=np.int64).tobytes()
+        if key not in self._memo:
+            self._memo[key] = self._solve(schedule, boxes)
+        done, solved = self._memo[key]
+        self.priced += solved
+        return done
+
+    def _solve(self, schedule: Schedule, boxes) -> tuple[Completion | None, bool]:
+        """(the schedule's best crossing or None, whether a QP was solved)."""
         fixed = self.bounds(schedule, boxes)
         if fixed is None:
-            return None
+            return None, False
         lb, ub, zero = fixed
         A, lo, hi = self.A, self.lo, self.hi
         if zero:
@@ -156,14 +175,14 @@ class ScheduleQP:
             lo, hi = np.r_[lo, consts], np.r_[hi, consts]
         reduced = _reduce(A, lo, hi, lb, ub)
         if reduced is None:
-            return None
+            return None, False
         lb, ub, keep = reduced
         x = self._qp(A[keep], lo[keep], hi[keep], lb, ub)
         self.evaluations += 1
         if x is None:
-            return None
+            return None, True
         exact = not self.open_binaries and (boxes is not None or self.zf.shape[1] == 1)
-        return Completion(self.crossing.prog.cost(x), x, exact)
+        return Completion(self.crossing.prog.cost(x), x, exact), True
 
     def _qp(self, A, lo, hi, lb, ub) -> np.ndarray | None:
         from pydrake.solvers import ClarabelSolver, MathematicalProgram

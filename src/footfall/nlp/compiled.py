@@ -51,7 +51,7 @@ def functions(structure) -> dict:
         cc = compiler()
         if cc is None:
             raise SolverUnavailableError(
-                "compiled derivatives need a C compiler and none was found: install gcc "
+                "the compiled NLP functions need a C compiler and none was found: install gcc "
                 "(or set CC), or solve without --compiled"
             )
         funs = {

@@ -195,12 +195,10 @@ def _ipopt_solver(problem, settings: dict, compiled: bool = False):
         # CasADi's IPOPT plugin loads here would spin a second core for no gain
         # (lab/notebook.md); a user's own setting is kept.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+        from footfall.nlp.compiled import DERIVATIVES, functions
+
         opts = {"ipopt": dict(settings), "print_time": False, "error_on_fail": False}
-        from footfall.nlp.compiled import DERIVATIVES
-
         if compiled:
-            from footfall.nlp.compiled import functions
-
             c = functions(s)
             f, g = c["f"](s.x, s.p), c["g"](s.x, s.p)
             opts.update({name: c[name] for name in DERIVATIVES})

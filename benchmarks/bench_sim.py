@@ -37,7 +37,7 @@ def measure(plan, runs: int, **options) -> dict:
     if options.get("controller") == "lqr":  # build (and cache) the gain tables first
         t0 = time.perf_counter()
         r = fs.simulate(plan, **dict(options, strides=1))
-        build = r.metrics.qp.get("table_build_time", float("nan"))
+        build = r.metrics.controller_stats.get("table_build_time", float("nan"))
         print(f"  (LQR tables: {build:.2f} s to build, {time.perf_counter() - t0:.2f} s incl. run)")
     best = None
     for _ in range(runs):
@@ -51,7 +51,9 @@ def measure(plan, runs: int, **options) -> dict:
         "wall_per_s": m.wall_time / max(m.sim_time, 1e-9),
         "outcome": "fell" if m.fell else "up",
         "ran": m.contact_model_ran,
-        "qp_ms": 1000 * m.qp.get("mean_solve_time", float("nan")) if m.qp else float("nan"),
+        "solve_ms": 1000 * m.controller_stats.get("mean_solve_time", float("nan"))
+        if m.controller_stats
+        else float("nan"),
     }
 
 
@@ -82,10 +84,10 @@ def main() -> None:
             print(f"(planned {g} in {time.perf_counter() - t0:.1f} s)", flush=True)
     print(
         f"{'plan':<8} {'controller':<10} {'contact':<13} {'RTF':>6} {'wall/sim':>9} {'sim [s]':>8} "
-        f"{'QP [ms]':>8} {'outcome':>8} {'ran':>13}"
+        f"{'solve [ms]':>10} {'outcome':>8} {'ran':>13}"
     )
     for name, plan in plans:
-        for controller in ("lqr", "qp", "pd"):
+        for controller in ("lqr", "pd"):
             for contact in ("point", "hydroelastic"):
                 m = measure(
                     plan,
@@ -97,7 +99,7 @@ def main() -> None:
                 print(
                     f"{name:<8} {controller:<10} {contact:<13} {m['rtf']:>6.2f} "
                     f"{m['wall_per_s']:>9.2f} "
-                    f"{m['sim']:>8.2f} {m['qp_ms']:>8.3f} {m['outcome']:>8} {m['ran']:>13}",
+                    f"{m['sim']:>8.2f} {m['solve_ms']:>10.3f} {m['outcome']:>8} {m['ran']:>13}",
                     flush=True,
                 )
     import tempfile

@@ -10,7 +10,7 @@ double-support sway (no stepping) is included as a reference row set.
 
     python benchmarks/perturbation_table.py [--robot planar_littledog]
         [--gaits ds-walk-0.1 ds-walk-0.2 amble shuffle walk run]
-        [--strides 5] [--contact point|hydroelastic] [--controller lqr|qp|pd|mpc]
+        [--strides 5] [--contact point|hydroelastic] [--controller lqr|pd|mpc]
         [--no-sway] [--knots N] [--integration backward_euler|trapezoidal]
 
 The controller is the robot's (``Robot.controller``) unless given. With
@@ -123,7 +123,7 @@ def main() -> None:
             if m.fell:
                 result = f"FELL at {m.fall_time:.2f} s ({m.fall_reason[:26]})"
             elif not m.finished:
-                result = f"up, but {m.phase_lag:.2f} s behind the plan"
+                result = f"up, but stopped at {m.sim_time:.2f} of {m.planned_time:.2f} s"
             elif m.planned_distance > 0.01 and not m.followed:  # the sway goes nowhere
                 result = f"up, but only {m.distance / m.planned_distance:.0%} of the distance"
             else:

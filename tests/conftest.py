@@ -41,9 +41,7 @@ def make_metrics():
             "speed_ratio": 1.0,
             "stride_speeds": [0.5 / 1.7],
             "tracking": {"base_position_rms": 0.004},
-            "tracking_vs_time": {"base_position_rms": 0.004},
             "finished": True,
-            "phase_lag": 0.0,
             "slip": {},
             "touchdowns": {"planned": 0, "landed": 0, "events": []},
             "torque": {},
@@ -55,7 +53,7 @@ def make_metrics():
             "wall_time": 1.7,
             "controller": "lqr",
             "plan_dynamics_residual": {},
-            "qp": {},
+            "controller_stats": {},
         }
         values.update(fields)
         return SimMetrics(**values)

@@ -96,7 +96,7 @@ def test_judge_simulation_names_the_fall_and_its_time(make_metrics):
     assert not ok and "fell at t = 0.394 s" in why and "body height" in why
     ok, why = judge_simulation(make_metrics(distance=-0.03))
     assert not ok and "did not follow the plan" in why and "-0.030 of 0.500 m" in why
-    ok, why = judge_simulation(make_metrics(finished=False, phase_lag=0.4))
+    ok, why = judge_simulation(make_metrics(finished=False, sim_time=1.2))
     assert not ok and "did not finish" in why
     ok, why = judge_simulation(make_metrics(distance=0.45))
     assert ok and "0.450 of 0.500 m" in why
@@ -363,7 +363,7 @@ def test_cross_takes_the_integration_and_the_controller(tmp_path):
     assert plan.integration == "trapezoidal" and plan.check().ok
     sim = json.loads((out / "sim" / "sim.json").read_text())
     assert sim["metrics"]["controller"] == "mpc"
-    assert sim["metrics"]["qp"]["solves"] > 0
+    assert sim["metrics"]["controller_stats"]["solves"] > 0
     settings = json.loads((out / "pipeline.json").read_text())["settings"]
     assert settings["nlp"]["settings"]["integration"] == "trapezoidal"
     assert settings["sim"]["controller"] == "mpc"

@@ -130,7 +130,7 @@ def test_mpc_keeps_the_knee_run_up_and_on_time(run_tr):
     assert 0.85 <= m.speed_ratio <= 1.1
     for foot, slip in m.slip.items():
         assert slip["distance"] <= 0.005 * 4, foot  # [m]: 5 mm per stance
-    assert r.info.qp["solves"] > 50
+    assert r.info.controller_stats["solves"] > 50
 
 
 @pytest.mark.parametrize("laps", [0, 6])

@@ -195,9 +195,8 @@ def test_hydroelastic_contact_really_runs(stand):
     assert log.foot_force[-100:, :, 2].sum(axis=1).mean() == pytest.approx(MG, rel=0.02)
 
 
-@pytest.mark.parametrize("controller", ["lqr", "qp"])
-def test_double_support_sway_is_tracked(sway, controller):
-    r = fs.simulate(sway, strides=2, controller=controller)
+def test_double_support_sway_is_tracked(sway):
+    r = fs.simulate(sway, strides=2, controller="lqr")
     m = r.metrics
     assert not m.fell and m.finished
     tr = m.tracking

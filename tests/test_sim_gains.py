@@ -16,7 +16,6 @@ from footfall.cli import main
 from footfall.errors import ParameterError
 from footfall.sim.lqr import PlanLQR
 from footfall.sim.model import RobotModel
-from footfall.sim.qp import WholeBodyQP
 from footfall.sim.reference import make_reference, standing_plan
 
 
@@ -52,9 +51,8 @@ def lqr_default(stand):
         (lambda: fs.LqrGains(joint_qd=-0.1), "joint_qd"),
         (lambda: fs.LqrGains(touch_height=0.01), "release_height"),
         (lambda: fs.LqrGains(release_height=float("nan")), "release_height"),
-        (lambda: fs.QpGains(base_kp=(1.0, 2.0)), "base_kp"),
-        (lambda: fs.QpGains(joint_kd=-1.0), "joint_kd"),
-        (lambda: fs.QpGains(phase_time_constant=float("inf")), "phase_time_constant"),
+        (lambda: fs.MpcGains(track=-1.0), "track"),
+        (lambda: fs.MpcGains(track_x=float("inf")), "track_x"),
         (lambda: fs.PdGains(kp=-5.0), "kp"),
         (lambda: fs.PdGains(kd=True), "kd"),
     ],
@@ -65,8 +63,8 @@ def test_bad_gains_are_refused_with_the_field_named(make, field):
 
 
 def test_gains_of_another_controller_are_refused(stand):
-    with pytest.raises(ParameterError, match="takes QpGains.*controller='lqr'"):
-        fs.simulate(stand, controller="qp", gains=fs.LqrGains())
+    with pytest.raises(ParameterError, match="takes PdGains.*controller='lqr'"):
+        fs.simulate(stand, controller="pd", gains=fs.LqrGains())
     with pytest.raises(ParameterError, match="takes PdGains"):
         fs.simulate(stand, controller="pd", gains={"kp": 3.0})
 
@@ -82,8 +80,8 @@ def test_lqr_weights_fit_any_planar_robot():
 
 
 def test_gains_from_text_name_value_pairs():
-    g = fs.QpGains.from_text(["joint_kp=100", "base_kd=1,2,3", "phase-time-constant=0"])
-    assert g == fs.QpGains(joint_kp=100.0, base_kd=(1.0, 2.0, 3.0), phase_time_constant=0.0)
+    g = fs.LqrGains.from_text(["joint_q=100", "base_qd=1,2,3", "touch-height=0"])
+    assert g == fs.LqrGains(joint_q=100.0, base_qd=(1.0, 2.0, 3.0), touch_height=0.0)
     assert fs.LqrGains.from_text([]) == fs.LqrGains()
     with pytest.raises(ParameterError, match="r, touch_height, release_height"):
         fs.LqrGains.from_text(["touch=0"])
@@ -142,64 +140,6 @@ def _robot():
     return get_robot("planar_littledog")
 
 
-# -------------------------------------------------------------------- QP
-def test_qp_base_gains_hold_the_body_against_a_push(stand):
-    stiff = pushed(stand, controller="qp")
-    soft_kp = pushed(stand, controller="qp", gains=fs.QpGains(base_kp=(10.0, 10.0, 10.0)))
-    soft_kd = pushed(stand, controller="qp", gains=fs.QpGains(base_kd=(5.0, 5.0, 5.0)))
-    x = stiff.log.q[:, 0].max()  # [m] how far the push moves the body
-    assert soft_kp.log.q[:, 0].max() > 1.1 * x
-    assert soft_kd.log.q[:, 0].max() > 1.3 * x
-
-
-def flight_qp(gains):
-    """The QP with the robot in the air (a standing plan lifted 5 cm with
-    both feet in swing), so its hip accelerations are the joint gains' alone."""
-    plan = standing_plan(duration=0.3, knots=4)
-    plan.q[:, plan.position_names.index("base_y")] += 0.05
-    for f in plan.feet:
-        f.in_stance[:] = False
-        f.force[:] = 0.0
-        f.position[:, 2] += 0.05
-    model = RobotModel(_robot())
-    ref = make_reference(plan, 1)
-    return WholeBodyQP(model, ref, gains, 1.0, plan.terrain), model, ref
-
-
-@pytest.mark.parametrize("joint_kp, joint_kd", [(400.0, 40.0), (100.0, 40.0), (400.0, 10.0)])
-def test_qp_joint_gains_set_the_hip_acceleration_in_flight(joint_kp, joint_kd):
-    """In flight the hips are driven to vdot* = Kp (q_ref - q) + Kd (v_ref - v):
-    the torques the QP returns give that acceleration (forward dynamics)."""
-    qp, model, ref = flight_qp(fs.QpGains(joint_kp=joint_kp, joint_kd=joint_kd))
-    q, v, _ = ref.state(0.1)
-    hip = 3  # the front hip's position and velocity index
-    q, v = q.copy(), v.copy()
-    q[hip] -= 0.01  # [rad] behind the reference
-    v[hip] += 0.05  # [rad/s] too fast
-    u = qp.solve(0.1, q, v)
-    d = model.update(q, v)
-    vdot = np.linalg.solve(d["M"], model.B @ u + d["g"] - d["C"])
-    want = joint_kp * 0.01 - joint_kd * 0.05  # [rad/s^2]
-    assert vdot[hip] == pytest.approx(want, rel=0.05)
-
-
-def test_qp_phase_clock_follows_the_robot_progress():
-    """rate = 1 + (x - x_ref) / (v_mean T_phase): the reference runs ahead of
-    time when the robot is ahead; T_phase = 0 keeps it at simulated time."""
-    from test_sim import double_support_plan
-
-    plan = double_support_plan(lambda s: 0.03 * s, 1.0, periodic=False)  # 0.03 m/s
-    model = RobotModel(_robot())
-    ref = make_reference(plan, 1)
-    q = ref.positions(0.5).copy()
-    q[0] += 0.001  # [m] ahead
-    for t_phase in (0.1, 0.2):
-        qp = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=t_phase), 1.0, plan.terrain)
-        assert qp.rate(0.5, q) == pytest.approx(1 + 0.001 / (0.03 * t_phase), rel=1e-3)
-    timed = WholeBodyQP(model, ref, fs.QpGains(phase_time_constant=0.0), 1.0, plan.terrain)
-    assert timed.rate(0.5, q) == 1.0
-
-
 # -------------------------------------------------------------------- PD
 def test_pd_gains_are_the_joint_stiffness_and_damping(stand):
     base = pushed(stand, controller="pd")
@@ -237,9 +177,9 @@ def test_time_step_and_contact_approximation_set_the_plant(stand):
 
 
 def test_control_period_is_the_controllers_update_rate(stand):
-    r = fs.simulate(stand, strides=3, controller="qp", control_period=4e-3)
+    r = fs.simulate(stand, strides=3, controller="lqr", control_period=4e-3)
     assert r.info.control_period == 4e-3
-    assert r.metrics.qp["solves"] == pytest.approx(r.metrics.sim_time / 4e-3, abs=2)
+    assert r.metrics.controller_stats["solves"] == pytest.approx(r.metrics.sim_time / 4e-3, abs=2)
     with pytest.raises(ParameterError, match="control period"):
         fs.simulate(stand, control_period=0.5)
 

@@ -792,8 +792,8 @@ def judge_simulation(metrics: SimMetrics) -> tuple[bool, str]:
         )
     if not m.finished:
         return False, (
-            f"stayed up but did not finish the plan ({m.phase_lag:.2f} s behind at the time "
-            f"limit; travelled {d:.3f} of {plan_d:.3f} m)"
+            f"stayed up but did not finish the plan (travelled {d:.3f} of {plan_d:.3f} m "
+            f"in {m.sim_time:.3f} of {m.planned_time:.3f} s)"
         )
     if d < FOLLOWED_DISTANCE_FRACTION * plan_d:
         return False, (

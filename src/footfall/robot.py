@@ -19,7 +19,7 @@ from footfall.errors import FootfallError, UnknownNameError
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # [m/s^2], world frame
 #: The simulation's tracking controllers a robot may name (footfall.sim.run.CONTROLLERS).
-CONTROLLERS = ("lqr", "qp", "pd", "mpc")
+CONTROLLERS = ("lqr", "pd", "mpc")
 
 
 def mirror_name(name: str) -> str:
@@ -100,7 +100,7 @@ class Robot:
             :class:`footfall.miqp.CrossingTask` fields (explicit settings
             override them).
         controller: the simulation's tracking controller for this robot
-            ("lqr", "qp" or "pd", see :func:`footfall.sim.simulate`).
+            ("lqr", "pd" or "mpc", see :func:`footfall.sim.simulate`).
     """
 
     name: str

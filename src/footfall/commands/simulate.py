@@ -92,7 +92,7 @@ def register(sub) -> None:
     p.add_argument(
         "--controller",
         choices=list(CONTROLLERS),
-        help="time-varying LQR around the plan, whole-body QP, inverse-dynamics "
+        help="time-varying LQR around the plan, inverse-dynamics "
         "feed-forward + joint PD, or joint PD on plans re-made from the measured state at "
         "every knot (mpc: NLP plans with --integration trapezoidal; about 10x slower "
         "than real time) (default: the plan's robot's, see `footfall robots`)",
@@ -105,7 +105,7 @@ def register(sub) -> None:
         help="a gain of the chosen controller, repeatable; a tuple takes comma-separated "
         "numbers (e.g. --gain touch_height=0 --gain base_q=400,4e4,400). "
         + "; ".join(f"{name}: {', '.join(cls.names())}" for name, cls in CONTROLLERS.items())
-        + " (units: footfall.sim.LqrGains, QpGains, PdGains, MpcGains)",
+        + " (units: footfall.sim.LqrGains, PdGains, MpcGains)",
     )
     p.add_argument(
         "--delay",

@@ -1,17 +1,16 @@
 """Run a plan in Drake's physics with contact and a tracking controller.
 
 plan -> Reference (K strides, interpolated) -> discrete MultibodyPlant with
-ground from plan.terrain -> controller (time-varying LQR, whole-body QP,
-feed-forward + PD, or PD on plans re-made from the measured state at every
-knot) -> per-step log -> metrics, sim.json (and, from
-:mod:`footfall.viz`, the HTML animation and the tracking plot)
+ground from plan.terrain -> controller (time-varying LQR, feed-forward +
+PD, or PD on plans re-made from the measured state at every knot) ->
+per-step log -> metrics, sim.json (and, from :mod:`footfall.viz`, the HTML
+animation and the tracking plot)
 
 Modules: :mod:`~footfall.sim.reference` (the plan in continuous time),
 :mod:`~footfall.sim.base` (where a planar or free base is in q and v),
 :mod:`~footfall.sim.plant` (the world), :mod:`~footfall.sim.model` (the
 controllers' robot model), one module per controller with its gains
-(:mod:`~footfall.sim.lqr`, :mod:`~footfall.sim.qp`, :mod:`~footfall.sim.pd`,
-:mod:`~footfall.sim.mpc`),
+(:mod:`~footfall.sim.lqr`, :mod:`~footfall.sim.pd`, :mod:`~footfall.sim.mpc`),
 :mod:`~footfall.sim.run` (diagram, start state, recording),
 :mod:`~footfall.sim.metrics` and :mod:`~footfall.sim.result`.
 
@@ -30,7 +29,6 @@ from footfall.sim.metrics import SimMetrics
 from footfall.sim.mpc import MpcGains
 from footfall.sim.pd import PdGains
 from footfall.sim.plant import CONTACT_MODELS
-from footfall.sim.qp import QpGains
 from footfall.sim.reference import Reference, make_reference, standing_plan
 from footfall.sim.result import SimResult
 from footfall.sim.run import CONTROLLERS, FallCriteria, Push, SensorNoise
@@ -43,7 +41,6 @@ __all__ = [
     "MpcGains",
     "PdGains",
     "Push",
-    "QpGains",
     "Reference",
     "SensorNoise",
     "SimMetrics",
@@ -85,12 +82,11 @@ def simulate(
     Keyword-only options (their defaults live in :func:`footfall.sim.run.run`):
         controller: the robot's (``Robot.controller``, the default), or
             "lqr" (time-varying LQR around the plan,
-            impact invariant, see :mod:`footfall.sim.lqr`), "qp" (whole-body
-            QP with a phase clock, :mod:`footfall.sim.qp`), "pd"
+            impact invariant, see :mod:`footfall.sim.lqr`), "pd"
             (inverse-dynamics feed-forward + joint PD, :mod:`footfall.sim.pd`)
             or "mpc" (joint PD on plans re-made from the measured state at
             every knot, :mod:`footfall.sim.mpc`; NLP plans with trapezoidal integration).
-        gains: the controller's gains: :class:`LqrGains`, :class:`QpGains`,
+        gains: the controller's gains: :class:`LqrGains`,
             :class:`PdGains` or :class:`MpcGains` (default: that class's
             defaults); gains of another controller are refused.
         time_step: discrete plant step [s].
@@ -99,7 +95,7 @@ def simulate(
         settle: extra simulated time after the reference ends [s] (the last
             reference state is held; "mpc" goes on re-planning).
         stop_on_fall: stop the run when the robot falls.
-        control_period: the QP's / LQR's update period [s] (the torque is
+        control_period: the LQR's update period [s] (the torque is
             held in between).
         actuation_delay: "mpc" only: each re-plan reaches the actuators this
             long after the state it starts from was measured [s] (the last

@@ -1,11 +1,11 @@
-"""What the three controllers share: the gains base class, the bookkeeping,
+"""What the controllers share: the gains base class, the bookkeeping,
 and the Drake system that runs a controller core at its own rate.
 
-A controller *core* (:class:`~footfall.sim.qp.WholeBodyQP`,
-:class:`~footfall.sim.lqr.PlanLQR`) has ``solve(tau, q, v) -> u`` [N m],
-a ``last`` dict (``"u"``, and ``"rate"`` [-] if it runs a phase clock) and
-``stats`` (:class:`ControllerStats`). :func:`controller_system` wraps one in a
-LeafSystem. The PD controller has no core: the plant's actuators run it.
+A controller *core* (:class:`~footfall.sim.lqr.PlanLQR`) has
+``solve(t, q, v) -> u`` [N m], a ``last`` dict (``"u"``) and ``stats``
+(:class:`ControllerStats`). :func:`controller_system` wraps one in a
+LeafSystem. The PD controller has no core: the plant's actuators run it, and
+the re-planner (:mod:`~footfall.sim.mpc`) steps the simulator itself.
 """
 
 from __future__ import annotations
@@ -129,15 +129,14 @@ class ControllerStats:
 
 
 def controller_system(core, model, t0: float, control_period: float):
-    """A Drake LeafSystem that runs ``core.solve(tau, q, v) -> u`` every
+    """A Drake LeafSystem that runs ``core.solve(t, q, v) -> u`` every
     ``control_period`` [s] and holds its torque in between.
 
     Input ``state`` (the plant's state port); output ``actuation`` [N m].
-    Discrete state: the phase tau [s] and the actuation; the torque computed
-    at an update reaches the plant at the next one, as on a real robot. tau
-    starts at ``t0`` and advances by ``control_period * core.last.get("rate",
-    1)``: the QP's phase clock, or plain time. The system's ``qp`` attribute is
-    ``core``.
+    Discrete state: the controller's clock t [s] (from ``t0``, one
+    ``control_period`` per update) and the actuation; the torque computed at
+    an update reaches the plant at the next one, as on a real robot. The
+    system's ``core`` attribute is ``core``.
     """
     from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -146,7 +145,7 @@ def controller_system(core, model, t0: float, control_period: float):
     class ControllerSystem(LeafSystem):
         def __init__(self):
             super().__init__()
-            self.qp = core
+            self.core = core
             self.state_port = self.DeclareVectorInputPort("state", nq + nv)
             self.state_index = self.DeclareDiscreteState(np.concatenate([[t0], np.zeros(nu)]))
             self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update)
@@ -156,19 +155,15 @@ def controller_system(core, model, t0: float, control_period: float):
 
         def _update(self, context, discrete_state):
             x = self.state_port.Eval(context)
-            tau = context.get_discrete_state(self.state_index).get_value()[0]
-            u = core.solve(tau, x[:nq], x[nq:])
-            tau_next = tau + control_period * core.last.get("rate", 1.0)
+            t = context.get_discrete_state(self.state_index).get_value()[0]
+            u = core.solve(t, x[:nq], x[nq:])
             discrete_state.get_mutable_vector(self.state_index).SetFromVector(
-                np.concatenate([[tau_next], u])
+                np.concatenate([[t + control_period], u])
             )
 
         def _output(self, context, output: BasicVector):
             output.SetFromVector(
                 context.get_discrete_state(self.state_index).get_value()[1 : 1 + nu]
             )
-
-        def phase(self, context) -> float:
-            return float(context.get_discrete_state(self.state_index).get_value()[0])
 
     return ControllerSystem()

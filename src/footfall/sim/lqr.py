@@ -48,10 +48,11 @@ Contacts, which is where a plain tracking controller fails on these plans:
 
 Why this controller: over one point foot the robot is underactuated (the
 stance leg's angle about the foot has no motor), and with both feet down
-the rigid legs leave one degree of freedom. The whole-body QP weights base,
-pitch and swing-hip errors separately and trades them greedily at each
-instant; the LQR trades them over the remaining stride with the true
-coupling, including what the swing leg's motion does to the body.
+the rigid legs leave one degree of freedom. A controller that weights base,
+pitch and swing-hip errors separately trades them greedily at each instant
+(the whole-body QP of before 2026-12-21 did, and fell); the LQR trades them
+over the remaining stride with the true coupling, including what the swing
+leg's motion does to the body.
 
 A periodic plan's gains are periodic: the recursion is run over one period
 repeatedly (backwards) until it converges, and stride k uses the gains of
@@ -206,7 +207,7 @@ class PlanLQR:
     ):
         if model.nq != model.nv:
             raise ParameterError(
-                "the LQR controller needs v = qdot (a planar base); use controller='qp' or 'pd'"
+                "the LQR controller needs v = qdot (a planar base); use controller='pd'"
             )
         self.model, self.ref, self.gains = model, ref, gains
         self.delay = float(delay)
@@ -215,7 +216,7 @@ class PlanLQR:
         self.terrain = ref.plan.terrain if terrain is None else terrain
         self._pinned = [True] * self.n_feet  # contact hysteresis state
         self.mismatch = 0  # control steps whose contact mode was not the plan's
-        self.last = {"u": np.zeros(model.nu), "du": np.zeros(model.nu), "rate": 1.0}
+        self.last = {"u": np.zeros(model.nu), "du": np.zeros(model.nu)}
         t0 = time.perf_counter()
         key = _cache_key(model, ref, gains, dt, self.delay)
         cached = _TABLES.get(key)

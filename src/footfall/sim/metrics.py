@@ -43,17 +43,12 @@ class SimMetrics:
         speed_ratio: mean_speed / planned_speed [-] (NaN if the plan stands still).
         stride_speeds: world-x travel of the base in each completed stride /
             period [m/s].
-        tracking: per coordinate {rms, max} of q_sim - q_ref(phase) [m or rad],
-            the reference taken at the controller's phase clock (see
-            :class:`footfall.sim.qp.WholeBodyQP`), plus
-            base_position_rms [m] (x and height together, and y for a spatial
-            robot), base_pitch_rms [rad] (and base_roll_rms, base_yaw_rms
-            [rad] for a spatial robot, from the quaternions),
-            joint_rms, joint_max [rad] (all joints together), indexed_by "phase".
-        tracking_vs_time: per coordinate {rms, max} against the reference at
-            simulated time, base_position_rms [m], indexed_by "time".
-        finished: the phase reached the end of the reference (all K strides).
-        phase_lag: simulated time minus phase at the end [s] (> 0: slower than planned).
+        tracking: per coordinate {rms, max} of q_sim(t) - q_ref(t) [m or rad],
+            plus base_position_rms [m] (x and height together, and y for a
+            spatial robot), base_pitch_rms [rad] (and base_roll_rms,
+            base_yaw_rms [rad] for a spatial robot, from the quaternions),
+            joint_rms, joint_max [rad] (all joints together).
+        finished: the run reached the end of the reference (all K strides).
         slip: per foot {distance [m], max_speed [m/s], contact_time [s]}:
             horizontal (x and y) foot motion while the foot carries more than
             :data:`CONTACT_FORCE_THRESHOLD`.
@@ -69,12 +64,13 @@ class SimMetrics:
         body_contact_steps: steps at which a part other than a foot touched the ground.
         real_time_factor: simulated time / wall time of the stepping loop [-].
         wall_time: wall time of the stepping loop [s].
-        controller: the controller that ran ("lqr" | "qp" | "pd").
+        controller: the controller that ran ("lqr" | "pd" | "mpc").
         plan_dynamics_residual: the plan's own inverse dynamics with its forces
             (``RunInfo.plan_residual``: base residual rms, max [N or N m],
             torque_required, torque_limit per actuator [N m]).
-        qp: what the controller core did (``RunInfo.qp``, see
-            :func:`footfall.sim.run.controller_report`; empty for the PD).
+        controller_stats: what the controller did (``RunInfo.controller_stats``:
+            the LQR's :func:`footfall.sim.run.controller_report`, the
+            re-planner's :class:`footfall.sim.mpc.MpcStats`; empty for the PD).
     """
 
     fell: bool
@@ -90,9 +86,7 @@ class SimMetrics:
     speed_ratio: float
     stride_speeds: list[float]
     tracking: dict[str, Any]
-    tracking_vs_time: dict[str, Any]
     finished: bool
-    phase_lag: float
     slip: dict[str, dict[str, float]]
     touchdowns: dict[str, Any]
     torque: dict[str, dict[str, float]]
@@ -104,7 +98,7 @@ class SimMetrics:
     wall_time: float
     controller: str
     plan_dynamics_residual: dict[str, Any]
-    qp: dict[str, Any]
+    controller_stats: dict[str, Any]
 
     @property
     def followed(self) -> bool:
@@ -144,10 +138,8 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
     """All metrics of a run (see :class:`SimMetrics` for each, with its units)."""
     names = ref.plan.position_names
     t = log.t
-    s = ref.sample(log.phase)
+    s = ref.sample(t)
     err = log.q - s["q"]
-    s_time = ref.sample(t)
-    err_time = log.q - s_time["q"]
     tracking = {
         n: {"rms": _rms(err[:, i]), "max": float(np.max(np.abs(err[:, i]))) if len(t) else 0.0}
         for i, n in enumerate(names)
@@ -164,17 +156,6 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
         tracking["base_yaw_rms"] = _rms(angle_err[:, 2])
     tracking["joint_rms"] = _rms(err[:, joints])
     tracking["joint_max"] = float(np.max(np.abs(err[:, joints]))) if len(t) else 0.0
-    tracking["indexed_by"] = "phase"
-    tracking_time = {
-        n: {
-            "rms": _rms(err_time[:, i]),
-            "max": float(np.max(np.abs(err_time[:, i]))) if len(t) else 0.0,
-        }
-        for i, n in enumerate(names)
-    }
-    tracking_time["base_position_rms"] = _rms(np.sqrt(np.sum(err_time[:, pos] ** 2, axis=1)))
-    tracking_time["indexed_by"] = "time"
-    lag = float(t[-1] - log.phase[-1]) if len(t) else 0.0
 
     sim_time = float(t[-1] - ref.t[0]) if len(t) else 0.0
     distance = float(log.q[-1, ix] - log.q[0, ix]) if len(t) else 0.0
@@ -182,9 +163,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
     planned_speed = ref.speed
     period = ref.period
     stride_speeds = []
-    # (a run that finished stops when the controller's clock reaches the
-    # reference end, up to two control periods before that in simulated time)
-    slack = 2.0 * info.control_period + 1e-9 if info.finished else 1e-9
+    slack = info.time_step  # a run that finished ends within a plant step of the reference
     if period > 0:
         for k in range(ref.strides):
             t0, t1 = k * period, (k + 1) * period
@@ -251,9 +230,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
         speed_ratio=mean_speed / planned_speed if abs(planned_speed) > 1e-9 else float("nan"),
         stride_speeds=stride_speeds,
         tracking=tracking,
-        tracking_vs_time=tracking_time,
         finished=bool(info.finished),
-        phase_lag=lag,
         slip=slip,
         touchdowns=touchdowns(ref, t, log.foot_force[:, :, 2], foot_x, model),
         torque=torque,
@@ -265,7 +242,7 @@ def compute_metrics(ref, log, info, model: RobotModel) -> SimMetrics:
         wall_time=info.wall_time,
         controller=info.controller,
         plan_dynamics_residual=info.plan_residual,
-        qp=info.qp,
+        controller_stats=info.controller_stats,
     )
 
 

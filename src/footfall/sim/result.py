@@ -71,9 +71,8 @@ class SimResult:
             + (
                 ""
                 if m.finished
-                else ", but did not finish the reference (it was "
-                f"{m.phase_lag:.2f} s behind when "
-                "the time limit came)"
+                else f", but did not finish the reference ({m.sim_time:.3f} of "
+                f"{m.planned_time:.3f} s)"
             ),
             f"distance {m.distance:.3f} m in {m.sim_time:.3f} s "
             f"(plan {m.planned_distance:.3f} m"

@@ -20,22 +20,17 @@ from footfall.sim.model import RobotModel, feedforward_table
 from footfall.sim.mpc import Following, MpcGains, Replanner, Stepper, add_mpc_source
 from footfall.sim.pd import PdGains, add_pd_controller
 from footfall.sim.plant import World, build_world, quiet_drake, scale_masses
-from footfall.sim.qp import QpGains, make_qp_controller
 from footfall.sim.reference import Reference, make_reference
 
 #: The controllers by name, each with its gains class (the default first).
 CONTROLLERS: dict[str, type[Gains]] = {
     "lqr": LqrGains,
-    "qp": QpGains,
     "pd": PdGains,
     "mpc": MpcGains,
 }
 #: The controllers that take planar robots only (their models need v = q̇, which
 #: a spatial robot's quaternion base does not have).
 PLANAR_CONTROLLERS = ("lqr", "mpc")
-#: The QP's phase clock may run slow; a run stops at this many times the
-#: reference duration (plus the settle time) even if unfinished [s/s].
-TIME_LIMIT_FACTOR = 2.0
 
 
 @dataclass
@@ -129,7 +124,6 @@ class Log:
     """Everything recorded at each simulator step (arrays [K, ...])."""
 
     t: np.ndarray
-    phase: np.ndarray  # the reference time the controller tracked at t [s]
     q: np.ndarray
     v: np.ndarray
     u: np.ndarray  # net actuation [N m]
@@ -161,13 +155,13 @@ class RunInfo:
     fell: bool
     fall_reason: str
     fall_time: float | None
-    finished: bool  # the controller's phase reached the end of the reference
+    finished: bool  # the run reached the end of the reference
     time_limit: float  # [s] the run stops here even if unfinished
     wall_time: float
     sim_time: float
     setup_time: float
     start_lift: float = 0.0  # [m] the start pose was raised this much to clear the ground
-    qp: dict = field(default_factory=dict)
+    controller_stats: dict = field(default_factory=dict)  # controller_report's, or the mpc's
     plan_residual: dict = field(default_factory=dict)
 
 
@@ -241,8 +235,8 @@ def run(
     if controller in PLANAR_CONTROLLERS and not model.base.planar:
         raise ParameterError(
             f"the {controller} controller takes planar robots, and robot {robot.name!r} is "
-            "spatial (a free body with a quaternion); simulate it with controller 'pd' or 'qp' "
-            "(--controller pd|qp)"
+            "spatial (a free body with a quaternion); simulate it with controller 'pd' "
+            "(--controller pd)"
         )
     ref = make_reference(plan, strides)
     built = build_diagram(
@@ -275,8 +269,7 @@ def run(
     recorder = Recorder(built, robot, fall, stop_on_fall, settle, float(ref.t[-1]))
     simulator.set_monitor(recorder.monitor)
     setup_time = time.perf_counter() - t_setup
-    clocked = built.controller is not None
-    t_limit = TIME_LIMIT_FACTOR * ref.duration + settle if clocked else ref.t[-1] + settle
+    t_limit = ref.t[-1] + settle
     t0 = time.perf_counter()
     if built.stepper is not None:
         built.stepper.advance(
@@ -291,7 +284,7 @@ def run(
         discrete_approximation=discrete_approximation,
         time_step=time_step,
         controller=controller,
-        control_period=control_period if controller == "qp" else time_step,
+        control_period=control_period if controller == "lqr" else time_step,
         strides=ref.strides,
         friction_plan=float(plan.friction),
         friction_scale=scale,
@@ -309,7 +302,7 @@ def run(
         sim_time=float(context.get_time()),
         setup_time=setup_time,
         start_lift=float(start_lift),
-        qp=(
+        controller_stats=(
             built.stepper.replanner.stats.to_dict()
             if built.stepper is not None
             else controller_report(built.controller)
@@ -438,12 +431,7 @@ def build_diagram(
             noise=sensor_noise,
         )
     else:
-        if controller == "lqr":
-            system = make_lqr_controller(model, ref, gains, control_period, time_step, plan.terrain)
-        else:
-            system = make_qp_controller(
-                model, ref, gains, plan.friction, plan.terrain, control_period
-            )
+        system = make_lqr_controller(model, ref, gains, control_period, time_step, plan.terrain)
         system = builder.AddSystem(system)
         builder.Connect(plant.get_state_output_port(inst), system.state_port)
         builder.Connect(system.actuation_port, plant.get_actuation_input_port(inst))
@@ -497,7 +485,7 @@ def initial_state(
 class Recorder:
     """The simulator's monitor: records each step into a :class:`Log`,
     watches the :class:`FallCriteria`, and ends the run at a fall (if
-    ``stop_on_fall``) or ``settle`` [s] after the controller's phase reaches
+    ``stop_on_fall``) or ``settle`` [s] after the simulated time reaches
     ``ref_end`` [s]."""
 
     def __init__(
@@ -511,7 +499,6 @@ class Recorder:
     ):
         world = built.world
         self.diagram, self.plant, self.inst = built.diagram, world.plant, world.robot_instance
-        self.controller = built.controller
         self.fall, self.stop_on_fall = fall, stop_on_fall
         self.settle, self.ref_end = settle, ref_end
         self.foot_of = {
@@ -530,7 +517,7 @@ class Recorder:
         self.cr_port = self.plant.get_contact_results_output_port()
         self.act_port = self.plant.get_net_actuation_output_port(self.inst)
         self.rec: dict[str, list] = {
-            k: [] for k in ("t", "ph", "q", "v", "u", "ff", "fh", "npt", "nhy", "bc")
+            k: [] for k in ("t", "q", "v", "u", "ff", "fh", "npt", "nhy", "bc")
         }
         self.fell, self.fall_reason, self.fall_time = False, "", None
         self.finished_at: float | None = None
@@ -582,10 +569,7 @@ class Recorder:
         now = root.get_time()
         rec = self.rec
         rec["t"].append(now)
-        system = self.controller
-        phase = system.phase(system.GetMyContextFromRoot(root)) if system is not None else now
-        rec["ph"].append(phase)
-        if phase >= self.ref_end - 1e-9 and self.finished_at is None:
+        if now >= self.ref_end - 1e-9 and self.finished_at is None:
             self.finished_at = float(now)
         rec["q"].append(q)
         rec["v"].append(self.plant.GetVelocities(pc, self.inst))
@@ -631,7 +615,6 @@ class Recorder:
         rec, n_feet = self.rec, self.n_feet
         return Log(
             t=np.array(rec["t"]),
-            phase=np.array(rec["ph"]),
             q=np.array(rec["q"]),
             v=np.array(rec["v"]),
             u=np.array(rec["u"]),
@@ -644,12 +627,12 @@ class Recorder:
 
 
 def controller_report(system) -> dict:
-    """What the controller core did over the run (``RunInfo.qp``): solves,
+    """What the controller core did over the run (``RunInfo.controller_stats``): solves,
     failures, relaxed solves, mean solve time [s], steps per contact mode
     (``#`` a foot taken as in stance), and for the LQR its tables."""
     if system is None:
         return {}
-    core = system.qp
+    core = system.core
     st = core.stats
     out = {
         "solves": st.solves,

@@ -116,8 +116,6 @@ class ControllerStats:
     """Bookkeeping of a controller core over a run."""
 
     solves: int = 0
-    failures: int = 0  # QP solves that failed (the last torque was kept)
-    relaxed: int = 0  # QP solves that needed the joint-limit / clearance rows dropped
     solve_time: float = 0.0  # [s], wall clock, all solves
     contact_modes: dict = field(default_factory=dict)  # mode -> control steps in it
 

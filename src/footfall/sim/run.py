@@ -627,26 +627,23 @@ class Recorder:
 
 
 def controller_report(system) -> dict:
-    """What the controller core did over the run (``RunInfo.controller_stats``): solves,
-    failures, relaxed solves, mean solve time [s], steps per contact mode
-    (``#`` a foot taken as in stance), and for the LQR its tables."""
+    """What the LQR did over the run (``RunInfo.controller_stats``): solves,
+    mean solve time [s], steps per contact mode (``#`` a foot taken as in
+    stance), steps whose mode differed from the plan's, and its gain tables."""
     if system is None:
         return {}
     core = system.core
     st = core.stats
     out = {
         "solves": st.solves,
-        "failures": st.failures,
-        "relaxed": st.relaxed,
         "mean_solve_time": st.solve_time / max(st.solves, 1),
         "contact_modes": {
             "".join("#" if m else "." for m in k): v for k, v in st.contact_modes.items()
         },
+        "mode_mismatch_steps": int(core.mismatch),
+        "table_build_time": float(core.tables.build_time),
+        "riccati_passes": int(core.tables.passes),
     }
-    if hasattr(core, "tables"):  # the LQR
-        out["mode_mismatch_steps"] = int(core.mismatch)
-        out["table_build_time"] = float(core.tables.build_time)
-        out["riccati_passes"] = int(core.tables.passes)
     return out
 
 

@@ -7,7 +7,7 @@ in [-A, A] N s at a random time in the first stride (seeded), two runs at a
 time, and counts the runs that stay up.
 
     python lab/survival.py PLAN.json [--trials 10] [--amplitude 0.05] [--seed 0]
-        [--contact point] [--strides 10] [--controller mpc]
+        [--contact point] [--strides 10] [--controller mpc] [--foot-modulus PA]
 """
 
 from __future__ import annotations
@@ -25,8 +25,21 @@ import footfall.sim as fs
 from footfall.plan import Plan
 
 
-def trial(plan_path: str, contact: str, strides: int, controller: str, t: float, impulse: float):
-    """One pushed run: whether it fell, when, its speed ratio and landings."""
+def trial(
+    plan_path: str,
+    contact: str,
+    strides: int,
+    controller: str,
+    modulus: float | None,
+    t: float,
+    impulse: float,
+):
+    """One pushed run: whether it fell, when, its speed ratio and landings
+    (`modulus`: the feet's hydroelastic modulus [Pa], None for footfall's)."""
+    if modulus is not None:
+        import footfall.sim.plant as plant
+
+        plant.FOOT_HYDROELASTIC_MODULUS = modulus
     r = fs.simulate(
         Plan.load(plan_path),
         strides=strides,
@@ -57,6 +70,9 @@ def main() -> None:
     ap.add_argument("--contact", default="point")
     ap.add_argument("--strides", type=int, default=10)
     ap.add_argument("--controller", default="mpc")
+    ap.add_argument(
+        "--foot-modulus", type=float, default=None, help="the feet's hydroelastic modulus [Pa]"
+    )
     args = ap.parse_args()
     period = float(Plan.load(args.plan).duration)
     rng = np.random.default_rng(args.seed)
@@ -66,7 +82,9 @@ def main() -> None:
     ]
     with ProcessPoolExecutor(2) as pool:
         futures = [
-            pool.submit(trial, args.plan, args.contact, args.strides, args.controller, *d)
+            pool.submit(
+                trial, args.plan, args.contact, args.strides, args.controller, args.foot_modulus, *d
+            )
             for d in draws
         ]
         rows = [f.result() for f in futures]
@@ -75,7 +93,8 @@ def main() -> None:
     up = [r for r in rows if not r["fell"]]
     worst = [abs(r["worst_mm"]) for r in up if r["worst_mm"] is not None]
     print(
-        f"{args.plan} {args.contact} {args.controller}: up in {len(up)} of {len(rows)}; "
+        f"{args.plan} {args.contact} {args.controller} modulus {args.foot_modulus}: "
+        f"up in {len(up)} of {len(rows)}; "
         f"median worst landing of those up {np.median(worst) if worst else float('nan'):.1f} mm"
     )
 

@@ -36,9 +36,6 @@ class Base:
         vx: position in v of the base's world x velocity [m/s].
         rates: positions in v of the base's velocities: (x, z, pitch rate),
             or the world angular velocity and then the world linear velocity.
-        like: per base velocity (in ``rates``), the planar rate whose gains
-            and weights a controller gives it: 0 forward (x, and y), 1 up
-            (z), 2 pitch (every angular rate).
     """
 
     x: int
@@ -50,7 +47,6 @@ class Base:
     coordinates: tuple[int, ...]
     vx: int
     rates: tuple[int, ...]
-    like: tuple[int, ...]
 
     @property
     def planar(self) -> bool:
@@ -120,7 +116,6 @@ def base_of(plant, base_joint: str) -> Base:
             coordinates=(a, a + 1, a + 2),
             vx=b,
             rates=(b, b + 1, b + 2),
-            like=(0, 1, 2),
         )
     if isinstance(joint, QuaternionFloatingJoint):  # (qw, qx, qy, qz, x, y, z); (w, v)
         return Base(
@@ -133,7 +128,6 @@ def base_of(plant, base_joint: str) -> Base:
             coordinates=tuple(range(a, a + 7)),
             vx=b + 3,
             rates=tuple(range(b, b + 6)),
-            like=(2, 2, 2, 0, 0, 1),
         )
     raise ParameterError(
         f"base joint {base_joint!r} is a {type(joint).__name__}; footfall's simulation takes a "

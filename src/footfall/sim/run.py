@@ -360,7 +360,7 @@ class Built:
 
     diagram: Any
     world: World
-    controller: Any  # the controller LeafSystem (None for the PD, which runs in the plant)
+    controller: Any  # the LQR's LeafSystem (None for the PD, in the plant, and the mpc)
     residual: dict  # the plan's inverse-dynamics residual (RunInfo.plan_residual)
     stepper: Any = None  # runs the simulator between re-plans (the mpc controller)
 
